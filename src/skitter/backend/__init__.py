@@ -1,0 +1,14 @@
+"""Physics backends behind one interface; only the engine module imports the engine."""
+
+from skitter.backend.interface import Backend, Camera, DynamicState, RayHits, SupportState
+
+__all__ = ["Backend", "Camera", "DynamicState", "RayHits", "SupportState", "make_backend"]
+
+
+def make_backend(engine: str, *args, **kwargs) -> Backend:
+    """Build the named engine's backend; the engine module is imported only here."""
+    if engine == "mujoco":
+        from skitter.backend.mujoco_backend import MujocoBackend
+
+        return MujocoBackend(*args, **kwargs)
+    raise ValueError(f"unknown engine {engine!r}")

@@ -1,0 +1,103 @@
+"""The small typed boundary between the controller and a physics engine.
+
+The controller (gait, IK, posture, PID) is plain numpy and sees the engine only through
+`Backend`. MuJoCo implements it today; Bullet, the paper's engine, will be a second module
+implementing the same protocol.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+__all__ = ["Backend", "Camera", "DynamicState", "RayHits", "SupportState"]
+
+
+@dataclass(frozen=True)
+class DynamicState:
+    time: float
+    root_pos: np.ndarray  # (3,)
+    root_quat: np.ndarray  # (4,) w-first
+    root_vel: np.ndarray  # (3,) linear velocity, world frame
+    joint_q: np.ndarray  # (L, J)
+    foot_pos: np.ndarray  # (L, 3) dynamic foot tips
+    support_pos: np.ndarray  # (S, 3) reference point of each moving support body
+
+
+@dataclass(frozen=True)
+class RayHits:
+    distance: np.ndarray  # (N,) metres along the ray; inf where nothing was hit
+    body: np.ndarray  # (N,) int, the touched support body (0 = the static world)
+    point: np.ndarray  # (N, 3) world hit points
+    normal: np.ndarray  # (N, 3) surface normals at the hits
+
+
+@dataclass(frozen=True)
+class SupportState:
+    """Positions and velocities of the supports' own joints, keyed by joint name."""
+
+    qpos: dict[str, np.ndarray]
+    qvel: dict[str, np.ndarray]
+    support_pos: np.ndarray  # (S, 3)
+
+
+@dataclass(frozen=True)
+class Camera:
+    lookat: np.ndarray  # (3,)
+    distance: float
+    azimuth_deg: float
+    elevation_deg: float
+
+
+class Backend(Protocol):
+    engine: str  # e.g. "mujoco"
+    engine_version: str
+    timestep: float
+    creature_mass: float  # kg, 0 without a creature
+    support_names: tuple[str, ...]
+
+    def step(self, n: int) -> None: ...
+
+    def read_state(self) -> DynamicState: ...
+
+    def cast_rays(
+        self, origins: np.ndarray, directions: np.ndarray, max_distance: float
+    ) -> RayHits: ...
+
+    def to_world(self, bodies: np.ndarray, local_points: np.ndarray) -> np.ndarray: ...
+
+    def to_local(self, bodies: np.ndarray, world_points: np.ndarray) -> np.ndarray: ...
+
+    def attach_feet(self, legs: np.ndarray, bodies: np.ndarray, local_points: np.ndarray) -> None: ...
+
+    def release_feet(self, legs: np.ndarray) -> None: ...
+
+    def apply_root_force(self, force: np.ndarray) -> None: ...
+
+    def set_joint_targets(self, q: np.ndarray) -> None: ...
+
+    def set_creature_pose(self, root_pos: np.ndarray, root_quat: np.ndarray, q: np.ndarray) -> None: ...
+
+    def set_kinematic_pose(
+        self,
+        root_pos: np.ndarray,
+        root_quat: np.ndarray,
+        segment_pos: np.ndarray,
+        segment_quat: np.ndarray,
+    ) -> None: ...
+
+    def support_force(self) -> np.ndarray: ...
+
+    def instability(self) -> str | None: ...
+
+    def support_state(self) -> SupportState: ...
+
+    def load_support_state(self, state: SupportState) -> None: ...
+
+    def render(self, camera: Camera, width: int, height: int) -> np.ndarray: ...
+
+    def close(self) -> None: ...
+
+    def raw_engine(self) -> Any: ...

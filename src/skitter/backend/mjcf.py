@@ -1,0 +1,268 @@
+"""Compose the MuJoCo model (MJCF text) of a scene and a creature. No engine import here.
+
+Collision bits: creature geoms collide only with supports (contype 2, conaffinity 1),
+support geoms only with the creature (contype 1, conaffinity 2), and the kinematic copy
+with nothing. Geom groups: 0 supports, 1 decoration, 2 kinematic creature (shown),
+3 dynamic creature (hidden in videos). Ray casts see groups 0 and 1 only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skitter.config.creature import CreatureConfig
+from skitter.config.scene import Bridge, SceneConfig
+from skitter.kinematics import LegChains
+
+__all__ = ["BridgeLayout", "ModelNames", "bridge_layout", "compose"]
+
+GROUP_SUPPORT, GROUP_DECOR, GROUP_KINEMATIC, GROUP_DYNAMIC = 0, 1, 2, 3
+SUPPORT_COLLISION = 'contype="1" conaffinity="2"'
+CREATURE_COLLISION = 'contype="2" conaffinity="1"'
+NO_COLLISION = 'contype="0" conaffinity="0"'
+
+
+@dataclass(frozen=True)
+class BridgeLayout:
+    angles: np.ndarray  # (N,) slope of each board at rest, radians, positive = downhill
+    gap: float  # distance between the post edges, metres
+    x0: float
+    y0: float
+    height: float
+
+
+@dataclass(frozen=True)
+class ModelNames:
+    """Names the backend resolves to ids once, after compiling."""
+
+    support_bodies: tuple[str, ...]
+    support_sites: tuple[str, ...]
+    support_joints: tuple[str, ...]
+    leg_names: tuple[str, ...]
+    n_joints: int
+    body_parts: tuple[str, ...]
+
+
+def bridge_layout(b: Bridge) -> BridgeLayout:
+    """Board slopes of a hanging chain: linear in arc length (a parabola), 'slack' long."""
+    n, length = b.boards, b.board_size[0]
+    gap = n * length / (1.0 + b.slack)
+    shape = 1.0 - 2.0 * (np.arange(n) + 0.5) / n
+    lo, hi = 0.0, np.pi / 2
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if np.cos(mid * shape).sum() * length > gap:
+            lo = mid
+        else:
+            hi = mid
+    return BridgeLayout(0.5 * (lo + hi) * shape, gap, b.start[0], b.start[1], b.height)
+
+
+def _f(v: object) -> str:
+    return " ".join(f"{x:.6g}" for x in np.atleast_1d(np.asarray(v, dtype=float)))
+
+
+def _quat_y(angle: float) -> str:
+    return _f([np.cos(angle / 2), 0.0, np.sin(angle / 2), 0.0])
+
+
+def _frame_quat(R: np.ndarray) -> str:
+    from skitter.geometry import matrices_to_quats
+
+    return _f(matrices_to_quats(R))
+
+
+def _bridge_xml(b: Bridge, layout: BridgeLayout) -> tuple[str, str, list[str], list[str]]:
+    """World-body XML and equality XML of the bridge, with board body and joint names."""
+    length, width, thick = b.board_size
+    coll = f'{SUPPORT_COLLISION} group="{GROUP_SUPPORT}" friction="{b.friction} 0.005 0.0001"'
+    x0, y0, h = layout.x0, layout.y0, layout.height
+    land = b.landing_length
+    post_w = 0.04
+    parts = [
+        f'<geom name="landing_a" type="box" {coll} material="wood_dark" '
+        f'pos="{_f([x0 - land / 2, y0, h - 0.02])}" size="{_f([land / 2, width / 2, 0.02])}"/>',
+        f'<geom name="landing_b" type="box" {coll} material="wood_dark" '
+        f'pos="{_f([x0 + layout.gap + land / 2, y0, h - 0.02])}" '
+        f'size="{_f([land / 2, width / 2, 0.02])}"/>',
+    ]
+    for name, x in (("a", x0 - post_w / 2), ("b", x0 + layout.gap + post_w / 2)):
+        for side in (-1, 1):
+            parts.append(
+                f'<geom name="post_{name}{"lr"[side > 0]}" type="box" {NO_COLLISION} '
+                f'group="{GROUP_DECOR}" material="post" '
+                f'pos="{_f([x, y0 + side * (width / 2 - post_w / 2), h / 2])}" '
+                f'size="{_f([post_w / 2, post_w / 2, h / 2])}"/>'
+            )
+    bodies, joints = [], []
+    chain = ""
+    for i in reversed(range(b.boards)):
+        rel = layout.angles[i] - (layout.angles[i - 1] if i > 0 else 0.0)
+        pos = [x0, y0, h] if i == 0 else [length, 0.0, 0.0]
+        mat = "wood" if i % 2 == 0 else "wood_alt"
+        chain = (
+            f'<body name="board{i}" pos="{_f(pos)}" quat="{_quat_y(rel)}">'
+            f'<joint name="board{i}_hinge" type="hinge" axis="0 1 0" '
+            f'stiffness="{b.hinge_stiffness}" damping="{b.hinge_damping}"/>'
+            f'<geom name="board{i}" type="box" {coll} material="{mat}" mass="{b.board_mass}" '
+            f'pos="{_f([length / 2, 0, -thick / 2])}" '
+            f'size="{_f([length / 2 * 0.985, width / 2, thick / 2])}"/>'
+            f'<site name="board{i}_ref" pos="{_f([length / 2, 0, 0])}" size="0.004"/>'
+            f"{chain}</body>"
+        )
+        bodies.insert(0, f"board{i}")
+        joints.insert(0, f"board{i}_hinge")
+    parts.append(chain)
+    eq = (
+        f'<connect name="bridge_end" body1="board{b.boards - 1}" body2="world" '
+        f'anchor="{_f([length, 0, 0])}" solref="0.005 1"/>'
+    )
+    return "\n".join(parts), eq, bodies, joints
+
+
+def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str, str]:
+    """Dynamic creature, kinematic (mocap) copy, foot equalities and joint actuators."""
+    s, ms = c.scale, c.mass_scale
+    mass_k = ms * s**3
+    gain_k = ms * s**4
+    dyn = f'{CREATURE_COLLISION} group="{GROUP_DYNAMIC}" friction="{c.friction} 0.005 0.0001"'
+    kin = f'{NO_COLLISION} group="{GROUP_KINEMATIC}"'
+    root_geoms, kin_geoms = [], []
+    for part in c.body:
+        size = _f(np.array(part.size) * s)
+        pos = _f(np.array(part.pos) * s)
+        common = f'type="{part.shape}" size="{size}" pos="{pos}" rgba="{_f(part.rgba)}"'
+        root_geoms.append(f'<geom name="{part.name}" {common} {dyn} mass="{part.mass * mass_k:.6g}"/>')
+        kin_geoms.append(f'<geom name="kin_{part.name}" {common} {kin}/>')
+    legs_xml, kin_legs, equalities, actuators = [], [], [], []
+    J = chains.n_joints
+    leg_of = {f"L{leg.name}": leg for leg in c.legs} | {f"R{leg.name}": leg for leg in c.legs}
+    armature = 2e-5 * ms * s**5
+    for i, name in enumerate(chains.names):
+        cfg = leg_of[name]
+        inner = ""
+        for k in reversed(range(J)):
+            length = chains.lengths[i, k]
+            radius = cfg.segment_radii[k] * s
+            mass = cfg.segment_masses[k] * mass_k
+            lo, hi = chains.limits[i, k]
+            foot = ""
+            if k == J - 1:
+                foot = (
+                    f'<geom name="{name}_foot" type="sphere" size="{c.foot_radius * s:.6g}" '
+                    f'pos="{_f([length, 0, 0])}" mass="0" {dyn} rgba="0.1 0.1 0.1 1"/>'
+                    f'<site name="{name}_foot" pos="{_f([length, 0, 0])}" size="0.002"/>'
+                )
+            if k == 0:
+                pos, quat = chains.attach[i], _frame_quat(chains.frame[i])
+            else:
+                pos, quat = np.array([chains.lengths[i, k - 1], 0, 0]), "1 0 0 0"
+            inner = (
+                f'<body name="{name}_seg{k}" pos="{_f(pos)}" quat="{quat}">'
+                f'<joint name="{name}_j{k}" type="hinge" axis="{_f(chains.axes[i, k])}" '
+                f'range="{lo:.6g} {hi:.6g}" armature="{armature:.6g}" damping="{0.002 * gain_k:.6g}"/>'
+                f'<geom name="{name}_seg{k}" type="capsule" fromto="0 0 0 {length:.6g} 0 0" '
+                f'size="{radius:.6g}" mass="{mass:.6g}" {dyn} rgba="0.25 0.15 0.08 1"/>'
+                f"{foot}{inner}</body>"
+            )
+            kin_legs.append(
+                f'<body name="kin_{name}_seg{k}" mocap="true">'
+                f'<geom type="capsule" fromto="0 0 0 {length:.6g} 0 0" size="{radius:.6g}" '
+                f'{kin} material="leg"/></body>'
+            )
+            kp = c.joint_pid.kp[k] * gain_k
+            kd = c.joint_pid.kd[k] * gain_k
+            actuators.append(
+                f'<general name="{name}_j{k}" joint="{name}_j{k}" biastype="affine" gainprm="{kp:.6g}" '
+                f'biasprm="0 {-kp:.6g} {-kd:.6g}"/>'
+            )
+        legs_xml.append(inner)
+        tip = _f([chains.lengths[i, -1], 0, 0])
+        equalities.append(
+            f'<connect name="attach_{name}" body1="{name}_seg{J - 1}" body2="world" '
+            f'anchor="{tip}" active="false" solref="0.01 1" solimp="0.99 0.99 0.001"/>'
+        )
+    dynamic = (
+        '<body name="creature" pos="0 0 1"><freejoint name="creature_root"/>'
+        + "".join(root_geoms)
+        + "".join(legs_xml)
+        + "</body>"
+    )
+    kinematic = '<body name="kin_root" mocap="true">' + "".join(kin_geoms) + "</body>"
+    kinematic += "".join(kin_legs)
+    return dynamic + kinematic, "".join(equalities), "".join(actuators), ""
+
+
+ASSETS = """
+<asset>
+  <texture name="sky" type="skybox" builtin="gradient" rgb1="0.62 0.75 0.88" rgb2="0.95 0.96 0.98"
+    width="256" height="256"/>
+  <texture name="grid" type="2d" builtin="checker" rgb1="0.55 0.62 0.48" rgb2="0.50 0.57 0.44"
+    width="256" height="256"/>
+  <material name="ground" texture="grid" texrepeat="12 12" reflectance="0.05"/>
+  <material name="wood" rgba="0.72 0.55 0.34 1"/>
+  <material name="wood_alt" rgba="0.66 0.49 0.29 1"/>
+  <material name="wood_dark" rgba="0.45 0.33 0.22 1"/>
+  <material name="post" rgba="0.35 0.27 0.2 1"/>
+  <material name="leg" rgba="0.22 0.13 0.07 1"/>
+</asset>
+"""
+
+
+def compose(scene: SceneConfig, creature: CreatureConfig | None, chains: LegChains | None) -> tuple[
+    str, ModelNames
+]:
+    """The MJCF text of `scene`, with `creature` in it unless it is None (empty supports)."""
+    dt = 1.0 / scene.sim.physics_hz
+    g = scene.ground
+    world = [
+        '<light name="sun" directional="true" pos="0 0 3" dir="-0.3 0.4 -1" diffuse="0.8 0.8 0.8"'
+        ' castshadow="true"/>',
+        f'<geom name="ground" type="plane" size="{g.size} {g.size} 0.1" pos="0 0 {g.height}" '
+        f'material="ground" {SUPPORT_COLLISION} group="{GROUP_SUPPORT}" '
+        f'friction="{g.friction} 0.005 0.0001"/>',
+    ]
+    equality, actuators = [], []
+    support_bodies: list[str] = []
+    support_joints: list[str] = []
+    if scene.bridge is not None:
+        bx, beq, support_bodies, support_joints = _bridge_xml(scene.bridge, bridge_layout(scene.bridge))
+        world.append(bx)
+        equality.append(beq)
+    leg_names: tuple[str, ...] = ()
+    n_joints = 0
+    parts: tuple[str, ...] = ()
+    if creature is not None and chains is not None:
+        cx, ceq, cact, _ = _creature_xml(creature, chains)
+        world.append(cx)
+        equality.append(ceq)
+        actuators.append(cact)
+        leg_names, n_joints = chains.names, chains.n_joints
+        parts = tuple(p.name for p in creature.body)
+    xml = f"""<mujoco model="skitter_{scene.name}">
+<compiler angle="radian" autolimits="true" inertiafromgeom="true"/>
+<option timestep="{dt:.6g}" integrator="implicitfast" cone="elliptic"
+  gravity="{_f(scene.sim.gravity)}"/>
+<visual>
+  <global offwidth="1920" offheight="1080"/>
+  <quality shadowsize="2048"/>
+  <headlight ambient="0.35 0.35 0.35" diffuse="0.4 0.4 0.4"/>
+</visual>
+{ASSETS}
+<worldbody>
+{chr(10).join(world)}
+</worldbody>
+<equality>{"".join(equality)}</equality>
+<actuator>{"".join(actuators)}</actuator>
+</mujoco>"""
+    names = ModelNames(
+        support_bodies=tuple(support_bodies),
+        support_sites=tuple(f"{b}_ref" for b in support_bodies),
+        support_joints=tuple(support_joints),
+        leg_names=leg_names,
+        n_joints=n_joints,
+        body_parts=parts,
+    )
+    return xml, names

@@ -1,0 +1,266 @@
+"""The MuJoCo backend: the only module that imports the physics engine.
+
+Every name is resolved to an index array when the model is built; the per-step methods
+are index lookups and array writes.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+# The GL backend is read when mujoco is imported; headless machines need EGL or OSMesa.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from skitter.backend.interface import Camera, DynamicState, RayHits, SupportState  # noqa: E402
+from skitter.backend.mjcf import GROUP_DYNAMIC, compose  # noqa: E402
+from skitter.config.creature import CreatureConfig  # noqa: E402
+from skitter.config.scene import SceneConfig  # noqa: E402
+from skitter.kinematics import LegChains  # noqa: E402
+
+__all__ = ["MujocoBackend"]
+
+_RAY_GROUPS = np.array([1, 1, 0, 0, 0, 0], dtype=np.uint8)
+_BAD_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+)
+
+
+class MujocoBackend:
+    engine = "mujoco"
+    engine_version = mujoco.__version__
+
+    def __init__(
+        self,
+        scene: SceneConfig,
+        creature: CreatureConfig | None = None,
+        chains: LegChains | None = None,
+    ) -> None:
+        xml, names = compose(scene, creature, chains)
+        self.xml = xml
+        self.model = mujoco.MjModel.from_xml_string(xml)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.timestep = float(m.opt.timestep)
+        self.support_names = names.support_bodies
+
+        def ids(kind: mujoco.mjtObj, labels: list[str] | tuple[str, ...]) -> np.ndarray:
+            return np.array([mujoco.mj_name2id(m, kind, n) for n in labels], dtype=int)
+
+        self._support_sites = ids(mujoco.mjtObj.mjOBJ_SITE, names.support_sites)
+        self._support_joints = {
+            n: int(i) for n, i in zip(names.support_joints, ids(mujoco.mjtObj.mjOBJ_JOINT, names.support_joints), strict=True)
+        }
+        self.has_creature = creature is not None
+        self.creature_mass = 0.0
+        if creature is not None:
+            L, J = len(names.leg_names), names.n_joints
+            legs = names.leg_names
+            self._root_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "creature")
+            root_joint = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "creature_root")
+            self._root_qpos = int(m.jnt_qposadr[root_joint])
+            self._root_dof = int(m.jnt_dofadr[root_joint])
+            joints = ids(mujoco.mjtObj.mjOBJ_JOINT, [f"{n}_j{k}" for n in legs for k in range(J)])
+            self._joint_qpos = m.jnt_qposadr[joints].reshape(L, J)
+            self._joint_dof = m.jnt_dofadr[joints].reshape(L, J)
+            self._actuators = ids(
+                mujoco.mjtObj.mjOBJ_ACTUATOR, [f"{n}_j{k}" for n in legs for k in range(J)]
+            ).reshape(L, J)
+            self._foot_sites = ids(mujoco.mjtObj.mjOBJ_SITE, [f"{n}_foot" for n in legs])
+            self._foot_eqs = ids(mujoco.mjtObj.mjOBJ_EQUALITY, [f"attach_{n}" for n in legs])
+            self._kin_root = int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "kin_root")])
+            seg_bodies = ids(mujoco.mjtObj.mjOBJ_BODY, [f"kin_{n}_seg{k}" for n in legs for k in range(J)])
+            self._kin_segments = m.body_mocapid[seg_bodies].reshape(L, J)
+            # The creature: the root body and everything under it.
+            in_creature = np.zeros(m.nbody, dtype=bool)
+            in_creature[self._root_body] = True
+            for b in range(self._root_body + 1, m.nbody):
+                in_creature[b] = in_creature[m.body_parentid[b]]
+            self._creature_geom = in_creature[m.geom_bodyid]
+            self.creature_mass = float(m.body_mass[in_creature].sum())
+            self._is_foot_eq = np.zeros(m.neq, dtype=bool)
+            self._is_foot_eq[self._foot_eqs] = True
+        self._warnings_seen = 0
+        self._renderer: mujoco.Renderer | None = None
+        mujoco.mj_forward(m, self.data)
+
+    # -- stepping and state --------------------------------------------------------------
+    def step(self, n: int) -> None:
+        mujoco.mj_step(self.model, self.data, nstep=n)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def read_state(self) -> DynamicState:
+        d = self.data
+        r = self._root_qpos
+        return DynamicState(
+            time=float(d.time),
+            root_pos=d.qpos[r : r + 3].copy(),
+            root_quat=d.qpos[r + 3 : r + 7].copy(),
+            root_vel=d.qvel[self._root_dof : self._root_dof + 3].copy(),
+            joint_q=d.qpos[self._joint_qpos],
+            foot_pos=d.site_xpos[self._foot_sites],
+            support_pos=d.site_xpos[self._support_sites],
+        )
+
+    def support_positions(self) -> np.ndarray:
+        return self.data.site_xpos[self._support_sites].copy()
+
+    # -- queries -------------------------------------------------------------------------
+    def cast_rays(self, origins: np.ndarray, directions: np.ndarray, max_distance: float) -> RayHits:
+        """Rays that see supports only (groups 0 and 1), never the creature or its copy."""
+        n = len(origins)
+        dist = np.full(n, np.inf)
+        body = np.zeros(n, dtype=int)
+        normal = np.zeros((n, 3))
+        geom = np.zeros(1, dtype=np.int32)
+        nrm = np.zeros(3)
+        m, d = self.model, self.data
+        # mj_ray takes one ray per call (mj_multiRay shares one origin), so this loops.
+        for i in range(n):
+            x = mujoco.mj_ray(m, d, origins[i], directions[i], _RAY_GROUPS, 1, -1, geom, nrm)
+            if 0.0 <= x <= max_distance:
+                dist[i] = x
+                body[i] = m.geom_bodyid[geom[0]]
+                normal[i] = nrm
+        hit = np.isfinite(dist)
+        point = origins + directions * np.where(hit, dist, 0.0)[:, None]
+        return RayHits(dist, body, point, normal)
+
+    def to_world(self, bodies: np.ndarray, local_points: np.ndarray) -> np.ndarray:
+        d = self.data
+        R = d.xmat[bodies].reshape(-1, 3, 3)
+        return d.xpos[bodies] + (R @ local_points[..., None])[..., 0]
+
+    def to_local(self, bodies: np.ndarray, world_points: np.ndarray) -> np.ndarray:
+        d = self.data
+        R = d.xmat[bodies].reshape(-1, 3, 3)
+        return ((world_points - d.xpos[bodies])[:, None] @ R)[:, 0]
+
+    # -- actions -------------------------------------------------------------------------
+    def attach_feet(self, legs: np.ndarray, bodies: np.ndarray, local_points: np.ndarray) -> None:
+        eqs = self._foot_eqs[legs]
+        self.model.eq_obj2id[eqs] = bodies
+        self.model.eq_data[eqs, 3:6] = local_points
+        self.data.eq_active[eqs] = 1
+
+    def release_feet(self, legs: np.ndarray) -> None:
+        self.data.eq_active[self._foot_eqs[legs]] = 0
+
+    def apply_root_force(self, force: np.ndarray) -> None:
+        self.data.xfrc_applied[self._root_body, :3] = force
+
+    def set_joint_targets(self, q: np.ndarray) -> None:
+        self.data.ctrl[self._actuators] = q
+
+    def set_creature_pose(self, root_pos: np.ndarray, root_quat: np.ndarray, q: np.ndarray) -> None:
+        d, r = self.data, self._root_qpos
+        d.qpos[r : r + 3] = root_pos
+        d.qpos[r + 3 : r + 7] = root_quat
+        d.qpos[self._joint_qpos] = q
+        d.qvel[self._root_dof : self._root_dof + 6] = 0.0
+        d.qvel[self._joint_dof] = 0.0
+        d.ctrl[self._actuators] = q
+        mujoco.mj_forward(self.model, d)
+
+    def set_kinematic_pose(
+        self,
+        root_pos: np.ndarray,
+        root_quat: np.ndarray,
+        segment_pos: np.ndarray,
+        segment_quat: np.ndarray,
+    ) -> None:
+        d = self.data
+        d.mocap_pos[self._kin_root] = root_pos
+        d.mocap_quat[self._kin_root] = root_quat
+        d.mocap_pos[self._kin_segments] = segment_pos
+        d.mocap_quat[self._kin_segments] = segment_quat
+
+    # -- measurements --------------------------------------------------------------------
+    def support_force(self) -> np.ndarray:
+        """Total force (3,) that supports exert on the creature through contacts and feet."""
+        d = self.data
+        total = np.zeros(3)
+        nc = d.ncon
+        if nc:
+            geoms = d.contact.geom[:nc]
+            on1 = self._creature_geom[geoms[:, 0]]
+            on2 = self._creature_geom[geoms[:, 1]]
+            mine = on1 ^ on2
+            if mine.any():
+                adr = d.contact.efc_address[:nc][mine]
+                frame = d.contact.frame[:nc][mine].reshape(-1, 3, 3)
+                local = np.stack([d.efc_force[adr], d.efc_force[adr + 1], d.efc_force[adr + 2]], -1)
+                world = (local[:, None] @ frame)[:, 0]  # force geom1 exerts on geom2
+                sign = np.where(on2[mine], 1.0, -1.0)
+                total += (world * sign[:, None]).sum(axis=0)
+        rows = np.nonzero(d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)[0]
+        rows = rows[self._is_foot_eq[d.efc_id[rows]]]
+        if len(rows):
+            # A connect adds three world-frame rows (x, y, z); the foot is body1.
+            total += d.efc_force[rows].reshape(-1, 3).sum(axis=0)
+        return total
+
+    def instability(self) -> str | None:
+        d = self.data
+        count = sum(int(d.warning[w].number) for w in _BAD_WARNINGS)
+        if count > self._warnings_seen:
+            self._warnings_seen = count
+            return "engine instability warning (bad qacc/qpos/qvel)"
+        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+            return "non-finite state"
+        return None
+
+    def support_state(self) -> SupportState:
+        m, d = self.model, self.data
+        qpos = {n: d.qpos[m.jnt_qposadr[j] : m.jnt_qposadr[j] + 1].copy() for n, j in self._support_joints.items()}
+        qvel = {n: d.qvel[m.jnt_dofadr[j] : m.jnt_dofadr[j] + 1].copy() for n, j in self._support_joints.items()}
+        return SupportState(qpos, qvel, self.support_positions())
+
+    def load_support_state(self, state: SupportState) -> None:
+        m, d = self.model, self.data
+        for name, j in self._support_joints.items():
+            d.qpos[m.jnt_qposadr[j]] = state.qpos[name][0]
+            d.qvel[m.jnt_dofadr[j]] = state.qvel[name][0]
+        mujoco.mj_forward(m, d)
+
+    # -- output --------------------------------------------------------------------------
+    def render(self, camera: Camera, width: int, height: int) -> np.ndarray:
+        if self._renderer is None or (self._renderer.width, self._renderer.height) != (width, height):
+            if self._renderer is not None:
+                self._renderer.close()
+            self._renderer = mujoco.Renderer(self.model, height, width)
+            self._cam = mujoco.MjvCamera()
+            self._opt = mujoco.MjvOption()
+            self._opt.geomgroup[GROUP_DYNAMIC] = 0
+        cam = self._cam
+        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        cam.lookat[:] = camera.lookat
+        cam.distance = camera.distance
+        cam.azimuth = camera.azimuth_deg
+        cam.elevation = camera.elevation_deg
+        self._renderer.update_scene(self.data, camera=cam, scene_option=self._opt)
+        return self._renderer.render()
+
+    def raw_step_rate(self, steps: int) -> float:
+        """Steps per second of the engine alone on this model, from the current state."""
+        m = self.model
+        d = mujoco.MjData(m)
+        mujoco.mj_copyData(d, m, self.data)
+        chunk = 100
+        start = time.perf_counter()
+        for _ in range(steps // chunk):
+            mujoco.mj_step(m, d, nstep=chunk)
+        return (steps // chunk) * chunk / (time.perf_counter() - start)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

@@ -1,0 +1,107 @@
+"""The creature file: body parts, legs, gains, gait and posture, as typed data."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from skitter.config.schema import spec
+
+__all__ = [
+    "BodyPID",
+    "BodyPart",
+    "CreatureConfig",
+    "Gait",
+    "JointPID",
+    "LegPair",
+    "Posture",
+]
+
+Vec3 = tuple[float, ...]
+
+
+@dataclass(frozen=True, kw_only=True)
+class BodyPart:
+    """A rigid part of the trunk. The first part listed is the root (cephalothorax)."""
+
+    name: str = spec()
+    shape: str = spec(choices=("ellipsoid", "sphere", "capsule", "box"))
+    size: tuple[float, ...] = spec(gt=0.0, length=3)  # half-extents/radii, metres at scale 1
+    mass: float = spec(gt=0.0)  # kg at scale 1, mass_scale 1
+    pos: tuple[float, ...] = spec([0.0, 0.0, 0.0], length=3)  # in the root frame
+    rgba: tuple[float, ...] = spec([0.35, 0.22, 0.12, 1.0], ge=0.0, le=1.0, length=4)
+
+
+@dataclass(frozen=True, kw_only=True)
+class LegPair:
+    """One left leg and its mirror image on the right (arthropods are bilateral).
+
+    Leg frame: origin at `attach`; x along the rest direction (horizontal, `rest_yaw_deg`
+    from the body's forward axis, towards the left); z along the body's up; y = z × x.
+    Joint k sits at the start of segment k and turns about `joint_axes[k]`, given in the frame
+    of segment k-1 (the leg frame for k = 0). Segment k runs along its own x axis.
+    """
+
+    name: str = spec()  # "1" gives legs L1 and R1
+    attach: tuple[float, ...] = spec(length=3)  # left leg, root frame, metres at scale 1
+    rest_yaw_deg: float = spec(ge=0.0, le=180.0)
+    segment_lengths: tuple[float, ...] = spec(gt=0.0, min_length=2)
+    segment_radii: tuple[float, ...] = spec(gt=0.0, min_length=2)
+    segment_masses: tuple[float, ...] = spec(gt=0.0, min_length=2)
+    joint_axes: tuple[tuple[float, ...], ...] = spec(min_length=2)
+    joint_limits_deg: tuple[tuple[float, ...], ...] = spec(min_length=2)
+    rest_angles_deg: tuple[float, ...] = spec(min_length=2)
+
+
+@dataclass(frozen=True, kw_only=True)
+class JointPID:
+    """Per-joint-index gains, the same for every leg, for scale 1 and mass_scale 1."""
+
+    kp: tuple[float, ...] = spec(ge=0.0, min_length=1)  # N·m/rad
+    ki: tuple[float, ...] = spec(ge=0.0, min_length=1)  # N·m/(rad·s)
+    kd: tuple[float, ...] = spec(ge=0.0, min_length=1)  # N·m·s/rad
+    integral_limit: float = spec(0.2, ge=0.0)  # rad·s, anti-windup
+
+
+@dataclass(frozen=True, kw_only=True)
+class BodyPID:
+    """Gains of the force that pulls the dynamic root after the kinematic one, per kg."""
+
+    kp: float = spec(ge=0.0)  # (N/m)/kg
+    ki: float = spec(ge=0.0)  # (N/(m·s))/kg
+    kd: float = spec(ge=0.0)  # (N·s/m)/kg
+    integral_limit: float = spec(0.05, ge=0.0)  # m·s, anti-windup
+
+
+@dataclass(frozen=True, kw_only=True)
+class Gait:
+    """Elliptical foot paths relative to the body, with a phase schedule."""
+
+    stride_length: float = spec(gt=0.0)  # metres at scale 1: the ellipse's long axis
+    step_height: float = spec(gt=0.0)  # metres at scale 1: the ellipse's half minor axis
+    period: float = spec(gt=0.0)  # seconds per cycle
+    duty_factor: float = spec(gt=0.0, lt=1.0)  # fraction of the cycle in stance
+    phase_offsets: dict[str, float] = spec(ge=0.0, lt=1.0)  # by leg name, in cycles
+    search_depth: float = spec(0.03, ge=0.0)  # metres at scale 1 a foot reaches down past its path
+    search_seconds: float = spec(0.3, ge=0.0)  # how long the gait waits for a searching foot
+
+
+@dataclass(frozen=True, kw_only=True)
+class Posture:
+    body_height: float = spec(gt=0.0)  # metres at scale 1, root above the mean of the feet
+    ema_factor: float = spec(gt=0.0, le=1.0)  # weight of the newest sample, per control step
+
+
+@dataclass(frozen=True, kw_only=True)
+class CreatureConfig:
+    name: str = spec()
+    description: str = spec("")
+    scale: float = spec(1.0, gt=0.0)  # uniform geometric scale
+    mass_scale: float = spec(1.0, gt=0.0)  # multiplies every mass
+    foot_radius: float = spec(0.004, gt=0.0)  # metres at scale 1
+    friction: float = spec(1.0, ge=0.0)
+    body: tuple[BodyPart, ...] = spec(min_length=1)
+    legs: tuple[LegPair, ...] = spec(min_length=1)
+    joint_pid: JointPID = spec()
+    body_pid: BodyPID = spec()
+    gait: Gait = spec()
+    posture: Posture = spec()

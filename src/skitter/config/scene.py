@@ -1,0 +1,81 @@
+"""The scene file: rates, switches, ground, supports and the creature's start."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from skitter.config.schema import spec
+
+__all__ = ["Bridge", "Control", "Ground", "SceneConfig", "Sim", "Start", "Video"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Sim:
+    physics_hz: float = spec(1000.0, gt=0.0)
+    control_hz: float = spec(100.0, gt=0.0)
+    settle_seconds: float = spec(2.0, ge=0.0)  # empty supports settle this long first
+    stand_seconds: float = spec(0.5, ge=0.0)  # the creature stands before it walks
+    gravity: tuple[float, ...] = spec([0.0, 0.0, -9.81], length=3)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Control:
+    follow_vertical: bool = spec(False)  # ablation: keep the vertical part of the body force
+    foot_constraints: bool = spec(True)  # ablation: False leaves friction only
+
+
+@dataclass(frozen=True, kw_only=True)
+class Ground:
+    height: float = spec(0.0)
+    size: float = spec(5.0, gt=0.0)  # half-extent, metres
+    friction: float = spec(1.0, ge=0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Bridge:
+    """Boards hinged edge to edge, hung between the tops of two posts.
+
+    The chain is `slack` longer than the gap between the posts, so it hangs; it is built in
+    that hanging shape, which is also the hinges' spring rest. A landing sits on each post.
+    """
+
+    boards: int = spec(ge=1)
+    board_size: tuple[float, ...] = spec(gt=0.0, length=3)  # along span, width, thickness
+    board_mass: float = spec(gt=0.0)
+    hinge_stiffness: float = spec(ge=0.0)  # N·m/rad
+    hinge_damping: float = spec(ge=0.0)  # N·m·s/rad
+    slack: float = spec(0.02, ge=0.0, lt=0.5)  # chain length / post gap - 1
+    height: float = spec(gt=0.0)  # post tops above the ground
+    start: tuple[float, ...] = spec([0.0, 0.0], length=2)  # x, y of the first post's edge
+    landing_length: float = spec(0.5, gt=0.0)  # the flat top of each post, along the span
+    friction: float = spec(1.0, ge=0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Start:
+    position: tuple[float, ...] = spec(length=2)  # x, y; the creature stands on what is below
+    direction: tuple[float, ...] = spec([1.0, 0.0], length=2)  # walking direction, horizontal
+
+
+@dataclass(frozen=True, kw_only=True)
+class Video:
+    width: int = spec(640, ge=16)
+    height: int = spec(480, ge=16)
+    fps: float = spec(30.0, gt=0.0)
+    distance: float = spec(1.0, gt=0.0)  # camera distance, metres
+    azimuth_deg: float = spec(115.0)  # relative to the walking direction
+    elevation_deg: float = spec(-22.0, ge=-89.0, le=89.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SceneConfig:
+    name: str = spec()
+    description: str = spec("")
+    creature: str = spec("spider")  # packaged name or path
+    seconds: float = spec(10.0, gt=0.0)
+    sim: Sim = spec(Sim())
+    control: Control = spec(Control())
+    ground: Ground = spec(Ground())
+    bridge: Bridge | None = spec(None)
+    start: Start = spec()
+    video: Video = spec(Video())

@@ -1,0 +1,315 @@
+"""The hybrid controller of the paper: a kinematic model that leads, a dynamic one that follows.
+
+Each control tick:
+1. the gait clock advances (it waits while a foot is still looking for its foothold);
+2. feet that end their swing touch down: a ray along -up finds the support, and the contact
+   becomes a point constraint stored in the touched body's frame; feet that start a swing
+   are released;
+3. foot targets: planted feet follow their anchor on the (moving) support, swinging feet
+   follow the upper half of their ellipse relative to the body;
+4. posture follows the feet; CCD IK poses the kinematic legs from that posture;
+5. the dynamic joints are driven toward the kinematic angles, and a PID force in the plane
+   normal to up pulls the dynamic root after the kinematic one.
+
+Plain numpy, vectorised over legs; the engine is reached only through `Backend`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skitter.backend.interface import Backend, DynamicState
+from skitter.config.creature import CreatureConfig
+from skitter.config.scene import Control
+from skitter.filters import PID
+from skitter.gait import GaitClock, smoothstep, swing_arc, swing_progress
+from skitter.geometry import matrices_to_quats, normalize
+from skitter.kinematics import LegChains
+from skitter.posture import Posture, PostureFilter, posture_from_feet
+
+__all__ = ["STANCE", "SWING", "SEARCH", "HybridController", "Tick"]
+
+STANCE, SWING, SEARCH = 0, 1, 2
+_IK_SWEEPS = 2  # per tick; the solve is warm-started from the last tick's angles
+_IK_TOLERANCE = 2e-4
+
+
+@dataclass(frozen=True)
+class Tick:
+    """What one control tick decided, for recording."""
+
+    kin_root_pos: np.ndarray  # (3,)
+    kin_root_rot: np.ndarray  # (3, 3)
+    kin_feet: np.ndarray  # (L, 3)
+    planted: np.ndarray  # (L,) bool: on a foothold
+    anchors: np.ndarray  # (L, 3) world anchor points, NaN where not planted
+    root_force: np.ndarray  # (3,)
+
+
+class HybridController:
+    def __init__(
+        self,
+        creature: CreatureConfig,
+        chains: LegChains,
+        backend: Backend,
+        control: Control,
+        control_dt: float,
+        world_up: np.ndarray,
+    ) -> None:
+        s = creature.scale
+        g = creature.gait
+        self.backend = backend
+        self.chains = chains
+        self.control = control
+        self.dt = control_dt
+        L, J = chains.n_legs, chains.n_joints
+        self.step_height = g.step_height * s
+        self.search_depth = g.search_depth * s
+        self.search_seconds = g.search_seconds
+        self.body_height = creature.posture.body_height * s
+        self.footholds = chains.nominal_footholds(self.body_height)
+        self.stride = np.full(L, g.stride_length * s)
+        self.direction = np.tile([1.0, 0.0, 0.0], (L, 1))  # body frame, per leg
+        swing_seconds = (1.0 - g.duty_factor) * g.period
+        self.search_step = 2.0 * self.step_height / swing_seconds * control_dt
+        self.clock = GaitClock(
+            g.period, g.duty_factor, np.array([g.phase_offsets[n] for n in chains.names])
+        )
+        self.world_up = normalize(world_up)
+        self.mode = np.full(L, STANCE)
+        self.has_anchor = np.zeros(L, dtype=bool)
+        self.anchor_body = np.zeros(L, dtype=int)
+        self.anchor_local = np.zeros((L, 3))
+        self.hold_rel = np.zeros((L, 3))  # body-frame foot of a leg that found no foothold
+        self.liftoff_offset = np.zeros((L, 3))
+        self.touch_adjust = np.zeros((L, 3))
+        self.search_left = np.zeros(L)
+        self.missed = np.zeros(L, dtype=int)
+        self.stalled = 0.0
+        self.feet = np.zeros((L, 3))
+        self.filter = PostureFilter(creature.posture.ema_factor)
+        self.posture: Posture | None = None
+        self.q = chains.rest.copy()
+        self.chain = chains.local_chain(self.q)
+        mass = backend.creature_mass
+        bp = creature.body_pid
+        self.body_pid = PID(mass * bp.kp, mass * bp.ki, mass * bp.kd, bp.integral_limit, (3,))
+        jp = creature.joint_pid
+        kp = np.array(jp.kp)
+        self.joint_i_ratio = np.broadcast_to(
+            np.divide(jp.ki, kp, out=np.zeros(J), where=kp > 0), (L, J)
+        )
+        self.joint_integral = PID(0.0, 1.0, 0.0, jp.integral_limit, (L, J))
+        self.prev_kin_pos = np.zeros(3)
+
+    # -- start ---------------------------------------------------------------------------
+    def place(self, position_xy: np.ndarray, direction_xy: np.ndarray) -> None:
+        """Stand the creature on whatever is below `position_xy`, facing `direction_xy`."""
+        up = self.world_up
+        forward = normalize(np.array([direction_xy[0], direction_xy[1], 0.0]))
+        top = np.array([position_xy[0], position_xy[1], 0.0]) + up * 50.0
+        hit = self.backend.cast_rays(top[None], -up[None], 100.0)
+        if not np.isfinite(hit.distance[0]):
+            raise ValueError("nothing to stand on below the start position")
+        guess = Posture(hit.point[0] + up * self.body_height, forward, up)
+        holds = guess.position + self.footholds @ guess.rotation.T
+        probe = holds + up * (self.body_height + self.step_height)
+        down = np.broadcast_to(-up, probe.shape)
+        hits = self.backend.cast_rays(probe, down, 3.0 * (self.body_height + self.step_height))
+        if not np.isfinite(hits.distance).all():
+            raise ValueError("some foot has nothing to stand on at the start position")
+        self.feet = hits.point
+        self._plant(np.arange(self.chains.n_legs), hits.body, hits.point)
+        self.posture = self.filter.reset(
+            posture_from_feet(self.feet, self.chains.side, self.chains.pair, self.body_height, forward)
+        )
+        self.prev_kin_pos = self.posture.position.copy()
+        R = self.posture.rotation
+        base_pos, base_rot = self.chains.bases(self.posture.position, R)
+        ik = self.chains.solve(base_pos, base_rot, self.feet, self.chains.rest, max_iterations=100)
+        self.q = ik.angles
+        self.chain = self.chains.local_chain(self.q)
+        self.clock.cycles = -1e-9  # legs whose phase starts at the duty factor lift at once
+        quat = matrices_to_quats(R)
+        self.backend.set_creature_pose(self.posture.position, quat, self.q)
+        self._pose_kinematic(base_pos, base_rot)
+        if self.control.foot_constraints:
+            legs = np.arange(self.chains.n_legs)
+            self.backend.attach_feet(legs, self.anchor_body, self.anchor_local)
+
+    # -- the tick ------------------------------------------------------------------------
+    def tick(self, state: DynamicState, walking: bool) -> Tick:
+        assert self.posture is not None, "place() the creature first"
+        if walking:
+            self._advance_gait()
+        feet = self._foot_targets()
+        self.feet = feet
+        target = posture_from_feet(
+            feet, self.chains.side, self.chains.pair, self.body_height, self.posture.forward
+        )
+        self.posture = self.filter.update(target)
+        R = self.posture.rotation
+        base_pos, base_rot = self.chains.bases(self.posture.position, R)
+        local = ((feet - base_pos)[:, None] @ base_rot)[:, 0]
+        self.q, self.chain, _, _ = self.chains.solve_local(
+            local, self.q, self.chain, _IK_SWEEPS, _IK_TOLERANCE
+        )
+        kin_points = self._pose_kinematic(base_pos, base_rot)
+        self._drive_joints(state)
+        force = self._follow_force(state)
+        anchors = np.where(self.planted[:, None], feet, np.nan)
+        return Tick(self.posture.position, R, kin_points[:, -1], self.planted.copy(), anchors, force)
+
+    @property
+    def planted(self) -> np.ndarray:
+        return (self.mode == STANCE) & self.has_anchor
+
+    # -- gait ----------------------------------------------------------------------------
+    def _advance_gait(self) -> None:
+        clock = self.clock
+        old = clock.phases()
+        new_cycles = clock.cycles + self.dt / clock.period
+        new = clock.phases(new_cycles)
+        landing = (self.mode != STANCE) & (new < clock.duty)
+        if landing.any():
+            self._touch_down(np.nonzero(landing)[0])
+            waiting = landing & (self.mode != STANCE)
+            if waiting.any():
+                self.stalled += self.dt
+                if self.stalled < self.search_seconds:
+                    return  # the gait waits for the feet still searching
+                self._give_up(np.nonzero(waiting)[0])
+        self.stalled = 0.0
+        clock.cycles = new_cycles
+        lifting = (self.mode == STANCE) & (old < clock.duty) & (new >= clock.duty)
+        if lifting.any():
+            self._lift(np.nonzero(lifting)[0])
+
+    def _lift(self, legs: np.ndarray) -> None:
+        p = self.posture
+        assert p is not None
+        R = p.rotation
+        rel = (self.feet[legs] - p.position) @ R
+        start = self.footholds[legs] + swing_arc(
+            np.zeros(len(legs)), self.stride[legs], self.step_height, self.direction[legs], np.array([0, 0, 1.0])
+        )
+        self.liftoff_offset[legs] = rel - start
+        self.touch_adjust[legs] = 0.0
+        self.mode[legs] = SWING
+        self.has_anchor[legs] = False
+        if self.control.foot_constraints:
+            self.backend.release_feet(legs)
+
+    def _touch_down(self, legs: np.ndarray) -> None:
+        """Feet at the end of their swing (or searching) look along -up for the support."""
+        up = self.posture.up if self.posture is not None else self.world_up
+        h = self.step_height
+        self.mode[legs] = SEARCH
+        origin = self.feet[legs] + up * h
+        reach = h + np.maximum(self.search_left[legs], 0.0)
+        hits = self.backend.cast_rays(origin, np.broadcast_to(-up, origin.shape), float(reach.max()))
+        found = np.isfinite(hits.distance) & (hits.distance <= reach)
+        close = found & (hits.distance <= h + 0.5 * self.search_step)
+        if close.any():
+            self._plant(legs[close], hits.body[close], hits.point[close])
+        deeper = legs[~close]
+        if len(deeper):
+            # Keep reaching down: toward the surface if one is in reach, else by one step.
+            far = ~close
+            gap = np.where(found[far], hits.distance[far] - h, self.search_step)
+            step = np.minimum(gap, self.search_step)
+            self.feet[deeper] -= up * step[:, None]
+            self.search_left[deeper] -= step
+
+    def _give_up(self, legs: np.ndarray) -> None:
+        p = self.posture
+        assert p is not None
+        self.missed[legs] += 1
+        self.mode[legs] = STANCE
+        self.has_anchor[legs] = False
+        self.hold_rel[legs] = (self.feet[legs] - p.position) @ p.rotation
+
+    def _plant(self, legs: np.ndarray, bodies: np.ndarray, points: np.ndarray) -> None:
+        self.mode[legs] = STANCE
+        self.has_anchor[legs] = True
+        self.anchor_body[legs] = bodies
+        self.anchor_local[legs] = self.backend.to_local(bodies, points)
+        self.feet[legs] = points
+        if self.control.foot_constraints and self.posture is not None:
+            self.backend.attach_feet(legs, bodies, self.anchor_local[legs])
+
+    # -- targets -------------------------------------------------------------------------
+    def _foot_targets(self) -> np.ndarray:
+        p = self.posture
+        assert p is not None
+        R = p.rotation
+        feet = self.feet.copy()
+        planted = self.planted
+        if planted.any():
+            feet[planted] = self.backend.to_world(self.anchor_body[planted], self.anchor_local[planted])
+        hanging = (self.mode == STANCE) & ~self.has_anchor
+        if hanging.any():
+            feet[hanging] = p.position + self.hold_rel[hanging] @ R.T
+        swing = np.nonzero(self.mode == SWING)[0]
+        if len(swing):
+            u = np.clip(swing_progress(self.clock.phases()[swing], self.clock.duty), 0.0, 1.0)
+            up_body = np.array([0.0, 0.0, 1.0])
+            rel = self.footholds[swing] + swing_arc(
+                u, self.stride[swing], self.step_height, self.direction[swing], up_body
+            )
+            w = smoothstep(u)[:, None]
+            end_rel = self.footholds[swing] + 0.5 * self.stride[swing, None] * self.direction[swing]
+            end = p.position + end_rel @ R.T
+            self._update_touch_adjust(swing, end)
+            feet[swing] = (
+                p.position + (rel + (1.0 - w) * self.liftoff_offset[swing]) @ R.T
+                + w * self.touch_adjust[swing]
+            )
+            self.search_left[swing] = self.search_depth
+        return feet
+
+    def _update_touch_adjust(self, legs: np.ndarray, ends: np.ndarray) -> None:
+        """Bend each swing's end onto the support found below its nominal end point."""
+        assert self.posture is not None
+        up = self.posture.up
+        span = self.step_height + self.search_depth
+        origin = ends + up * span
+        hits = self.backend.cast_rays(origin, np.broadcast_to(-up, origin.shape), 2.0 * span)
+        found = np.isfinite(hits.distance)
+        self.touch_adjust[legs] = np.where(found[:, None], hits.point - ends, 0.0)
+
+    # -- kinematic display and dynamic drive ---------------------------------------------
+    def _pose_kinematic(self, base_pos: np.ndarray, base_rot: np.ndarray) -> np.ndarray:
+        points = base_pos[:, None] + self.chain[0] @ base_rot.transpose(0, 2, 1)
+        d = normalize(points[:, 1:] - points[:, :-1])
+        # Capsules are round, so the shortest turn from +x onto each segment poses it.
+        quat = np.stack([1.0 + d[..., 0], np.zeros_like(d[..., 0]), -d[..., 2], d[..., 1]], -1)
+        flip = quat[..., 0] < 1e-9
+        quat[flip] = [0.0, 0.0, 0.0, 1.0]
+        quat = normalize(quat)
+        assert self.posture is not None
+        self.backend.set_kinematic_pose(
+            self.posture.position, matrices_to_quats(self.posture.rotation), points[:, :-1], quat
+        )
+        return points
+
+    def _drive_joints(self, state: DynamicState) -> None:
+        integral = self.joint_integral.update(self.q - state.joint_q, 0.0, self.dt)
+        self.backend.set_joint_targets(self.q + self.joint_i_ratio * integral)
+
+    def _follow_force(self, state: DynamicState) -> np.ndarray:
+        assert self.posture is not None
+        pos = self.posture.position
+        error = pos - state.root_pos
+        rate = (pos - self.prev_kin_pos) / self.dt - state.root_vel
+        self.prev_kin_pos = pos.copy()
+        if not self.control.follow_vertical:
+            up = self.posture.up
+            error = error - error.dot(up) * up
+            rate = rate - rate.dot(up) * up
+            self.body_pid.integral -= self.body_pid.integral.dot(up) * up
+        force = self.body_pid.update(error, rate, self.dt)
+        self.backend.apply_root_force(force)
+        return force

@@ -1,0 +1,136 @@
+"""Small vectorised rotation helpers (numpy only). Quaternions are w-first."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "cross",
+    "axis_angle_matrices",
+    "frame_from_forward_up",
+    "matrices_to_quats",
+    "normalize",
+    "quat_to_matrix",
+    "rotate_about_axes",
+]
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis; np.cross is slow on the small arrays used here."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def normalize(v: np.ndarray, eps: float = 1e-12) -> np.ndarray:
+    """Unit vectors along the last axis; zero vectors stay zero."""
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.maximum(n, eps)
+
+
+def axis_angle_matrices(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) for unit `axes` (..., 3) and `angles` (...)."""
+    x, y, z = axes[..., 0], axes[..., 1], axes[..., 2]
+    c, s = np.cos(angles), np.sin(angles)
+    t = 1.0 - c
+    R = np.empty((*angles.shape, 3, 3))
+    R[..., 0, 0] = c + x * x * t
+    R[..., 0, 1] = x * y * t - z * s
+    R[..., 0, 2] = x * z * t + y * s
+    R[..., 1, 0] = y * x * t + z * s
+    R[..., 1, 1] = c + y * y * t
+    R[..., 1, 2] = y * z * t - x * s
+    R[..., 2, 0] = z * x * t - y * s
+    R[..., 2, 1] = z * y * t + x * s
+    R[..., 2, 2] = c + z * z * t
+    return R
+
+
+def rotate_about_axes(v: np.ndarray, axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rodrigues: rotate vectors v (..., 3) about unit axes (..., 3) by angles (...)."""
+    c = np.cos(angles)[..., None]
+    s = np.sin(angles)[..., None]
+    dot = np.sum(axes * v, axis=-1, keepdims=True)
+    return v * c + cross(axes, v) * s + axes * dot * (1.0 - c)
+
+
+def frame_from_forward_up(forward: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """Rotation matrix with columns (forward, left, up); forward is made orthogonal to up."""
+    z = normalize(up)
+    x = normalize(forward - np.sum(forward * z, axis=-1, keepdims=True) * z)
+    y = cross(z, x)
+    return np.stack([x, y, z], axis=-1)
+
+
+def matrices_to_quats(R: np.ndarray) -> np.ndarray:
+    """Quaternions (..., 4), w-first, of rotation matrices (..., 3, 3)."""
+    m = R
+    tr = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
+    cand = np.stack(
+        [
+            1.0 + tr,
+            1.0 + m[..., 0, 0] - m[..., 1, 1] - m[..., 2, 2],
+            1.0 - m[..., 0, 0] + m[..., 1, 1] - m[..., 2, 2],
+            1.0 - m[..., 0, 0] - m[..., 1, 1] + m[..., 2, 2],
+        ],
+        axis=-1,
+    )
+    best = np.argmax(cand, axis=-1)
+    q = np.empty((*tr.shape, 4))
+    w = np.stack(
+        [
+            cand[..., 0],
+            m[..., 2, 1] - m[..., 1, 2],
+            m[..., 0, 2] - m[..., 2, 0],
+            m[..., 1, 0] - m[..., 0, 1],
+        ],
+        axis=-1,
+    )
+    xq = np.stack(
+        [
+            m[..., 2, 1] - m[..., 1, 2],
+            cand[..., 1],
+            m[..., 0, 1] + m[..., 1, 0],
+            m[..., 0, 2] + m[..., 2, 0],
+        ],
+        axis=-1,
+    )
+    yq = np.stack(
+        [
+            m[..., 0, 2] - m[..., 2, 0],
+            m[..., 0, 1] + m[..., 1, 0],
+            cand[..., 2],
+            m[..., 1, 2] + m[..., 2, 1],
+        ],
+        axis=-1,
+    )
+    zq = np.stack(
+        [
+            m[..., 1, 0] - m[..., 0, 1],
+            m[..., 0, 2] + m[..., 2, 0],
+            m[..., 1, 2] + m[..., 2, 1],
+            cand[..., 3],
+        ],
+        axis=-1,
+    )
+    options = np.stack([w, xq, yq, zq], axis=-2)
+    q = np.take_along_axis(options, best[..., None, None], axis=-2)[..., 0, :]
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return q * np.where(q[..., :1] < 0, -1.0, 1.0)
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of w-first quaternions (..., 4)."""
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    R = np.empty((*q.shape[:-1], 3, 3))
+    R[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    R[..., 0, 1] = 2 * (x * y - z * w)
+    R[..., 0, 2] = 2 * (x * z + y * w)
+    R[..., 1, 0] = 2 * (x * y + z * w)
+    R[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    R[..., 1, 2] = 2 * (y * z - x * w)
+    R[..., 2, 0] = 2 * (x * z - y * w)
+    R[..., 2, 1] = 2 * (y * z + x * w)
+    R[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return R

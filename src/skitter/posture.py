@@ -1,0 +1,86 @@
+"""Posture control: the body pose follows the feet (method.md, 'legs first, body follows')."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skitter.filters import EMA
+from skitter.geometry import cross, frame_from_forward_up, normalize
+
+__all__ = ["Posture", "PostureFilter", "posture_from_feet", "ring_order"]
+
+
+@dataclass(frozen=True)
+class Posture:
+    position: np.ndarray  # (3,)
+    forward: np.ndarray  # (3,) unit, orthogonal to up
+    up: np.ndarray  # (3,) unit
+
+    @property
+    def rotation(self) -> np.ndarray:
+        return frame_from_forward_up(self.forward, self.up)
+
+
+def ring_order(side: np.ndarray, pair: np.ndarray) -> np.ndarray:
+    """Leg indices around the footprint: left legs front to rear, then right rear to front.
+
+    Seen from above with the creature upright this runs counter-clockwise, so the feet's
+    triangles have normals pointing away from the support whatever the support's tilt.
+    """
+    left = np.nonzero(side > 0)[0]
+    right = np.nonzero(side < 0)[0]
+    return np.concatenate([left[np.argsort(pair[left])], right[np.argsort(-pair[right])]])
+
+
+def posture_from_feet(
+    feet: np.ndarray,
+    side: np.ndarray,
+    pair: np.ndarray,
+    body_height: float,
+    fallback_forward: np.ndarray,
+) -> Posture:
+    """Target pose from foot positions (L, 3), unfiltered.
+
+    position = mean of the feet + body_height along up;
+    forward = from the rear left/right midpoints to the front ones;
+    up = mean unit normal of the triangles (centroid, foot i, foot i+1) around the footprint.
+    """
+    centre = feet.mean(axis=0)
+    ring = feet[ring_order(side, pair)] - centre
+    normals = cross(ring, np.roll(ring, -1, axis=0))
+    area = np.linalg.norm(normals, axis=-1)
+    good = area > 1e-12 * max(1.0, float(area.max(initial=0.0)))
+    up = normalize((normals[good] / area[good, None]).mean(axis=0))
+    n_pairs = int(pair.max()) + 1
+    mid = np.zeros((n_pairs, 3))
+    np.add.at(mid, pair, 0.5 * feet)
+    weights = np.linspace(1.0, -1.0, n_pairs) if n_pairs > 1 else np.zeros(1)
+    forward = (weights[:, None] * mid).sum(axis=0)
+    forward = forward - forward.dot(up) * up
+    if np.linalg.norm(forward) < 1e-9:
+        forward = fallback_forward - fallback_forward.dot(up) * up
+    return Posture(centre + body_height * up, normalize(forward), up)
+
+
+class PostureFilter:
+    """EMA low-pass on position, forward and up, re-orthonormalised after each update."""
+
+    def __init__(self, factor: float) -> None:
+        self._pos = EMA(factor)
+        self._fwd = EMA(factor)
+        self._up = EMA(factor)
+
+    def reset(self, p: Posture) -> Posture:
+        self._pos.reset(p.position)
+        self._fwd.reset(p.forward)
+        self._up.reset(p.up)
+        return p
+
+    def update(self, p: Posture) -> Posture:
+        pos = self._pos.update(p.position)
+        up = normalize(self._up.update(p.up))
+        fwd = self._fwd.update(p.forward)
+        fwd = normalize(fwd - fwd.dot(up) * up)
+        return Posture(pos.copy(), fwd, up)

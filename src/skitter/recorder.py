@@ -1,0 +1,51 @@
+"""Preallocated per-tick recording of a run; trimmed to what was recorded when it ends."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skitter.backend.interface import DynamicState
+from skitter.controller import Tick
+
+__all__ = ["Recorder"]
+
+
+class Recorder:
+    def __init__(self, ticks: int, legs: int, supports: int) -> None:
+        self.n = 0
+        self.t = np.zeros(ticks)
+        self.body_pos = np.zeros((ticks, 3))
+        self.body_quat = np.zeros((ticks, 4))
+        self.kin_body_pos = np.zeros((ticks, 3))
+        self.foot_pos = np.zeros((ticks, legs, 3))
+        self.kin_foot_pos = np.zeros((ticks, legs, 3))
+        self.foot_attached = np.zeros((ticks, legs), dtype=bool)
+        self.anchor_pos = np.zeros((ticks, legs, 3))
+        self.support_pos = np.zeros((ticks, supports, 3))
+        self.support_force = np.zeros((ticks, 3))
+        self.root_force = np.zeros((ticks, 3))
+        self.walking = np.zeros(ticks, dtype=bool)
+
+    def add(self, state: DynamicState, tick: Tick, support_force: np.ndarray, walking: bool) -> None:
+        i = self.n
+        self.t[i] = state.time
+        self.body_pos[i] = state.root_pos
+        self.body_quat[i] = state.root_quat
+        self.kin_body_pos[i] = tick.kin_root_pos
+        self.foot_pos[i] = state.foot_pos
+        self.kin_foot_pos[i] = tick.kin_feet
+        self.foot_attached[i] = tick.planted
+        self.anchor_pos[i] = tick.anchors
+        self.support_pos[i] = state.support_pos
+        self.support_force[i] = support_force
+        self.root_force[i] = tick.root_force
+        self.walking[i] = walking
+        self.n += 1
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        n = self.n
+        names = (
+            "t body_pos body_quat kin_body_pos foot_pos kin_foot_pos foot_attached anchor_pos "
+            "support_pos support_force root_force walking"
+        ).split()
+        return {k: getattr(self, k)[:n].copy() for k in names}

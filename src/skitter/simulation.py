@@ -1,0 +1,148 @@
+"""The run loop: settle the empty supports, place the creature, tick the controller, record.
+
+Physics and control rates are separate: each control tick is followed by
+physics_hz / control_hz engine steps. A run ends 'ok' when its time is up, 'fell' when the
+dynamic body drops away from its footing, and 'diverged' on non-finite state, an engine
+instability warning, or a body far outside the scene. Whatever was recorded is kept.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from skitter.backend import Backend, Camera, make_backend
+from skitter.config.load import LoadedRun
+from skitter.controller import HybridController
+from skitter.kinematics import LegChains
+from skitter.recorder import Recorder
+
+__all__ = ["RunResult", "Simulation", "body_length"]
+
+FrameSink = Callable[[np.ndarray], None]
+
+
+@dataclass
+class RunResult:
+    status: str  # ok | fell | diverged
+    reason: str
+    arrays: dict[str, np.ndarray]
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def body_length(run: LoadedRun) -> float:
+    """Front-to-back extent of the trunk parts, metres."""
+    c = run.creature
+    front = max(p.pos[0] + p.size[0] for p in c.body)
+    back = min(p.pos[0] - p.size[0] for p in c.body)
+    return (front - back) * c.scale
+
+
+class Simulation:
+    """One scene with one creature. Holds its own engine state: several can coexist."""
+
+    def __init__(self, run: LoadedRun, engine: str = "mujoco") -> None:
+        self.run = run
+        scene = run.scene
+        self.chains = LegChains.from_config(run.creature)
+        self.substeps = round(scene.sim.physics_hz / scene.sim.control_hz)
+        self.control_dt = 1.0 / scene.sim.control_hz
+        self.world_up = -np.asarray(scene.sim.gravity, float) / max(
+            np.linalg.norm(scene.sim.gravity), 1e-12
+        )
+        empty = make_backend(engine, scene)
+        empty.step(round(scene.sim.settle_seconds * scene.sim.physics_hz))
+        self.rest_state = empty.support_state()
+        empty.close()
+        self.backend: Backend = make_backend(engine, scene, run.creature, self.chains)
+        self.backend.load_support_state(self.rest_state)
+        self.controller = HybridController(
+            run.creature, self.chains, self.backend, scene.control, self.control_dt, self.world_up
+        )
+        self.walk_dir = np.array([*scene.start.direction, 0.0])
+        self.walk_dir /= np.linalg.norm(self.walk_dir)
+        self.controller.place(np.asarray(scene.start.position), self.walk_dir[:2])
+        self.body_length = body_length(run)
+        self.anchor_height = scene.bridge.height if scene.bridge is not None else scene.ground.height
+        self.extent = scene.ground.size + 2.0
+        self.controller_seconds = 0.0
+        self.physics_seconds = 0.0
+
+    def camera(self, lookat: np.ndarray) -> Camera:
+        v = self.run.scene.video
+        heading = np.degrees(np.arctan2(self.walk_dir[1], self.walk_dir[0]))
+        return Camera(lookat, v.distance, heading + v.azimuth_deg, v.elevation_deg)
+
+    def execute(
+        self,
+        seconds: float,
+        frame_sink: FrameSink | None = None,
+        progress: Callable[[float], None] | None = None,
+    ) -> RunResult:
+        scene = self.run.scene
+        ticks = round(seconds * scene.sim.control_hz)
+        rec = Recorder(ticks, self.chains.n_legs, len(self.backend.support_names))
+        status, reason = "ok", ""
+        next_frame = 0.0
+        frame_dt = 1.0 / scene.video.fps
+        cam_target: np.ndarray | None = None
+        wall_start = time.perf_counter()
+        for i in range(ticks):
+            t0 = time.perf_counter()
+            state = self.backend.read_state()
+            walking = state.time >= scene.sim.stand_seconds - 1e-9
+            tick = self.controller.tick(state, walking)
+            t1 = time.perf_counter()
+            rec.add(state, tick, self.backend.support_force(), walking)
+            if frame_sink is not None and state.time >= next_frame - 1e-9:
+                look = tick.kin_root_pos.copy()
+                cam_target = look if cam_target is None else cam_target + 0.15 * (look - cam_target)
+                frame_sink(self.backend.render(self.camera(cam_target), scene.video.width, scene.video.height))
+                next_frame += frame_dt
+            t2 = time.perf_counter()
+            self.backend.step(self.substeps)
+            t3 = time.perf_counter()
+            self.controller_seconds += t1 - t0
+            self.physics_seconds += t3 - t2
+            if progress is not None:
+                progress((i + 1) / ticks)
+            status, reason = self._status(tick.kin_root_pos)
+            if status != "ok":
+                break
+        wall = time.perf_counter() - wall_start
+        arrays = rec.arrays()
+        arrays.update(
+            leg_names=np.array(self.chains.names),
+            support_names=np.array(self.backend.support_names),
+            support_rest_pos=self.rest_state.support_pos,
+            walk_dir=self.walk_dir,
+            support_anchor_height=np.array(self.anchor_height),
+            world_up=self.world_up,
+        )
+        info = {
+            "wall_seconds": wall,
+            "creature_mass_kg": self.backend.creature_mass,
+            "body_length_m": self.body_length,
+            "footholds_missed": dict(zip(self.chains.names, self.controller.missed.tolist(), strict=True)),
+            "controller_seconds": self.controller_seconds,
+            "physics_seconds": self.physics_seconds,
+            "engine": {"name": self.backend.engine, "version": self.backend.engine_version},
+            "gravity": float(np.linalg.norm(scene.sim.gravity)),
+        }
+        return RunResult(status, reason, arrays, info)
+
+    def _status(self, kin_root: np.ndarray) -> tuple[str, str]:
+        problem = self.backend.instability()
+        if problem:
+            return "diverged", problem
+        root = self.backend.read_state().root_pos
+        if np.abs(root).max() > self.extent:
+            return "diverged", f"the creature left the scene (root at {np.round(root, 2).tolist()})"
+        gap = float(np.linalg.norm(root - kin_root))
+        if gap > self.body_length:
+            return "fell", f"the body dropped {gap:.2f} m away from its footing"
+        return "ok", ""
