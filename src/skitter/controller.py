@@ -25,14 +25,14 @@ from skitter.config.creature import CreatureConfig
 from skitter.config.scene import Control
 from skitter.filters import PID
 from skitter.gait import GaitClock, smoothstep, swing_arc, swing_progress
-from skitter.geometry import matrices_to_quats, normalize
+from skitter.geometry import matrix_to_quat, normalize
 from skitter.kinematics import LegChains
-from skitter.posture import Posture, PostureFilter, posture_from_feet
+from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_feet
 
 __all__ = ["STANCE", "SWING", "SEARCH", "HybridController", "Tick"]
 
 STANCE, SWING, SEARCH = 0, 1, 2
-_IK_SWEEPS = 2  # per tick; the solve is warm-started from the last tick's angles
+_IK_SWEEPS = 1  # per tick; the solve is warm-started from the last tick's angles
 _IK_TOLERANCE = 2e-4
 
 
@@ -57,6 +57,7 @@ class HybridController:
         control: Control,
         control_dt: float,
         world_up: np.ndarray,
+        gravity: float,
     ) -> None:
         s = creature.scale
         g = creature.gait
@@ -89,8 +90,12 @@ class HybridController:
         self.missed = np.zeros(L, dtype=int)
         self.stalled = 0.0
         self.feet = np.zeros((L, 3))
+        self.layout = FootLayout(chains.side, chains.pair)
         self.filter = PostureFilter(creature.posture.ema_factor)
-        self.posture: Posture | None = None
+        self.posture: Posture | None = None  # filtered: the kinematic body
+        # Unfiltered pose from the feet, the frame foot paths are laid in: planning swings
+        # from the lagging filtered body would shorten every step by the filter's lag.
+        self.target: Posture | None = None
         self.q = chains.rest.copy()
         self.chain = chains.local_chain(self.q)
         mass = backend.creature_mass
@@ -103,6 +108,7 @@ class HybridController:
         )
         self.joint_integral = PID(0.0, 1.0, 0.0, jp.integral_limit, (L, J))
         self.prev_kin_pos = np.zeros(3)
+        self.weight_feedforward = mass * gravity * self.world_up
 
     # -- start ---------------------------------------------------------------------------
     def place(self, position_xy: np.ndarray, direction_xy: np.ndarray) -> None:
@@ -123,8 +129,9 @@ class HybridController:
         self.feet = hits.point
         self._plant(np.arange(self.chains.n_legs), hits.body, hits.point)
         self.posture = self.filter.reset(
-            posture_from_feet(self.feet, self.chains.side, self.chains.pair, self.body_height, forward)
+            posture_from_feet(self.feet, self.layout, self.body_height, forward)
         )
+        self.target = self.posture
         self.prev_kin_pos = self.posture.position.copy()
         R = self.posture.rotation
         base_pos, base_rot = self.chains.bases(self.posture.position, R)
@@ -132,7 +139,7 @@ class HybridController:
         self.q = ik.angles
         self.chain = self.chains.local_chain(self.q)
         self.clock.cycles = -1e-9  # legs whose phase starts at the duty factor lift at once
-        quat = matrices_to_quats(R)
+        quat = matrix_to_quat(R)
         self.backend.set_creature_pose(self.posture.position, quat, self.q)
         self._pose_kinematic(base_pos, base_rot)
         if self.control.foot_constraints:
@@ -141,15 +148,13 @@ class HybridController:
 
     # -- the tick ------------------------------------------------------------------------
     def tick(self, state: DynamicState, walking: bool) -> Tick:
-        assert self.posture is not None, "place() the creature first"
+        assert self.posture is not None and self.target is not None, "place() the creature first"
         if walking:
             self._advance_gait()
         feet = self._foot_targets()
         self.feet = feet
-        target = posture_from_feet(
-            feet, self.chains.side, self.chains.pair, self.body_height, self.posture.forward
-        )
-        self.posture = self.filter.update(target)
+        self.target = posture_from_feet(feet, self.layout, self.body_height, self.target.forward)
+        self.posture = self.filter.update(self.target)
         R = self.posture.rotation
         base_pos, base_rot = self.chains.bases(self.posture.position, R)
         local = ((feet - base_pos)[:, None] @ base_rot)[:, 0]
@@ -188,7 +193,7 @@ class HybridController:
             self._lift(np.nonzero(lifting)[0])
 
     def _lift(self, legs: np.ndarray) -> None:
-        p = self.posture
+        p = self.target
         assert p is not None
         R = p.rotation
         rel = (self.feet[legs] - p.position) @ R
@@ -224,7 +229,7 @@ class HybridController:
             self.search_left[deeper] -= step
 
     def _give_up(self, legs: np.ndarray) -> None:
-        p = self.posture
+        p = self.target
         assert p is not None
         self.missed[legs] += 1
         self.mode[legs] = STANCE
@@ -242,7 +247,7 @@ class HybridController:
 
     # -- targets -------------------------------------------------------------------------
     def _foot_targets(self) -> np.ndarray:
-        p = self.posture
+        p = self.target
         assert p is not None
         R = p.rotation
         feet = self.feet.copy()
@@ -272,8 +277,8 @@ class HybridController:
 
     def _update_touch_adjust(self, legs: np.ndarray, ends: np.ndarray) -> None:
         """Bend each swing's end onto the support found below its nominal end point."""
-        assert self.posture is not None
-        up = self.posture.up
+        assert self.target is not None
+        up = self.target.up
         span = self.step_height + self.search_depth
         origin = ends + up * span
         hits = self.backend.cast_rays(origin, np.broadcast_to(-up, origin.shape), 2.0 * span)
@@ -291,7 +296,7 @@ class HybridController:
         quat = normalize(quat)
         assert self.posture is not None
         self.backend.set_kinematic_pose(
-            self.posture.position, matrices_to_quats(self.posture.rotation), points[:, :-1], quat
+            self.posture.position, matrix_to_quat(self.posture.rotation), points[:, :-1], quat
         )
         return points
 
@@ -305,11 +310,15 @@ class HybridController:
         error = pos - state.root_pos
         rate = (pos - self.prev_kin_pos) / self.dt - state.root_vel
         self.prev_kin_pos = pos.copy()
-        if not self.control.follow_vertical:
+        if self.control.follow_vertical:
+            # The ablation: a full 3-D position controller, which must carry the weight to
+            # hold the body at the kinematic height. The support then feels little of it.
+            force = self.body_pid.update(error, rate, self.dt) + self.weight_feedforward
+        else:
             up = self.posture.up
             error = error - error.dot(up) * up
             rate = rate - rate.dot(up) * up
             self.body_pid.integral -= self.body_pid.integral.dot(up) * up
-        force = self.body_pid.update(error, rate, self.dt)
+            force = self.body_pid.update(error, rate, self.dt)
         self.backend.apply_root_force(force)
         return force

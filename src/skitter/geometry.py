@@ -9,22 +9,25 @@ __all__ = [
     "axis_angle_matrices",
     "frame_from_forward_up",
     "matrices_to_quats",
+    "matrix_to_quat",
     "normalize",
     "quat_to_matrix",
     "rotate_about_axes",
 ]
 
 
+_I1 = np.array([1, 2, 0])
+_I2 = np.array([2, 0, 1])
+
+
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product over the last axis; np.cross is slow on the small arrays used here."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    return a[..., _I1] * b[..., _I2] - a[..., _I2] * b[..., _I1]
 
 
 def normalize(v: np.ndarray, eps: float = 1e-12) -> np.ndarray:
     """Unit vectors along the last axis; zero vectors stay zero."""
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    n = np.sqrt((v * v).sum(axis=-1, keepdims=True))
     return v / np.maximum(n, eps)
 
 
@@ -60,6 +63,29 @@ def frame_from_forward_up(forward: np.ndarray, up: np.ndarray) -> np.ndarray:
     x = normalize(forward - np.sum(forward * z, axis=-1, keepdims=True) * z)
     y = cross(z, x)
     return np.stack([x, y, z], axis=-1)
+
+
+def matrix_to_quat(R: np.ndarray) -> np.ndarray:
+    """Quaternion (4,), w-first, of one rotation matrix, in plain floats (fast for one)."""
+    m00, m01, m02 = float(R[0, 0]), float(R[0, 1]), float(R[0, 2])
+    m10, m11, m12 = float(R[1, 0]), float(R[1, 1]), float(R[1, 2])
+    m20, m21, m22 = float(R[2, 0]), float(R[2, 1]), float(R[2, 2])
+    tr = m00 + m11 + m22
+    if tr > 0.0:
+        s = 2.0 * (tr + 1.0) ** 0.5
+        q = (0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s)
+    elif m00 > m11 and m00 > m22:
+        s = 2.0 * (1.0 + m00 - m11 - m22) ** 0.5
+        q = ((m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s)
+    elif m11 > m22:
+        s = 2.0 * (1.0 + m11 - m00 - m22) ** 0.5
+        q = ((m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s)
+    else:
+        s = 2.0 * (1.0 + m22 - m00 - m11) ** 0.5
+        q = ((m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s)
+    out = np.array(q)
+    out /= np.sqrt((out * out).sum())
+    return -out if out[0] < 0 else out
 
 
 def matrices_to_quats(R: np.ndarray) -> np.ndarray:

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from skitter.filters import EMA
 from skitter.geometry import cross, frame_from_forward_up, normalize
 
-__all__ = ["Posture", "PostureFilter", "posture_from_feet", "ring_order"]
+__all__ = ["FootLayout", "Posture", "PostureFilter", "posture_from_feet", "ring_order"]
 
 
 @dataclass(frozen=True)
@@ -18,8 +19,9 @@ class Posture:
     forward: np.ndarray  # (3,) unit, orthogonal to up
     up: np.ndarray  # (3,) unit
 
-    @property
+    @cached_property
     def rotation(self) -> np.ndarray:
+        """(3, 3), columns forward, left, up."""
         return frame_from_forward_up(self.forward, self.up)
 
 
@@ -34,32 +36,36 @@ def ring_order(side: np.ndarray, pair: np.ndarray) -> np.ndarray:
     return np.concatenate([left[np.argsort(pair[left])], right[np.argsort(-pair[right])]])
 
 
+class FootLayout:
+    """What the posture rule needs to know about the legs, worked out once."""
+
+    def __init__(self, side: np.ndarray, pair: np.ndarray) -> None:
+        self.ring = ring_order(side, pair)
+        n_pairs = int(pair.max()) + 1
+        pair_weight = np.linspace(1.0, -1.0, n_pairs) if n_pairs > 1 else np.zeros(1)
+        # forward = sum over pairs of weight * midpoint = this per-leg weight @ feet
+        self.forward_weights = 0.5 * pair_weight[pair]
+
+
 def posture_from_feet(
-    feet: np.ndarray,
-    side: np.ndarray,
-    pair: np.ndarray,
-    body_height: float,
-    fallback_forward: np.ndarray,
+    feet: np.ndarray, layout: FootLayout, body_height: float, fallback_forward: np.ndarray
 ) -> Posture:
     """Target pose from foot positions (L, 3), unfiltered.
 
     position = mean of the feet + body_height along up;
-    forward = from the rear left/right midpoints to the front ones;
+    forward = from the rear left/right midpoints to the front ones (front pairs weigh +1,
+    rear pairs -1, linearly in between);
     up = mean unit normal of the triangles (centroid, foot i, foot i+1) around the footprint.
     """
     centre = feet.mean(axis=0)
-    ring = feet[ring_order(side, pair)] - centre
+    ring = feet[layout.ring] - centre
     normals = cross(ring, np.roll(ring, -1, axis=0))
-    area = np.linalg.norm(normals, axis=-1)
+    area = np.sqrt((normals * normals).sum(axis=-1))
     good = area > 1e-12 * max(1.0, float(area.max(initial=0.0)))
-    up = normalize((normals[good] / area[good, None]).mean(axis=0))
-    n_pairs = int(pair.max()) + 1
-    mid = np.zeros((n_pairs, 3))
-    np.add.at(mid, pair, 0.5 * feet)
-    weights = np.linspace(1.0, -1.0, n_pairs) if n_pairs > 1 else np.zeros(1)
-    forward = (weights[:, None] * mid).sum(axis=0)
+    up = normalize((normals[good] / area[good, None]).sum(axis=0))
+    forward = layout.forward_weights @ feet
     forward = forward - forward.dot(up) * up
-    if np.linalg.norm(forward) < 1e-9:
+    if forward.dot(forward) < 1e-18:
         forward = fallback_forward - fallback_forward.dot(up) * up
     return Posture(centre + body_height * up, normalize(forward), up)
 

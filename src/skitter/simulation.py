@@ -18,6 +18,7 @@ import numpy as np
 from skitter.backend import Backend, Camera, make_backend
 from skitter.config.load import LoadedRun
 from skitter.controller import HybridController
+from skitter.errors import ConfigError
 from skitter.kinematics import LegChains
 from skitter.recorder import Recorder
 
@@ -61,11 +62,20 @@ class Simulation:
         self.backend: Backend = make_backend(engine, scene, run.creature, self.chains)
         self.backend.load_support_state(self.rest_state)
         self.controller = HybridController(
-            run.creature, self.chains, self.backend, scene.control, self.control_dt, self.world_up
+            run.creature,
+            self.chains,
+            self.backend,
+            scene.control,
+            self.control_dt,
+            self.world_up,
+            float(np.linalg.norm(scene.sim.gravity)),
         )
         self.walk_dir = np.array([*scene.start.direction, 0.0])
         self.walk_dir /= np.linalg.norm(self.walk_dir)
-        self.controller.place(np.asarray(scene.start.position), self.walk_dir[:2])
+        try:
+            self.controller.place(np.asarray(scene.start.position), self.walk_dir[:2])
+        except ValueError as exc:
+            raise ConfigError(run.scene_source, "start.position", str(exc)) from None
         self.body_length = body_length(run)
         self.anchor_height = scene.bridge.height if scene.bridge is not None else scene.ground.height
         self.extent = scene.ground.size + 2.0

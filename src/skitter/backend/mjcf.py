@@ -114,6 +114,17 @@ def _bridge_xml(b: Bridge, layout: BridgeLayout) -> tuple[str, str, list[str], l
         )
         bodies.insert(0, f"board{i}")
         joints.insert(0, f"board{i}_hinge")
+    if b.rope_stiffness > 0:
+        # The first board then hangs from a rope end that slides along the span on a spring.
+        chain = (
+            f'<body name="bridge_rope" pos="{_f([x0, y0, h])}">'
+            '<inertial pos="0 0 0" mass="0.005" diaginertia="1e-7 1e-7 1e-7"/>'
+            f'<joint name="bridge_rope" type="slide" axis="1 0 0" '
+            f'stiffness="{b.rope_stiffness}" damping="{b.rope_damping}"/>'
+            + chain.replace(f'pos="{_f([x0, y0, h])}"', 'pos="0 0 0"', 1)
+            + "</body>"
+        )
+        joints.insert(0, "bridge_rope")
     parts.append(chain)
     eq = (
         f'<connect name="bridge_end" body1="board{b.boards - 1}" body2="world" '
@@ -129,6 +140,7 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str, 
     gain_k = ms * s**4
     dyn = f'{CREATURE_COLLISION} group="{GROUP_DYNAMIC}" friction="{c.friction} 0.005 0.0001"'
     kin = f'{NO_COLLISION} group="{GROUP_KINEMATIC}"'
+    seg = dyn if c.leg_collision == "all" else f'{NO_COLLISION} group="{GROUP_DYNAMIC}"'
     root_geoms, kin_geoms = [], []
     for part in c.body:
         size = _f(np.array(part.size) * s)
@@ -164,7 +176,7 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str, 
                 f'<joint name="{name}_j{k}" type="hinge" axis="{_f(chains.axes[i, k])}" '
                 f'range="{lo:.6g} {hi:.6g}" armature="{armature:.6g}" damping="{0.002 * gain_k:.6g}"/>'
                 f'<geom name="{name}_seg{k}" type="capsule" fromto="0 0 0 {length:.6g} 0 0" '
-                f'size="{radius:.6g}" mass="{mass:.6g}" {dyn} rgba="0.25 0.15 0.08 1"/>'
+                f'size="{radius:.6g}" mass="{mass:.6g}" {seg} rgba="0.25 0.15 0.08 1"/>'
                 f"{foot}{inner}</body>"
             )
             kin_legs.append(

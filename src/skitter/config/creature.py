@@ -99,6 +99,8 @@ class CreatureConfig:
     mass_scale: float = spec(1.0, gt=0.0)  # multiplies every mass
     foot_radius: float = spec(0.004, gt=0.0)  # metres at scale 1
     friction: float = spec(1.0, ge=0.0)
+    # Which leg parts collide with supports: "feet" (tips only, far fewer contacts) or "all".
+    leg_collision: str = spec("feet", choices=("feet", "all"))
     body: tuple[BodyPart, ...] = spec(min_length=1)
     legs: tuple[LegPair, ...] = spec(min_length=1)
     joint_pid: JointPID = spec()

@@ -211,6 +211,9 @@ def _check_scene(s: SceneConfig, source: str) -> None:
         raise ConfigError(
             source, "sim.control_hz", "the physics rate must be a whole multiple of it"
         )
+    for key in ("width", "height"):
+        if getattr(s.video, key) % 16:
+            raise ConfigError(source, f"video.{key}", "must be a multiple of 16 (H.264 blocks)")
     if np.linalg.norm(s.start.direction) < 1e-9:
         raise ConfigError(source, "start.direction", "must be a non-zero vector")
 

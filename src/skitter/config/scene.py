@@ -45,6 +45,9 @@ class Bridge:
     hinge_stiffness: float = spec(ge=0.0)  # N·m/rad
     hinge_damping: float = spec(ge=0.0)  # N·m·s/rad
     slack: float = spec(0.02, ge=0.0, lt=0.5)  # chain length / post gap - 1
+    # The chain hangs from the first post by a stretchy rope: a spring along the span.
+    rope_stiffness: float = spec(0.0, ge=0.0)  # N/m; 0 pins the chain rigidly
+    rope_damping: float = spec(1.0, ge=0.0)  # N·s/m
     height: float = spec(gt=0.0)  # post tops above the ground
     start: tuple[float, ...] = spec([0.0, 0.0], length=2)  # x, y of the first post's edge
     landing_length: float = spec(0.5, gt=0.0)  # the flat top of each post, along the span

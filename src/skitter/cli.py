@@ -1,0 +1,164 @@
+"""The `skitter` command line. Bad input exits 2 with one line; a failed run exits 1."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any, NoReturn
+
+from skitter.errors import EXIT_BAD_INPUT, EXIT_FAILED_RUN, EXIT_OK, ConfigError
+
+__all__ = ["main", "run_scene"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        sys.stderr.write(f"skitter: error: command line: {message}\n")
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="skitter", description="Arthropods walking on supports that move under them.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    run = sub.add_parser("run", help="run a scene and write metrics, trajectory and video")
+    run.add_argument("scene", help="packaged scene name (e.g. bridge) or path to a .toml file")
+    run.add_argument("--creature", help="packaged creature name or path (default: the scene's)")
+    run.add_argument("--seconds", type=float, help="simulated seconds (default: the scene's)")
+    run.add_argument("--out", type=Path, help="output folder (default: out/SCENE)")
+    run.add_argument(
+        "--video", action=argparse.BooleanOptionalAction, default=True, help="write video.mp4"
+    )
+    run.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scene field (sim.control_hz=50) or a creature field "
+        "(creature.mass_scale=2); VALUE is read as TOML",
+    )
+    sub.add_parser("list", help="list the packaged scenes and creatures")
+    return p
+
+
+class _Progress:
+    """A one-line bar on a terminal; silent otherwise."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+        self.enabled = sys.stderr.isatty()
+        self.last = 0.0
+
+    def __call__(self, fraction: float) -> None:
+        now = time.monotonic()
+        if not self.enabled or (now - self.last < 0.2 and fraction < 1.0):
+            return
+        self.last = now
+        filled = int(30 * fraction)
+        bar = "#" * filled + "-" * (30 - filled)
+        sys.stderr.write(f"\r{self.label} [{bar}] {100 * fraction:5.1f}%")
+        if fraction >= 1.0:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def run_scene(
+    scene: str,
+    creature: str | None = None,
+    seconds: float | None = None,
+    out: Path | None = None,
+    video: bool = True,
+    overrides: dict[str, Any] | None = None,
+    progress: Any = None,
+) -> dict[str, Any]:
+    """Run one scene and publish its outputs; returns the metrics. Raises ConfigError."""
+    from skitter.config.load import load_run
+    from skitter.metrics import compute_metrics
+    from skitter.outputs import staged_output, write_metrics, write_trajectory
+    from skitter.simulation import Simulation
+
+    run = load_run(scene, creature, overrides)
+    if seconds is not None and not seconds > 0:
+        raise ConfigError("command line", "--seconds", f"must be positive, got {seconds}")
+    duration = seconds if seconds is not None else run.scene.seconds
+    target = out if out is not None else Path("out") / run.scene.name
+    sim = Simulation(run)
+    with staged_output(target) as stage:
+        writer = None
+        if video:
+            from skitter.video import VideoWriter
+
+            v = run.scene.video
+            writer = VideoWriter(stage / "video.mp4", v.width, v.height, v.fps)
+        try:
+            result = sim.execute(duration, writer.add if writer else None, progress)
+        finally:
+            if writer is not None:
+                writer.close()
+        wall = result.info["wall_seconds"]
+        metrics: dict[str, Any] = {
+            "status": result.status,
+            "reason": result.reason,
+            "scene": run.scene.name,
+            "creature": run.creature.name,
+            "engine": result.info["engine"],
+        }
+        body = compute_metrics(result.arrays, result.info)
+        metrics["sim_seconds"] = body.pop("sim_seconds")
+        metrics["wall_seconds"] = wall
+        metrics["realtime_factor"] = metrics["sim_seconds"] / wall if wall > 0 else 0.0
+        metrics.update(body)
+        metrics["settings"] = {
+            "physics_hz": run.scene.sim.physics_hz,
+            "control_hz": run.scene.sim.control_hz,
+            "follow_vertical": run.scene.control.follow_vertical,
+            "foot_constraints": run.scene.control.foot_constraints,
+            "scale": run.creature.scale,
+            "mass_scale": run.creature.mass_scale,
+            "video": bool(video),
+        }
+        write_metrics(stage, metrics)
+        write_trajectory(stage, result.arrays)
+    sim.backend.close()
+    return metrics
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "list":
+            from skitter.config.load import packaged_names
+
+            print("scenes:    " + ", ".join(packaged_names("scenes")))
+            print("creatures: " + ", ".join(packaged_names("creatures")))
+            return EXIT_OK
+        from skitter.config.load import parse_overrides
+
+        metrics = run_scene(
+            args.scene,
+            args.creature,
+            args.seconds,
+            args.out,
+            args.video,
+            parse_overrides(args.overrides),
+            _Progress(f"skitter run {args.scene}"),
+        )
+    except ConfigError as exc:
+        sys.stderr.write(f"skitter: error: {exc}\n")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        sys.stderr.write("skitter: interrupted; earlier outputs are untouched\n")
+        return 130
+    out = args.out if args.out is not None else Path("out") / metrics["scene"]
+    print(
+        f"{metrics['status']}: {metrics['distance_m']:.3f} m in {metrics['sim_seconds']:.2f} s "
+        f"(realtime x{metrics['realtime_factor']:.1f}), weight on supports "
+        f"{metrics['weight_support_ratio']:.2f}, sag {metrics['support_sag_m']['loaded_max']:.3f} m"
+        f" -> {out}"
+    )
+    if metrics["status"] != "ok":
+        print(f"run ended early: {metrics['reason']}", file=sys.stderr)
+        return EXIT_FAILED_RUN
+    return EXIT_OK
