@@ -211,12 +211,15 @@ class HybridController:
         """Feet at the end of their swing (or searching) look along -up for the support."""
         up = self.posture.up if self.posture is not None else self.world_up
         h = self.step_height
+        ending = legs[self.mode[legs] == SWING]
+        if len(ending):
+            self.feet[ending] = self._swing_targets(ending, np.ones(len(ending)))
         self.mode[legs] = SEARCH
         origin = self.feet[legs] + up * h
         reach = h + np.maximum(self.search_left[legs], 0.0)
         hits = self.backend.cast_rays(origin, np.broadcast_to(-up, origin.shape), float(reach.max()))
         found = np.isfinite(hits.distance) & (hits.distance <= reach)
-        close = found & (hits.distance <= h + 0.5 * self.search_step)
+        close = found & (hits.distance <= h + max(0.5 * self.search_step, 1e-3))
         if close.any():
             self._plant(legs[close], hits.body[close], hits.point[close])
         deeper = legs[~close]
@@ -259,21 +262,24 @@ class HybridController:
             feet[hanging] = p.position + self.hold_rel[hanging] @ R.T
         swing = np.nonzero(self.mode == SWING)[0]
         if len(swing):
-            u = np.clip(swing_progress(self.clock.phases()[swing], self.clock.duty), 0.0, 1.0)
-            up_body = np.array([0.0, 0.0, 1.0])
-            rel = self.footholds[swing] + swing_arc(
-                u, self.stride[swing], self.step_height, self.direction[swing], up_body
-            )
-            w = smoothstep(u)[:, None]
-            end_rel = self.footholds[swing] + 0.5 * self.stride[swing, None] * self.direction[swing]
-            end = p.position + end_rel @ R.T
-            self._update_touch_adjust(swing, end)
-            feet[swing] = (
-                p.position + (rel + (1.0 - w) * self.liftoff_offset[swing]) @ R.T
-                + w * self.touch_adjust[swing]
-            )
+            u = swing_progress(self.clock.phases()[swing], self.clock.duty)
+            feet[swing] = self._swing_targets(swing, u)
             self.search_left[swing] = self.search_depth
         return feet
+
+    def _swing_targets(self, legs: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Points on the upper half-ellipse, bent from the lift-off point to the foothold."""
+        p = self.target
+        assert p is not None
+        R = p.rotation
+        u = np.clip(u, 0.0, 1.0)
+        rel = self.footholds[legs] + swing_arc(
+            u, self.stride[legs], self.step_height, self.direction[legs], np.array([0.0, 0.0, 1.0])
+        )
+        w = smoothstep(u)[:, None]
+        end_rel = self.footholds[legs] + 0.5 * self.stride[legs, None] * self.direction[legs]
+        self._update_touch_adjust(legs, p.position + end_rel @ R.T)
+        return p.position + (rel + (1.0 - w) * self.liftoff_offset[legs]) @ R.T + w * self.touch_adjust[legs]
 
     def _update_touch_adjust(self, legs: np.ndarray, ends: np.ndarray) -> None:
         """Bend each swing's end onto the support found below its nominal end point."""

@@ -1,0 +1,102 @@
+"""The command line: bad input exits 2 with one line and no traceback; outputs are safe."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+
+
+def skitter(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "skitter", *args],
+        capture_output=True, text=True, env=ENV, cwd=cwd, timeout=300,
+    )
+
+
+def _assert_bad_input(proc: subprocess.CompletedProcess[str], *needles: str) -> None:
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+
+
+@pytest.mark.parametrize(
+    ("args", "needles"),
+    [
+        (["run", "nowhere"], ["nowhere", "no packaged scene"]),
+        (["run", "missing/file.toml"], ["missing/file.toml", "file not found"]),
+        (["run", "bridge", "--creature", "crab"], ["crab", "no packaged creature"]),
+        (["run", "bridge", "--set", "bridge.typo=1"], ["bridge", "bridge.typo", "unknown key"]),
+        (["run", "bridge", "--set", "bridge.boards=many"], ["bridge.boards", "integer"]),
+        (["run", "bridge", "--set", "creature.body.0.mass=-2"], ["spider", "body[0].mass"]),
+        (["run", "bridge", "--set", "creature.legs=[]"], ["spider", "legs", "at least 1"]),
+        (["run", "bridge", "--set", "creature.gait.stride_length=0.6"], ["stride_length", "reach"]),
+        (["run", "bridge", "--set", "sim.control_hz=5000"], ["sim.control_hz", "physics rate"]),
+        (["run", "bridge", "--set", "novalue"], ["--set", "novalue"]),
+        (["run", "bridge", "--seconds", "-1"], ["--seconds", "positive"]),
+        (["run", "bridge", "--seconds", "abc"], ["--seconds"]),
+        (["run", "bridge", "--bogus"], ["--bogus"]),
+        (["fly"], ["fly"]),
+        (["run", "bridge", "--set", "start.position=[5.0, 5.0]"], ["start.position", "nothing"]),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(args: list[str], needles: list[str], tmp_path) -> None:
+    proc = skitter(*args) if args[0] != "run" else skitter(*args, "--out", str(tmp_path / "o"))
+    _assert_bad_input(proc, *needles)
+    assert not (tmp_path / "o").exists()
+
+
+def test_malformed_file_and_earlier_outputs_survive(tmp_path) -> None:
+    """A good run publishes; a later bad-input run leaves its outputs untouched."""
+    out = tmp_path / "run"
+    ok = skitter("run", "bridge", "--seconds", "0.6", "--no-video", "--out", str(out))
+    assert ok.returncode == 0, ok.stderr
+    before = (out / "metrics.json").read_bytes()
+    bad = tmp_path / "broken.toml"
+    bad.write_text("name = \n")
+    proc = skitter("run", str(bad), "--out", str(out))
+    _assert_bad_input(proc, str(bad), "malformed TOML")
+    assert (out / "metrics.json").read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["broken.toml", "run"]
+
+
+def test_a_fall_ends_with_status_and_keeps_the_record(tmp_path) -> None:
+    """Started at the far landing's edge, the spider walks off, falls, and exits 1 with
+    status 'fell' and the trajectory up to the fall."""
+    out = tmp_path / "fall"
+    proc = skitter(
+        "run", "bridge", "--no-video", "--out", str(out), "--seconds", "6",
+        "--set", "start.position=[1.35, 0.0]",
+    )
+    assert proc.returncode == 1, proc.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "fell"
+    traj = np.load(out / "trajectory.npz")
+    assert 0 < len(traj["t"]) < 600
+    assert abs(metrics["sim_seconds"] - (traj["t"][-1] + 0.01)) < 1e-6
+
+
+def test_progress_and_summary_on_success(tmp_path) -> None:
+    out = tmp_path / "ok"
+    proc = skitter("run", "bridge", "--seconds", "0.5", "--no-video", "--out", str(out))
+    assert proc.returncode == 0
+    assert proc.stdout.startswith("ok:")
+    metrics = json.loads((out / "metrics.json").read_text())
+    required = {
+        "status", "scene", "creature", "engine", "sim_seconds", "wall_seconds",
+        "realtime_factor", "creature_mass_kg", "body_length_m", "distance_m", "mean_speed_mps",
+        "weight_support_ratio", "support_sag_m", "foot_slip_m", "kin_dyn_divergence_m",
+        "stance_fraction",
+    }
+    assert required <= set(metrics)
+    assert metrics["engine"]["name"] == "mujoco" and metrics["engine"]["version"]
