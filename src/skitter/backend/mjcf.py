@@ -216,8 +216,8 @@ ASSETS = """
   <material name="ground" texture="grid" texrepeat="12 12" reflectance="0.05"/>
   <material name="wood" rgba="0.72 0.55 0.34 1"/>
   <material name="wood_alt" rgba="0.66 0.49 0.29 1"/>
-  <material name="wood_dark" rgba="0.45 0.33 0.22 1"/>
-  <material name="post" rgba="0.35 0.27 0.2 1"/>
+  <material name="wood_dark" rgba="0.55 0.57 0.60 1"/>
+  <material name="post" rgba="0.42 0.44 0.48 1"/>
   <material name="leg" rgba="0.22 0.13 0.07 1"/>
 </asset>
 """

@@ -16,7 +16,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from skitter.backend.interface import Camera, DynamicState, RayHits, SupportState  # noqa: E402
-from skitter.backend.mjcf import GROUP_DYNAMIC, compose  # noqa: E402
+from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC, compose  # noqa: E402
 from skitter.config.creature import CreatureConfig  # noqa: E402
 from skitter.config.scene import SceneConfig  # noqa: E402
 from skitter.kinematics import LegChains  # noqa: E402
@@ -232,7 +232,9 @@ class MujocoBackend:
         mujoco.mj_forward(m, d)
 
     # -- output --------------------------------------------------------------------------
-    def render(self, camera: Camera, width: int, height: int) -> np.ndarray:
+    def render(
+        self, camera: Camera, width: int, height: int, show_creature: bool = True
+    ) -> np.ndarray:
         if self._renderer is None or (self._renderer.width, self._renderer.height) != (width, height):
             if self._renderer is not None:
                 self._renderer.close()
@@ -240,12 +242,16 @@ class MujocoBackend:
             self._cam = mujoco.MjvCamera()
             self._opt = mujoco.MjvOption()
             self._opt.geomgroup[GROUP_DYNAMIC] = 0
+            self._opt.sitegroup[:] = 0
+        self._opt.geomgroup[GROUP_KINEMATIC] = int(show_creature)
         cam = self._cam
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
         cam.lookat[:] = camera.lookat
         cam.distance = camera.distance
         cam.azimuth = camera.azimuth_deg
         cam.elevation = camera.elevation_deg
+        # Mocap poses written since the last step reach the body frames only here.
+        mujoco.mj_kinematics(self.model, self.data)
         self._renderer.update_scene(self.data, camera=cam, scene_option=self._opt)
         return self._renderer.render()
 

@@ -1,0 +1,87 @@
+"""Benchmark: skitter's full loop against the engine's own stepping of the same model.
+
+Run with `make bench` (pinned to one core). For each case the same compiled model is
+stepped twice in one process: by skitter (controller + physics, no video) and raw, with
+no controller, from the same starting state. Writes bench/results.json.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from skitter.config.load import load_run, parse_overrides  # noqa: E402
+from skitter.simulation import Simulation  # noqa: E402
+
+CASES = [
+    ("bridge", []),
+    ("bridge", ["sim.control_hz=50", "creature.posture.ema_factor=0.44"]),
+]
+REPEATS = 3
+SECONDS = 6.0
+
+
+def measure(scene: str, overrides: list[str]) -> dict:
+    skitter_rates, raw_rates, shares, rtfs = [], [], [], []
+    for _ in range(REPEATS):
+        run = load_run(scene, overrides=parse_overrides(overrides))
+        raw_sim = Simulation(run)
+        steps = round(SECONDS * run.scene.sim.physics_hz)
+        raw_rates.append(raw_sim.backend.raw_step_rate(steps))
+        sim = Simulation(run)
+        start = time.perf_counter()
+        result = sim.execute(SECONDS)
+        wall = time.perf_counter() - start
+        done = len(result.arrays["t"]) * sim.substeps
+        skitter_rates.append(done / wall)
+        rtfs.append(done * sim.backend.timestep / wall)
+        shares.append(sim.controller_seconds / wall)
+    best = max(range(REPEATS), key=lambda i: skitter_rates[i])
+    return {
+        "scene": scene,
+        "overrides": overrides,
+        "physics_hz": run.scene.sim.physics_hz,
+        "control_hz": run.scene.sim.control_hz,
+        "sim_seconds": SECONDS,
+        "status": result.status,
+        "skitter_steps_per_s": skitter_rates[best],
+        "raw_engine_steps_per_s": max(raw_rates),
+        "ratio_to_raw": skitter_rates[best] / max(raw_rates),
+        "ratio_to_raw_median": statistics.median(skitter_rates) / statistics.median(raw_rates),
+        "realtime_factor": rtfs[best],
+        "controller_share_of_wall": shares[best],
+        "repeats": REPEATS,
+    }
+
+
+def main() -> int:
+    results = [measure(scene, over) for scene, over in CASES]
+    payload = {
+        "machine": {"python": sys.version.split()[0], "platform": platform.platform(),
+                    "cpus": os.cpu_count()},
+        "targets": {"realtime_factor": 10.0, "ratio_to_raw": 0.6},
+        "results": results,
+    }
+    out = Path(__file__).with_name("results.json")
+    out.write_text(json.dumps(payload, indent=2) + "\n")
+    print(f"{'case':44s} {'skitter/s':>10s} {'raw/s':>10s} {'ratio':>6s} {'rtf':>6s} {'ctrl%':>6s}")
+    for r in results:
+        label = r["scene"] + (" " + " ".join(r["overrides"]) if r["overrides"] else "")
+        print(
+            f"{label[:44]:44s} {r['skitter_steps_per_s']:10.0f} {r['raw_engine_steps_per_s']:10.0f} "
+            f"{r['ratio_to_raw']:6.2f} {r['realtime_factor']:6.2f} "
+            f"{100 * r['controller_share_of_wall']:5.1f}%"
+        )
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
