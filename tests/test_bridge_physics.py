@@ -52,20 +52,30 @@ def test_weight_reaches_the_support(bridge_run) -> None:
     assert held["support_sag_m"]["loaded_max"] < metrics["support_sag_m"]["loaded_max"]
 
 
-def test_support_force_obeys_newton(bridge_run) -> None:
-    """Measured support force ≈ m·g - vertical body force, time-averaged, within 10% of m·g.
+def test_support_force_is_the_contact_and_constraint_force() -> None:
+    """The recorded support force (momentum change minus gravity and body force per control
+    period) equals the contact + foot-constraint forces read from the engine at every
+    physics step, averaged over a walking stretch, within 2% of m·g."""
+    from skitter.simulation import Simulation
 
-    The creature's momentum barely changes over the run, so what the supports push must
-    balance gravity and the follow force; this checks the contact+constraint measurement.
-    """
-    result, metrics, sim = bridge_run()
-    a = result.arrays
-    walking = a["walking"]
-    up = a["world_up"]
-    weight = metrics["creature_mass_kg"] * 9.81
-    measured = (a["support_force"][walking] @ up).mean()
-    expected = weight - (a["root_force"][walking] @ up).mean()
-    assert abs(measured - expected) < 0.1 * weight
+    sim = Simulation(load_run("bridge"))
+    b, c = sim.backend, sim.controller
+    g = np.array(sim.run.scene.sim.gravity)
+    per_step, impulse = [], []
+    for i in range(150):
+        state = b.read_state()
+        tick = c.tick(state, walking=i >= 50)
+        before = b.creature_momentum()
+        for _ in range(sim.substeps):
+            b.step(1)
+            if i >= 50:
+                per_step.append(b.support_force())
+        if i >= 50:
+            change = (b.creature_momentum() - before) / sim.control_dt
+            impulse.append(change - b.creature_mass * g - tick.root_force)
+    weight = b.creature_mass * 9.81
+    assert abs(np.mean(per_step, axis=0) - np.mean(impulse, axis=0)).max() < 0.02 * weight
+    assert 0.9 * weight < np.mean(per_step, axis=0)[2] < 1.1 * weight
 
 
 def test_feet_hold_their_anchors(bridge_run) -> None:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    "cross",
     "axis_angle_matrices",
+    "cross",
     "frame_from_forward_up",
     "matrices_to_quats",
     "matrix_to_quat",

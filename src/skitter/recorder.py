@@ -22,11 +22,11 @@ class Recorder:
         self.foot_attached = np.zeros((ticks, legs), dtype=bool)
         self.anchor_pos = np.zeros((ticks, legs, 3))
         self.support_pos = np.zeros((ticks, supports, 3))
-        self.support_force = np.zeros((ticks, 3))
+        self.momentum = np.zeros((ticks + 1, 3))
         self.root_force = np.zeros((ticks, 3))
         self.walking = np.zeros(ticks, dtype=bool)
 
-    def add(self, state: DynamicState, tick: Tick, support_force: np.ndarray, walking: bool) -> None:
+    def add(self, state: DynamicState, tick: Tick, momentum: np.ndarray, walking: bool) -> None:
         i = self.n
         self.t[i] = state.time
         self.body_pos[i] = state.root_pos
@@ -37,15 +37,26 @@ class Recorder:
         self.foot_attached[i] = tick.planted
         self.anchor_pos[i] = tick.anchors
         self.support_pos[i] = state.support_pos
-        self.support_force[i] = support_force
+        self.momentum[i] = momentum
         self.root_force[i] = tick.root_force
         self.walking[i] = walking
         self.n += 1
 
-    def arrays(self) -> dict[str, np.ndarray]:
+    def arrays(
+        self, final_momentum: np.ndarray, mass: float, gravity: np.ndarray, dt: float
+    ) -> dict[str, np.ndarray]:
+        """The recorded arrays. `support_force` is what the supports delivered over each
+        control period: by Newton, the creature's momentum change minus gravity and the body
+        force, which are the only other external forces on it. Sampling the contact and
+        constraint forces once per tick instead would be biased, since they swing within a
+        period after each new set of joint targets."""
         n = self.n
         names = (
             "t body_pos body_quat kin_body_pos foot_pos kin_foot_pos foot_attached anchor_pos "
-            "support_pos support_force root_force walking"
+            "support_pos root_force walking"
         ).split()
-        return {k: getattr(self, k)[:n].copy() for k in names}
+        out = {k: getattr(self, k)[:n].copy() for k in names}
+        momentum = self.momentum[: n + 1].copy()
+        momentum[n] = final_momentum
+        out["support_force"] = np.diff(momentum, axis=0) / dt - mass * gravity - out["root_force"]
+        return out

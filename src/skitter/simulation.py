@@ -107,7 +107,7 @@ class Simulation:
             walking = state.time >= scene.sim.stand_seconds - 1e-9
             tick = self.controller.tick(state, walking)
             t1 = time.perf_counter()
-            rec.add(state, tick, self.backend.support_force(), walking)
+            rec.add(state, tick, self.backend.creature_momentum(), walking)
             if frame_sink is not None and state.time >= next_frame - 1e-9:
                 look = tick.kin_root_pos.copy()
                 cam_target = look if cam_target is None else cam_target + 0.15 * (look - cam_target)
@@ -124,7 +124,12 @@ class Simulation:
             if status != "ok":
                 break
         wall = time.perf_counter() - wall_start
-        arrays = rec.arrays()
+        arrays = rec.arrays(
+            self.backend.creature_momentum(),
+            self.backend.creature_mass,
+            np.asarray(scene.sim.gravity, float),
+            self.control_dt,
+        )
         arrays.update(
             leg_names=np.array(self.chains.names),
             support_names=np.array(self.backend.support_names),

@@ -208,6 +208,11 @@ class MujocoBackend:
             total += d.efc_force[rows].reshape(-1, 3).sum(axis=0)
         return total
 
+    def creature_momentum(self) -> np.ndarray:
+        """Linear momentum (3,) of the whole creature: mass × centre-of-mass velocity."""
+        mujoco.mj_subtreeVel(self.model, self.data)
+        return self.creature_mass * self.data.subtree_linvel[self._root_body].copy()
+
     def instability(self) -> str | None:
         d = self.data
         count = sum(int(d.warning[w].number) for w in _BAD_WARNINGS)
