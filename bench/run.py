@@ -17,8 +17,8 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from skitter.config.load import load_run, parse_overrides  # noqa: E402
-from skitter.simulation import Simulation  # noqa: E402
+from skitter.config.load import load_run, parse_overrides
+from skitter.simulation import Simulation
 
 CASES = [
     ("bridge", []),
@@ -64,8 +64,11 @@ def measure(scene: str, overrides: list[str]) -> dict:
 def main() -> int:
     results = [measure(scene, over) for scene, over in CASES]
     payload = {
-        "machine": {"python": sys.version.split()[0], "platform": platform.platform(),
-                    "cpus": os.cpu_count()},
+        "machine": {
+            "python": sys.version.split()[0],
+            "platform": platform.platform(),
+            "cpus": os.cpu_count(),
+        },
         "targets": {"realtime_factor": 10.0, "ratio_to_raw": 0.6},
         "results": results,
     }
@@ -75,7 +78,8 @@ def main() -> int:
     for r in results:
         label = r["scene"] + (" " + " ".join(r["overrides"]) if r["overrides"] else "")
         print(
-            f"{label[:44]:44s} {r['skitter_steps_per_s']:10.0f} {r['raw_engine_steps_per_s']:10.0f} "
+            f"{label[:44]:44s} {r['skitter_steps_per_s']:10.0f} "
+            f"{r['raw_engine_steps_per_s']:10.0f} "
             f"{r['ratio_to_raw']:6.2f} {r['realtime_factor']:6.2f} "
             f"{100 * r['controller_share_of_wall']:5.1f}%"
         )

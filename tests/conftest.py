@@ -6,15 +6,15 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from collections.abc import Callable  # noqa: E402
-from typing import Any  # noqa: E402
+from collections.abc import Callable
+from typing import Any
 
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import numpy as np
+import pytest
 
-from skitter.config.load import load_run, parse_overrides  # noqa: E402
-from skitter.metrics import compute_metrics  # noqa: E402
-from skitter.simulation import RunResult, Simulation  # noqa: E402
+from skitter.config.load import load_run, parse_overrides
+from skitter.metrics import compute_metrics
+from skitter.simulation import RunResult, Simulation
 
 BridgeRun = tuple[RunResult, dict[str, Any], Simulation]
 

@@ -149,10 +149,18 @@ def test_trajectory_schema(bridge_run) -> None:
     a = result.arrays
     T, L, S = len(a["t"]), sim.chains.n_legs, len(sim.backend.support_names)
     shapes = {
-        "t": (T,), "body_pos": (T, 3), "body_quat": (T, 4), "kin_body_pos": (T, 3),
-        "foot_pos": (T, L, 3), "kin_foot_pos": (T, L, 3), "foot_attached": (T, L),
-        "support_pos": (T, S, 3), "support_rest_pos": (S, 3), "leg_names": (L,),
-        "support_names": (S,), "walk_dir": (3,),
+        "t": (T,),
+        "body_pos": (T, 3),
+        "body_quat": (T, 4),
+        "kin_body_pos": (T, 3),
+        "foot_pos": (T, L, 3),
+        "kin_foot_pos": (T, L, 3),
+        "foot_attached": (T, L),
+        "support_pos": (T, S, 3),
+        "support_rest_pos": (S, 3),
+        "leg_names": (L,),
+        "support_names": (S,),
+        "walk_dir": (3,),
     }
     for key, shape in shapes.items():
         assert a[key].shape == shape, key

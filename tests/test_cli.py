@@ -17,7 +17,11 @@ ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
 def skitter(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "skitter", *args],
-        capture_output=True, text=True, env=ENV, cwd=cwd, timeout=300,
+        capture_output=True,
+        text=True,
+        env=ENV,
+        cwd=cwd,
+        timeout=300,
     )
 
 
@@ -75,8 +79,15 @@ def test_a_fall_ends_with_status_and_keeps_the_record(tmp_path) -> None:
     status 'fell' and the trajectory up to the fall."""
     out = tmp_path / "fall"
     proc = skitter(
-        "run", "bridge", "--no-video", "--out", str(out), "--seconds", "6",
-        "--set", "start.position=[1.35, 0.0]",
+        "run",
+        "bridge",
+        "--no-video",
+        "--out",
+        str(out),
+        "--seconds",
+        "6",
+        "--set",
+        "start.position=[1.35, 0.0]",
     )
     assert proc.returncode == 1, proc.stderr
     metrics = json.loads((out / "metrics.json").read_text())
@@ -93,9 +104,21 @@ def test_progress_and_summary_on_success(tmp_path) -> None:
     assert proc.stdout.startswith("ok:")
     metrics = json.loads((out / "metrics.json").read_text())
     required = {
-        "status", "scene", "creature", "engine", "sim_seconds", "wall_seconds",
-        "realtime_factor", "creature_mass_kg", "body_length_m", "distance_m", "mean_speed_mps",
-        "weight_support_ratio", "support_sag_m", "foot_slip_m", "kin_dyn_divergence_m",
+        "status",
+        "scene",
+        "creature",
+        "engine",
+        "sim_seconds",
+        "wall_seconds",
+        "realtime_factor",
+        "creature_mass_kg",
+        "body_length_m",
+        "distance_m",
+        "mean_speed_mps",
+        "weight_support_ratio",
+        "support_sag_m",
+        "foot_slip_m",
+        "kin_dyn_divergence_m",
         "stance_fraction",
     }
     assert required <= set(metrics)

@@ -21,8 +21,12 @@ def test_overrides_reach_scene_and_creature() -> None:
     run = load_run(
         "bridge",
         overrides=parse_overrides(
-            ["creature.mass_scale=2", "control.follow_vertical=true", "bridge.boards=6",
-             "creature.legs.0.rest_yaw_deg=40"]
+            [
+                "creature.mass_scale=2",
+                "control.follow_vertical=true",
+                "bridge.boards=6",
+                "creature.legs.0.rest_yaw_deg=40",
+            ]
         ),
     )
     assert run.creature.mass_scale == 2.0

@@ -87,8 +87,10 @@ def test_engine_model_matches_numpy_kinematics() -> None:
     rng = np.random.default_rng(11)
     for _ in range(5):
         q = _random_angles(chains, rng)
-        R = axis_angle_matrices(np.array([0.3, -0.2, 0.93]) / np.linalg.norm([0.3, -0.2, 0.93]),
-                                np.array(rng.uniform(-1, 1)))
+        R = axis_angle_matrices(
+            np.array([0.3, -0.2, 0.93]) / np.linalg.norm([0.3, -0.2, 0.93]),
+            np.array(rng.uniform(-1, 1)),
+        )
         pos = np.array([0.3, 0.1, 1.2])
         backend.set_creature_pose(pos, matrices_to_quats(R), q)
         base_pos, base_rot = chains.bases(pos, R)

@@ -29,7 +29,7 @@ from skitter.geometry import matrix_to_quat, normalize
 from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_feet
 
-__all__ = ["STANCE", "SWING", "SEARCH", "HybridController", "Tick"]
+__all__ = ["SEARCH", "STANCE", "SWING", "HybridController", "Tick"]
 
 STANCE, SWING, SEARCH = 0, 1, 2
 _IK_SWEEPS = 1  # per tick; the solve is warm-started from the last tick's angles
@@ -165,7 +165,9 @@ class HybridController:
         self._drive_joints(state)
         force = self._follow_force(state)
         anchors = np.where(self.planted[:, None], feet, np.nan)
-        return Tick(self.posture.position, R, kin_points[:, -1], self.planted.copy(), anchors, force)
+        return Tick(
+            self.posture.position, R, kin_points[:, -1], self.planted.copy(), anchors, force
+        )
 
     @property
     def planted(self) -> np.ndarray:
@@ -198,7 +200,11 @@ class HybridController:
         R = p.rotation
         rel = (self.feet[legs] - p.position) @ R
         start = self.footholds[legs] + swing_arc(
-            np.zeros(len(legs)), self.stride[legs], self.step_height, self.direction[legs], np.array([0, 0, 1.0])
+            np.zeros(len(legs)),
+            self.stride[legs],
+            self.step_height,
+            self.direction[legs],
+            np.array([0, 0, 1.0]),
         )
         self.liftoff_offset[legs] = rel - start
         self.touch_adjust[legs] = 0.0
@@ -217,7 +223,9 @@ class HybridController:
         self.mode[legs] = SEARCH
         origin = self.feet[legs] + up * h
         reach = h + np.maximum(self.search_left[legs], 0.0)
-        hits = self.backend.cast_rays(origin, np.broadcast_to(-up, origin.shape), float(reach.max()))
+        hits = self.backend.cast_rays(
+            origin, np.broadcast_to(-up, origin.shape), float(reach.max())
+        )
         found = np.isfinite(hits.distance) & (hits.distance <= reach)
         close = found & (hits.distance <= h + max(0.5 * self.search_step, 1e-3))
         if close.any():
@@ -256,7 +264,9 @@ class HybridController:
         feet = self.feet.copy()
         planted = self.planted
         if planted.any():
-            feet[planted] = self.backend.to_world(self.anchor_body[planted], self.anchor_local[planted])
+            feet[planted] = self.backend.to_world(
+                self.anchor_body[planted], self.anchor_local[planted]
+            )
         hanging = (self.mode == STANCE) & ~self.has_anchor
         if hanging.any():
             feet[hanging] = p.position + self.hold_rel[hanging] @ R.T
@@ -279,7 +289,11 @@ class HybridController:
         w = smoothstep(u)[:, None]
         end_rel = self.footholds[legs] + 0.5 * self.stride[legs, None] * self.direction[legs]
         self._update_touch_adjust(legs, p.position + end_rel @ R.T)
-        return p.position + (rel + (1.0 - w) * self.liftoff_offset[legs]) @ R.T + w * self.touch_adjust[legs]
+        return (
+            p.position
+            + (rel + (1.0 - w) * self.liftoff_offset[legs]) @ R.T
+            + w * self.touch_adjust[legs]
+        )
 
     def _update_touch_adjust(self, legs: np.ndarray, ends: np.ndarray) -> None:
         """Bend each swing's end onto the support found below its nominal end point."""

@@ -34,8 +34,14 @@ class PID:
     noisy finite difference is taken here.
     """
 
-    def __init__(self, kp: np.ndarray | float, ki: np.ndarray | float, kd: np.ndarray | float,
-                 integral_limit: float, shape: tuple[int, ...]) -> None:
+    def __init__(
+        self,
+        kp: np.ndarray | float,
+        ki: np.ndarray | float,
+        kd: np.ndarray | float,
+        integral_limit: float,
+        shape: tuple[int, ...],
+    ) -> None:
         self.kp = np.broadcast_to(np.asarray(kp, dtype=float), shape)
         self.ki = np.broadcast_to(np.asarray(ki, dtype=float), shape)
         self.kd = np.broadcast_to(np.asarray(kd, dtype=float), shape)

@@ -45,8 +45,10 @@ def compute_metrics(arrays: dict[str, np.ndarray], info: dict[str, Any]) -> dict
     vertical = arrays["support_force"][walking] @ arrays["world_up"]
     slip = foot_slip(arrays)
     gap = np.linalg.norm(arrays["kin_body_pos"] - body, axis=-1)
-    stance = arrays["foot_attached"][walking].mean(axis=0) if walking.any() else np.zeros(
-        len(arrays["leg_names"])
+    stance = (
+        arrays["foot_attached"][walking].mean(axis=0)
+        if walking.any()
+        else np.zeros(len(arrays["leg_names"]))
     )
     return {
         "sim_seconds": float(t[-1] + (t[1] - t[0] if n > 1 else 0.0)) if n else 0.0,

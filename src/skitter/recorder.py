@@ -51,10 +51,19 @@ class Recorder:
         constraint forces once per tick instead would be biased, since they swing within a
         period after each new set of joint targets."""
         n = self.n
-        names = (
-            "t body_pos body_quat kin_body_pos foot_pos kin_foot_pos foot_attached anchor_pos "
-            "support_pos root_force walking"
-        ).split()
+        names = [
+            "t",
+            "body_pos",
+            "body_quat",
+            "kin_body_pos",
+            "foot_pos",
+            "kin_foot_pos",
+            "foot_attached",
+            "anchor_pos",
+            "support_pos",
+            "root_force",
+            "walking",
+        ]
         out = {k: getattr(self, k)[:n].copy() for k in names}
         momentum = self.momentum[: n + 1].copy()
         momentum[n] = final_momentum

@@ -77,7 +77,9 @@ class Simulation:
         except ValueError as exc:
             raise ConfigError(run.scene_source, "start.position", str(exc)) from None
         self.body_length = body_length(run)
-        self.anchor_height = scene.bridge.height if scene.bridge is not None else scene.ground.height
+        self.anchor_height = (
+            scene.bridge.height if scene.bridge is not None else scene.ground.height
+        )
         self.extent = scene.ground.size + 2.0
         self.controller_seconds = 0.0
         self.physics_seconds = 0.0
@@ -111,7 +113,11 @@ class Simulation:
             if frame_sink is not None and state.time >= next_frame - 1e-9:
                 look = tick.kin_root_pos.copy()
                 cam_target = look if cam_target is None else cam_target + 0.15 * (look - cam_target)
-                frame_sink(self.backend.render(self.camera(cam_target), scene.video.width, scene.video.height))
+                frame_sink(
+                    self.backend.render(
+                        self.camera(cam_target), scene.video.width, scene.video.height
+                    )
+                )
                 next_frame += frame_dt
             t2 = time.perf_counter()
             self.backend.step(self.substeps)
@@ -142,7 +148,9 @@ class Simulation:
             "wall_seconds": wall,
             "creature_mass_kg": self.backend.creature_mass,
             "body_length_m": self.body_length,
-            "footholds_missed": dict(zip(self.chains.names, self.controller.missed.tolist(), strict=True)),
+            "footholds_missed": dict(
+                zip(self.chains.names, self.controller.missed.tolist(), strict=True)
+            ),
             "controller_seconds": self.controller_seconds,
             "physics_seconds": self.physics_seconds,
             "engine": {"name": self.backend.engine, "version": self.backend.engine_version},

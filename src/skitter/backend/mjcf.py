@@ -146,7 +146,9 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str, 
         size = _f(np.array(part.size) * s)
         pos = _f(np.array(part.pos) * s)
         common = f'type="{part.shape}" size="{size}" pos="{pos}" rgba="{_f(part.rgba)}"'
-        root_geoms.append(f'<geom name="{part.name}" {common} {dyn} mass="{part.mass * mass_k:.6g}"/>')
+        root_geoms.append(
+            f'<geom name="{part.name}" {common} {dyn} mass="{part.mass * mass_k:.6g}"/>'
+        )
         kin_geoms.append(f'<geom name="kin_{part.name}" {common} {kin}/>')
     legs_xml, kin_legs, equalities, actuators = [], [], [], []
     J = chains.n_joints
@@ -174,7 +176,8 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str, 
             inner = (
                 f'<body name="{name}_seg{k}" pos="{_f(pos)}" quat="{quat}">'
                 f'<joint name="{name}_j{k}" type="hinge" axis="{_f(chains.axes[i, k])}" '
-                f'range="{lo:.6g} {hi:.6g}" armature="{armature:.6g}" damping="{0.002 * gain_k:.6g}"/>'
+                f'range="{lo:.6g} {hi:.6g}" armature="{armature:.6g}" '
+                f'damping="{0.002 * gain_k:.6g}"/>'
                 f'<geom name="{name}_seg{k}" type="capsule" fromto="0 0 0 {length:.6g} 0 0" '
                 f'size="{radius:.6g}" mass="{mass:.6g}" {seg} rgba="0.25 0.15 0.08 1"/>'
                 f"{foot}{inner}</body>"
@@ -187,7 +190,8 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str, 
             kp = c.joint_pid.kp[k] * gain_k
             kd = c.joint_pid.kd[k] * gain_k
             actuators.append(
-                f'<general name="{name}_j{k}" joint="{name}_j{k}" biastype="affine" gainprm="{kp:.6g}" '
+                f'<general name="{name}_j{k}" joint="{name}_j{k}" biastype="affine" '
+                f'gainprm="{kp:.6g}" '
                 f'biasprm="0 {-kp:.6g} {-kd:.6g}"/>'
             )
         legs_xml.append(inner)
@@ -223,9 +227,9 @@ ASSETS = """
 """
 
 
-def compose(scene: SceneConfig, creature: CreatureConfig | None, chains: LegChains | None) -> tuple[
-    str, ModelNames
-]:
+def compose(
+    scene: SceneConfig, creature: CreatureConfig | None, chains: LegChains | None
+) -> tuple[str, ModelNames]:
     """The MJCF text of `scene`, with `creature` in it unless it is None (empty supports)."""
     dt = 1.0 / scene.sim.physics_hz
     g = scene.ground
@@ -240,7 +244,9 @@ def compose(scene: SceneConfig, creature: CreatureConfig | None, chains: LegChai
     support_bodies: list[str] = []
     support_joints: list[str] = []
     if scene.bridge is not None:
-        bx, beq, support_bodies, support_joints = _bridge_xml(scene.bridge, bridge_layout(scene.bridge))
+        bx, beq, support_bodies, support_joints = _bridge_xml(
+            scene.bridge, bridge_layout(scene.bridge)
+        )
         world.append(bx)
         equality.append(beq)
     leg_names: tuple[str, ...] = ()

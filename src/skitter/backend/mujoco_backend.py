@@ -12,14 +12,14 @@ import time
 # The GL backend is read when mujoco is imported; headless machines need EGL or OSMesa.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
+import mujoco
+import numpy as np
 
-from skitter.backend.interface import Camera, DynamicState, RayHits, SupportState  # noqa: E402
-from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC, compose  # noqa: E402
-from skitter.config.creature import CreatureConfig  # noqa: E402
-from skitter.config.scene import SceneConfig  # noqa: E402
-from skitter.kinematics import LegChains  # noqa: E402
+from skitter.backend.interface import Camera, DynamicState, RayHits, SupportState
+from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC, compose
+from skitter.config.creature import CreatureConfig
+from skitter.config.scene import SceneConfig
+from skitter.kinematics import LegChains
 
 __all__ = ["MujocoBackend"]
 
@@ -54,7 +54,12 @@ class MujocoBackend:
 
         self._support_sites = ids(mujoco.mjtObj.mjOBJ_SITE, names.support_sites)
         self._support_joints = {
-            n: int(i) for n, i in zip(names.support_joints, ids(mujoco.mjtObj.mjOBJ_JOINT, names.support_joints), strict=True)
+            n: int(i)
+            for n, i in zip(
+                names.support_joints,
+                ids(mujoco.mjtObj.mjOBJ_JOINT, names.support_joints),
+                strict=True,
+            )
         }
         self.has_creature = creature is not None
         self.creature_mass = 0.0
@@ -73,8 +78,12 @@ class MujocoBackend:
             ).reshape(L, J)
             self._foot_sites = ids(mujoco.mjtObj.mjOBJ_SITE, [f"{n}_foot" for n in legs])
             self._foot_eqs = ids(mujoco.mjtObj.mjOBJ_EQUALITY, [f"attach_{n}" for n in legs])
-            self._kin_root = int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "kin_root")])
-            seg_bodies = ids(mujoco.mjtObj.mjOBJ_BODY, [f"kin_{n}_seg{k}" for n in legs for k in range(J)])
+            self._kin_root = int(
+                m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "kin_root")]
+            )
+            seg_bodies = ids(
+                mujoco.mjtObj.mjOBJ_BODY, [f"kin_{n}_seg{k}" for n in legs for k in range(J)]
+            )
             self._kin_segments = m.body_mocapid[seg_bodies].reshape(L, J)
             # The creature: the root body and everything under it.
             in_creature = np.zeros(m.nbody, dtype=bool)
@@ -114,7 +123,9 @@ class MujocoBackend:
         return self.data.site_xpos[self._support_sites].copy()
 
     # -- queries -------------------------------------------------------------------------
-    def cast_rays(self, origins: np.ndarray, directions: np.ndarray, max_distance: float) -> RayHits:
+    def cast_rays(
+        self, origins: np.ndarray, directions: np.ndarray, max_distance: float
+    ) -> RayHits:
         """Rays that see supports only (groups 0 and 1), never the creature or its copy."""
         n = len(origins)
         dist = np.full(n, np.inf)
@@ -225,8 +236,14 @@ class MujocoBackend:
 
     def support_state(self) -> SupportState:
         m, d = self.model, self.data
-        qpos = {n: d.qpos[m.jnt_qposadr[j] : m.jnt_qposadr[j] + 1].copy() for n, j in self._support_joints.items()}
-        qvel = {n: d.qvel[m.jnt_dofadr[j] : m.jnt_dofadr[j] + 1].copy() for n, j in self._support_joints.items()}
+        qpos = {
+            n: d.qpos[m.jnt_qposadr[j] : m.jnt_qposadr[j] + 1].copy()
+            for n, j in self._support_joints.items()
+        }
+        qvel = {
+            n: d.qvel[m.jnt_dofadr[j] : m.jnt_dofadr[j] + 1].copy()
+            for n, j in self._support_joints.items()
+        }
         return SupportState(qpos, qvel, self.support_positions())
 
     def load_support_state(self, state: SupportState) -> None:
@@ -240,7 +257,10 @@ class MujocoBackend:
     def render(
         self, camera: Camera, width: int, height: int, show_creature: bool = True
     ) -> np.ndarray:
-        if self._renderer is None or (self._renderer.width, self._renderer.height) != (width, height):
+        if self._renderer is None or (self._renderer.width, self._renderer.height) != (
+            width,
+            height,
+        ):
             if self._renderer is not None:
                 self._renderer.close()
             self._renderer = mujoco.Renderer(self.model, height, width)

@@ -37,7 +37,9 @@ class LoadedRun:
 def packaged_names(kind: str) -> list[str]:
     """Names of the packaged scenes or creatures (`kind` is 'scenes' or 'creatures')."""
     folder = resources.files("skitter") / "assets" / kind
-    return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+    return sorted(
+        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
+    )
 
 
 def find_file(name_or_path: str, kind: str) -> Path:
@@ -104,9 +106,9 @@ def _apply_overrides(data: dict[str, Any], overrides: dict[str, Any], source: st
                 raise ConfigError(source, dotted, "cannot set a field inside a plain value")
 
 
-def load_creature(name_or_path: str, overrides: dict[str, Any] | None = None) -> tuple[
-    CreatureConfig, str
-]:
+def load_creature(
+    name_or_path: str, overrides: dict[str, Any] | None = None
+) -> tuple[CreatureConfig, str]:
     path = find_file(name_or_path, "creatures")
     source = str(path) if "/" in name_or_path or name_or_path.endswith(".toml") else name_or_path
     data = _read_toml(path)
@@ -117,9 +119,9 @@ def load_creature(name_or_path: str, overrides: dict[str, Any] | None = None) ->
     return creature, source
 
 
-def load_scene(name_or_path: str, overrides: dict[str, Any] | None = None) -> tuple[
-    SceneConfig, str
-]:
+def load_scene(
+    name_or_path: str, overrides: dict[str, Any] | None = None
+) -> tuple[SceneConfig, str]:
     path = find_file(name_or_path, "scenes")
     source = str(path) if "/" in name_or_path or name_or_path.endswith(".toml") else name_or_path
     data = _read_toml(path)
@@ -169,7 +171,9 @@ def _check_creature(c: CreatureConfig, source: str) -> None:
         for k, axis in enumerate(leg.joint_axes):
             if len(axis) != 3 or np.linalg.norm(axis) < 1e-9:
                 raise ConfigError(source, f"{where}.joint_axes[{k}]", "must be a non-zero 3-vector")
-        for k, (lim, rest) in enumerate(zip(leg.joint_limits_deg, leg.rest_angles_deg, strict=True)):
+        for k, (lim, rest) in enumerate(
+            zip(leg.joint_limits_deg, leg.rest_angles_deg, strict=True)
+        ):
             if len(lim) != 2 or lim[0] >= lim[1]:
                 raise ConfigError(source, f"{where}.joint_limits_deg[{k}]", "must be [low, high]")
             if not lim[0] <= rest <= lim[1]:
@@ -187,14 +191,14 @@ def _check_creature(c: CreatureConfig, source: str) -> None:
             )
     unknown = set(c.gait.phase_offsets) - names
     if unknown:
-        raise ConfigError(
-            source, f"gait.phase_offsets.{sorted(unknown)[0]}", "no leg of that name"
-        )
+        raise ConfigError(source, f"gait.phase_offsets.{sorted(unknown)[0]}", "no leg of that name")
     missing = names - set(c.gait.phase_offsets)
     if missing:
         raise ConfigError(source, "gait.phase_offsets", f"missing legs {sorted(missing)}")
     chains = LegChains.from_config(c)
-    reach = chains.stride_reach_error(c.gait.stride_length * c.scale, c.posture.body_height * c.scale)
+    reach = chains.stride_reach_error(
+        c.gait.stride_length * c.scale, c.posture.body_height * c.scale
+    )
     if reach is not None:
         raise ConfigError(source, "gait.stride_length", reach)
 

@@ -112,9 +112,7 @@ def _check_bounds(value: Any, meta: Any, path: str, source: str) -> None:
         return
     if isinstance(value, tuple):
         if meta.get("length") is not None and len(value) != meta["length"]:
-            raise ConfigError(
-                source, path, f"expected {meta['length']} values, got {len(value)}"
-            )
+            raise ConfigError(source, path, f"expected {meta['length']} values, got {len(value)}")
         if meta.get("min_length") is not None and len(value) < meta["min_length"]:
             raise ConfigError(
                 source, path, f"expected at least {meta['min_length']} entries, got {len(value)}"
