@@ -54,16 +54,27 @@ def test_ik_flags_unreachable_targets(chains: LegChains) -> None:
 
 
 def test_warm_started_ik_tracks_a_moving_target(chains: LegChains) -> None:
-    """Two sweeps per step keep a foot moving 2 mm per step within 1 mm of its target."""
+    """With the controller's budget of two sweeps per tick from the extrapolated angles, feet
+    moving 2 mm per tick track their targets: median error under 0.1 mm, never over 1 mm.
+
+    The targets circle 2 cm around the rest feet, all reachable (checked by a full solve);
+    CCD can crawl near some configurations, so the leftover is carried to the next tick.
+    """
+    errors = []
     base_pos, base_rot = _base(chains)
     start = chains.forward(base_pos, base_rot, chains.rest)[0][:, -1]
-    q = chains.rest.copy()
-    local_chain = chains.local_chain(q)
-    for i in range(30):
-        target = start + np.array([0.002 * i, 0.0, 0.0])
+    q = q_before = chains.rest.copy()
+    for i in range(63):
+        angle = 0.1 * i
+        target = start + 0.02 * np.array([np.cos(angle) - 1.0, np.sin(angle), 0.3 * np.sin(angle)])
+        full = chains.solve(base_pos, base_rot, target, chains.rest, max_iterations=300)
+        assert full.error.max() < 2e-4
         local = ((target - base_pos)[:, None] @ base_rot)[:, 0]
-        q, local_chain, err, _ = chains.solve_local(local, q, local_chain, 2, 2e-4)
-        assert err.max() < 1e-3
+        q_new, _, err, _ = chains.track(local, q, q_before, 2, 2e-4)
+        q_before, q = q, q_new
+        errors.append(err)
+    assert np.median(errors) < 1e-4
+    assert np.max(errors) < 1e-3
 
 
 def test_local_chain_matches_forward(chains: LegChains) -> None:

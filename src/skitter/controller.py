@@ -32,7 +32,7 @@ from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_fee
 __all__ = ["SEARCH", "STANCE", "SWING", "HybridController", "Tick"]
 
 STANCE, SWING, SEARCH = 0, 1, 2
-_IK_SWEEPS = 1  # per tick; the solve is warm-started from the last tick's angles
+_IK_SWEEPS = 2  # at most, per tick, from the extrapolated angles; it stops at tolerance
 _IK_TOLERANCE = 2e-4
 
 
@@ -97,6 +97,7 @@ class HybridController:
         # from the lagging filtered body would shorten every step by the filter's lag.
         self.target: Posture | None = None
         self.q = chains.rest.copy()
+        self.q_before = self.q  # the angles one tick earlier, for the IK's extrapolated start
         self.chain = chains.local_chain(self.q)
         mass = backend.creature_mass
         bp = creature.body_pid
@@ -136,7 +137,7 @@ class HybridController:
         R = self.posture.rotation
         base_pos, base_rot = self.chains.bases(self.posture.position, R)
         ik = self.chains.solve(base_pos, base_rot, self.feet, self.chains.rest, max_iterations=100)
-        self.q = ik.angles
+        self.q = self.q_before = ik.angles
         self.chain = self.chains.local_chain(self.q)
         self.clock.cycles = -1e-9  # legs whose phase starts at the duty factor lift at once
         quat = matrix_to_quat(R)
@@ -158,9 +159,10 @@ class HybridController:
         R = self.posture.rotation
         base_pos, base_rot = self.chains.bases(self.posture.position, R)
         local = ((feet - base_pos)[:, None] @ base_rot)[:, 0]
-        self.q, self.chain, _, _ = self.chains.solve_local(
-            local, self.q, self.chain, _IK_SWEEPS, _IK_TOLERANCE
+        q, self.chain, _, _ = self.chains.track(
+            local, self.q, self.q_before, _IK_SWEEPS, _IK_TOLERANCE
         )
+        self.q_before, self.q = self.q, q
         kin_points = self._pose_kinematic(base_pos, base_rot)
         self._drive_joints(state)
         force = self._follow_force(state)

@@ -6,7 +6,9 @@ the creature file says. Arrays are shaped (L, J, ...) and no code here loops ove
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -14,6 +16,130 @@ from skitter.config.creature import CreatureConfig
 from skitter.geometry import axis_angle_matrices, cross, normalize
 
 __all__ = ["IKResult", "LegChains"]
+
+# One joint's row of `_Workspace.mats`: [:_ROT] step rows 0-2 (the angle's numerator and
+# denominator rows, then the target and a 1), written by the target pass; [_ROT:_UP] the other
+# step rows; [_UP:_FK] up; [_FK:] fk. See `_ccd_basis`.
+_Y, _ROT, _UP, _FK, _MATS = 8, 12, 48, 92, 112
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[[0, 1, 2, 0, 2, 1], [1, 2, 0, 2, 1, 0], [2, 0, 1, 1, 0, 2]] = [1, 1, 1, -1, -1, -1]
+
+
+def _distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise distance between (L, 3) arrays; cheaper than np.linalg.norm on a few rows."""
+    d = a - b
+    return np.hypot(np.hypot(d[:, 0], d[:, 1]), d[:, 2])
+
+
+def _ccd_basis(axes: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """(J, L, 3, _MATS - _ROT): a joint's `mats[_ROT:]` is (1, sin q, cos q) @ its (3, ...).
+
+    Row vectors. Joint k turns frame k into its parent frame k-1 by R = aa' + sin q K + cos q P,
+    a being its axis (the same in both frames), K = [a]x and P = I - aa'; so every matrix here
+    is linear in (1, sin q, cos q). With lk, l0 the lengths of segments k and k-1:
+    step (12, 4) takes (u, 1), the foot relative to joint k+1 in frame k, to (num, den, -,
+    aa'v, Kv, Pv), where w = u + lk x is the foot relative to joint k, v = R w, and num =
+    a.(w × y), den = w.(P y) give the turn about a that brings w towards y, the target
+    relative to joint k in frame k. up (4, 11) takes (y0, 1), the target relative to joint
+    k-1 in frame k-1, to step rows 0-1 and y = (y0 - l0 x) R. fk (5, 4) is the homogeneous
+    transform from frame k about joint k+1 into frame k-1 about joint k, then (a, 0).
+    """
+    L, J = lengths.shape
+    a = np.swapaxes(axes, 0, 1)
+    lk = lengths.T[..., None, None]
+    l0 = np.concatenate([np.zeros((1, L)), lengths.T[:-1]])[..., None, None]
+    aa = a[..., :, None] * a[..., None, :]
+    K = np.einsum("ijk,...j->...ik", _LEVI_CIVITA, a)
+    P = np.eye(3) - aa
+    to_nd = np.concatenate([K, lk * K[..., :1], P, lk * P[..., :1]], -1)
+    blocks = []
+    for R in (aa, K, P):
+        m = np.concatenate([aa, K, P], -2) @ R
+        step = np.concatenate([m, lk * m[..., :1]], -1)
+        up = np.concatenate([R, -l0 * R[..., :1, :]], -2)
+        up = np.concatenate([up @ to_nd, up], -1)
+        fk = np.zeros((J, L, 5, 4))
+        fk[..., :3, :3] = np.swapaxes(R, -1, -2)
+        fk[..., 3, :3] = lk[..., 0] * R[..., :, 0]
+        blocks.append(np.concatenate([b.reshape(J, L, -1) for b in (step, up, fk)], -1))
+    basis = np.stack(blocks, -2)
+    fk = basis[..., 0, _FK - _ROT :].reshape(J, L, 5, 4, copy=False)
+    fk[..., 3, 3] = 1.0
+    fk[..., 4, :3] = a
+    return basis
+
+
+class _Workspace:
+    """Buffers of `LegChains.solve_local` for L legs of J joints, and views into them.
+
+    Numpy's per-call overhead dominates on arrays this small, so a sweep is a fixed run of
+    matmuls and ufuncs writing into these. Built once per shape and thread (see `_workspace`).
+    """
+
+    def __init__(self, L: int, J: int) -> None:
+        self.coef = np.ones((J, L, 1, 3))  # (1, sin q, cos q)
+        self.sin_q, self.cos_q = self.coef[..., 0, 1], self.coef[..., 0, 2]
+        self.mats = np.empty((J, L, 1, _MATS))
+        self.mats[..., _Y + 3] = 1.0
+        self.by_angle = self.mats[..., _ROT:]
+        steps = self.mats[..., :_UP].reshape(J, L, _UP // 4, 4, copy=False)
+        up = self.mats[..., _UP:_FK].reshape(J, L, 4, _Y + 3, copy=False)
+        self.fk = self.mats[..., _FK:].reshape(J, L, 5, 4, copy=False)
+        self.target = np.ones((L, 1, 4))
+        self.target_xyz = self.target[:, 0, :3]
+        y_in = [self.target] + [self.mats[k, :, :, _Y : _Y + 4] for k in range(J - 1)]
+        self.ups = [(y_in[k], up[k], self.mats[k, :, :, : _Y + 3]) for k in range(J)]
+        self.foot = np.ones((L, 4, 1))  # (foot, 1), relative to the joint last turned
+        self.foot_xyz, self.foot_col = self.foot[:, :3, 0], self.foot[:, :3]
+        self.x = np.empty((L, _UP // 4, 1))
+        self.angle = np.empty(L)
+        self.delta = np.empty((J, L))
+        self.lo_gap = np.empty((J, L))
+        self.hi_gap = np.empty((J, L))
+        self.w = np.ones((L, 3, 1))  # (1, sin delta, cos delta)
+        self.sin_d, self.cos_d = self.w[:, 1, 0], self.w[:, 2, 0]
+        self.frames = np.empty((J, L, 5, 4))
+        # The tip joint sees the foot at (0, 0, 0, 1): its x is its step's last column.
+        self.steps = []
+        for k in range(J - 1, -1, -1):
+            x = steps[k, :, :, 3] if k == J - 1 else self.x[:, :, 0]
+            rotated = x[:, 3:].reshape(L, 3, 3, copy=False).swapaxes(1, 2)
+            matrix = None if k == J - 1 else steps[k]
+            args = (x[:, 0], x[:, 1], rotated, self.lo_gap[k], self.hi_gap[k], self.delta[k])
+            self.steps.append((matrix, *args))
+
+    def set_angles(self, q: np.ndarray, basis: np.ndarray) -> None:
+        """Every joint's matrices for the angles `q` (J, L)."""
+        np.sin(q, out=self.sin_q)
+        np.cos(q, out=self.cos_q)
+        np.matmul(self.coef, basis, out=self.by_angle)
+
+    def chain(self) -> tuple[np.ndarray, np.ndarray]:
+        """`local_chain` of the angles last set, from the segment transforms."""
+        frames, fk = self.frames, self.fk
+        frames[0] = fk[0]
+        for k in range(1, fk.shape[0]):
+            np.matmul(fk[k], frames[k - 1, :, :4], out=frames[k])
+        J, L = frames.shape[:2]
+        points = np.zeros((L, J + 1, 3))
+        points[:, 1:] = frames[:, :, 3, :3].swapaxes(0, 1)
+        return points, frames[:, :, 4, :3].swapaxes(0, 1).copy()
+
+
+class _Workspaces(threading.local):
+    def __init__(self) -> None:
+        self.by_shape: dict[tuple[int, int], _Workspace] = {}
+
+
+_WORKSPACES = _Workspaces()
+
+
+def _workspace(L: int, J: int) -> _Workspace:
+    """This thread's workspace for the shape; a solve never runs inside another one."""
+    work = _WORKSPACES.by_shape.get((L, J))
+    if work is None:
+        work = _WORKSPACES.by_shape[(L, J)] = _Workspace(L, J)
+    return work
 
 
 @dataclass(frozen=True)
@@ -63,7 +189,7 @@ class LegChains:
         rest = np.radians(np.array([leg.rest_angles_deg for leg in creature.legs], float))
         n = len(creature.legs)
         return cls(
-            names=tuple([f"L{leg.name}" for leg in creature.legs] + [f"R{leg.name}" for leg in creature.legs]),
+            names=tuple(f"{side}{leg.name}" for side in "LR" for leg in creature.legs),
             side=np.concatenate([np.ones(n), -np.ones(n)]),
             pair=np.concatenate([np.arange(n), np.arange(n)]),
             attach=np.concatenate([attach_l, attach_l * np.array([1.0, -1.0, 1.0])]),
@@ -107,9 +233,7 @@ class LegChains:
         """CCD towards world `targets` (L, 3) for legs based at `base_pos`, `base_rot`."""
         local_targets = ((targets - base_pos)[:, None] @ base_rot)[:, 0]
         chain = self.local_chain(q0)
-        q, _, error, it = self.solve_local(
-            local_targets, q0, chain, max_iterations, tolerance
-        )
+        q, _, error, it = self.solve_local(local_targets, q0, chain, max_iterations, tolerance)
         return IKResult(q, error, error <= reach_tolerance, it)
 
     def local_chain(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -123,52 +247,82 @@ class LegChains:
         self,
         targets: np.ndarray,
         q0: np.ndarray,
-        chain: tuple[np.ndarray, np.ndarray],
+        chain: tuple[np.ndarray, np.ndarray] | None,
         max_iterations: int,
         tolerance: float,
     ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray, int]:
         """Cyclic coordinate descent in the leg frames, tip to base, within joint limits.
 
-        `chain` is `local_chain(q0)`; the controller keeps it from the last solve so a warm
-        start costs no forward kinematics. Stops when every foot is within `tolerance`.
-        Returns the angles, their chain, each foot's distance to its target, and the sweeps.
+        `chain` is `local_chain(q0)`, kept from the last solve; only its foot is read, for the
+        stopping test, so a warm start already on target costs no kinematics. With None (q0 a
+        fresh guess, say extrapolated) at least one sweep runs and no chain is needed.
+        Stops when every foot is within `tolerance`. Returns the angles, their chain (computed
+        afresh from them), each foot's distance to its target, and the sweeps.
         """
-        q = q0.copy()
-        points, waxes = chain[0].copy(), chain[1].copy()
-        J = q.shape[1]
-        lo, hi = self.limits[..., 0], self.limits[..., 1]
-        error = np.linalg.norm(points[:, -1] - targets, axis=-1)
+        if chain is not None:
+            error = _distance(chain[0][:, -1], targets)
+            if not (max_iterations > 0 and error.max() > tolerance):
+                return q0.copy(), (chain[0].copy(), chain[1].copy()), error, 0
+        basis, lo, hi = self._ccd_tables
+        q = q0.T.copy()  # (J, L): contiguous rows make the ufuncs cheaper
+        ws = _workspace(*q0.shape)
+        foot, x, angle, w, sin_d, cos_d = ws.foot, ws.x, ws.angle, ws.w, ws.sin_d, ws.cos_d
+        ws.target_xyz[:] = targets
+        ws.set_angles(q, basis)
         it = 0
-        while it < max_iterations and error.max() > tolerance:
+        while True:
             it += 1
-            for k in range(J - 1, -1, -1):
-                a = waxes[:, k]
-                pivot = points[:, k]
-                u = points[:, -1] - pivot
-                v = targets - pivot
-                # Angle from u to v seen along a; the triple product needs no projection.
-                ua = (u * a).sum(axis=-1)
-                va = (v * a).sum(axis=-1)
-                angle = np.arctan2((a * cross(u, v)).sum(axis=-1), (u * v).sum(axis=-1) - ua * va)
-                new = np.minimum(np.maximum(q[:, k] + angle, lo[:, k]), hi[:, k])
-                delta = new - q[:, k]
-                q[:, k] = new
-                # Turn every point and axis past joint k about its axis through its pivot.
-                c = np.cos(delta)[:, None, None]
-                s = np.sin(delta)[:, None, None]
-                stacked = np.concatenate([points[:, k + 1 :] - pivot[:, None], waxes[:, k + 1 :]], 1)
-                a3 = a[:, None]
-                dot = (stacked * a3).sum(axis=-1, keepdims=True)
-                turned = stacked * c + cross(a3, stacked) * s + a3 * dot * (1.0 - c)
-                n = J - k
-                points[:, k + 1 :] = pivot[:, None] + turned[:, :n]
-                waxes[:, k + 1 :] = turned[:, n:]
-            error = np.linalg.norm(points[:, -1] - targets, axis=-1)
-        return q, (points, waxes), error, it
+            for y, up, out in ws.ups:  # the target into each joint's frame, base to tip
+                np.matmul(y, up, out=out)
+            np.subtract(lo, q, out=ws.lo_gap)
+            np.subtract(hi, q, out=ws.hi_gap)
+            for step, num, den, rotated, lo_gap, hi_gap, delta in ws.steps:  # tip to base
+                if step is not None:
+                    np.matmul(step, foot, out=x)
+                # Turn towards the target about this joint's axis, within its limits.
+                np.arctan2(num, den, out=angle)
+                np.maximum(angle, lo_gap, out=angle)
+                np.minimum(angle, hi_gap, out=delta)
+                np.sin(delta, out=sin_d)
+                np.cos(delta, out=cos_d)
+                # Rodrigues, aa'v + sin K v + cos P v: the foot turned about this joint.
+                np.matmul(rotated, w, out=ws.foot_col)
+            q += ws.delta
+            np.maximum(q, lo, out=q)  # q + delta may pass a limit by a rounding error
+            np.minimum(q, hi, out=q)
+            error = _distance(ws.foot_xyz, targets)
+            ws.set_angles(q, basis)
+            if it >= max_iterations or not error.max() > tolerance:
+                break
+        return q.T.copy(), ws.chain(), error, it
+
+    def track(
+        self,
+        targets: np.ndarray,
+        q: np.ndarray,
+        q_before: np.ndarray,
+        max_iterations: int,
+        tolerance: float,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray, int]:
+        """`solve_local` for targets that move smoothly from tick to tick.
+
+        Starts from the angles extrapolated from the last two solutions (`q`, `q_before`):
+        for a smooth motion that guess is already close, and CCD, which can crawl in some
+        configurations, needs only a sweep or two to finish.
+        """
+        guess = np.clip(2.0 * q - q_before, self.limits[..., 0], self.limits[..., 1])
+        return self.solve_local(targets, guess, None, max_iterations, tolerance)
+
+    @cached_property
+    def _ccd_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`_ccd_basis` and the lower and upper joint limits, (J, L)."""
+        lo, hi = self.limits[..., 0].T.copy(), self.limits[..., 1].T.copy()
+        return _ccd_basis(self.axes, self.lengths), lo, hi
 
     def rest_feet(self) -> np.ndarray:
         """Foot positions (L, 3) in the root frame with every joint at its rest angle."""
-        points, _ = self.forward(self.attach, np.broadcast_to(self.frame, (self.n_legs, 3, 3)), self.rest)
+        base_rot = np.broadcast_to(self.frame, (self.n_legs, 3, 3))
+        points, _ = self.forward(self.attach, base_rot, self.rest)
         return points[:, -1]
 
     def nominal_footholds(self, body_height: float) -> np.ndarray:
