@@ -29,7 +29,7 @@ SECONDS = 6.0
 
 
 def measure(scene: str, overrides: list[str]) -> dict:
-    skitter_rates, raw_rates, shares, rtfs = [], [], [], []
+    skitter_rates, raw_rates, shares, rtfs, physics_rates = [], [], [], [], []
     for _ in range(REPEATS):
         run = load_run(scene, overrides=parse_overrides(overrides))
         raw_sim = Simulation(run)
@@ -43,6 +43,7 @@ def measure(scene: str, overrides: list[str]) -> dict:
         skitter_rates.append(done / wall)
         rtfs.append(done * sim.backend.timestep / wall)
         shares.append(sim.controller_seconds / wall)
+        physics_rates.append(done / sim.physics_seconds)
     best = max(range(REPEATS), key=lambda i: skitter_rates[i])
     return {
         "scene": scene,
@@ -57,6 +58,9 @@ def measure(scene: str, overrides: list[str]) -> dict:
         "ratio_to_raw_median": statistics.median(skitter_rates) / statistics.median(raw_rates),
         "realtime_factor": rtfs[best],
         "controller_share_of_wall": shares[best],
+        # The engine's own rate inside the walking run: contacts and constraints switching
+        # under a walking creature cost more than the raw run's standing creature.
+        "physics_only_steps_per_s_in_run": physics_rates[best],
         "repeats": REPEATS,
     }
 
@@ -74,14 +78,18 @@ def main() -> int:
     }
     out = Path(__file__).with_name("results.json")
     out.write_text(json.dumps(payload, indent=2) + "\n")
-    print(f"{'case':44s} {'skitter/s':>10s} {'raw/s':>10s} {'ratio':>6s} {'rtf':>6s} {'ctrl%':>6s}")
+    print(
+        f"{'case':44s} {'skitter/s':>10s} {'raw/s':>10s} {'ratio':>6s} {'rtf':>6s} "
+        f"{'ctrl%':>6s} {'phys/s':>8s}"
+    )
     for r in results:
         label = r["scene"] + (" " + " ".join(r["overrides"]) if r["overrides"] else "")
         print(
             f"{label[:44]:44s} {r['skitter_steps_per_s']:10.0f} "
             f"{r['raw_engine_steps_per_s']:10.0f} "
             f"{r['ratio_to_raw']:6.2f} {r['realtime_factor']:6.2f} "
-            f"{100 * r['controller_share_of_wall']:5.1f}%"
+            f"{100 * r['controller_share_of_wall']:5.1f}% "
+            f"{r['physics_only_steps_per_s_in_run']:8.0f}"
         )
     print(f"wrote {out}")
     return 0

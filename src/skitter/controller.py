@@ -99,6 +99,7 @@ class HybridController:
         self.q = chains.rest.copy()
         self.q_before = self.q  # the angles one tick earlier, for the IK's extrapolated start
         self.chain = chains.local_chain(self.q)
+        self._segment_quats = np.zeros((L, J, 4))
         mass = backend.creature_mass
         bp = creature.body_pid
         self.body_pid = PID(mass * bp.kp, mass * bp.ki, mass * bp.kd, bp.integral_limit, (3,))
@@ -310,12 +311,15 @@ class HybridController:
     # -- kinematic display and dynamic drive ---------------------------------------------
     def _pose_kinematic(self, base_pos: np.ndarray, base_rot: np.ndarray) -> np.ndarray:
         points = base_pos[:, None] + self.chain[0] @ base_rot.transpose(0, 2, 1)
-        d = normalize(points[:, 1:] - points[:, :-1])
-        # Capsules are round, so the shortest turn from +x onto each segment poses it.
-        quat = np.stack([1.0 + d[..., 0], np.zeros_like(d[..., 0]), -d[..., 2], d[..., 1]], -1)
-        flip = quat[..., 0] < 1e-9
-        quat[flip] = [0.0, 0.0, 0.0, 1.0]
-        quat = normalize(quat)
+        d = (points[:, 1:] - points[:, :-1]) / self.chains.lengths[..., None]
+        # Capsules are round, so the shortest turn from +x onto each segment poses it:
+        # q = (1 + dx, 0, -dz, dy) / sqrt(2 + 2 dx).
+        quat = self._segment_quats
+        quat[..., 0] = 1.0 + d[..., 0]
+        quat[..., 2] = -d[..., 2]
+        quat[..., 3] = d[..., 1]
+        quat /= np.sqrt(np.maximum(2.0 * quat[..., :1], 1e-18))
+        quat[quat[..., 0] < 1e-9] = (0.0, 0.0, 0.0, 1.0)  # pointing straight back along -x
         assert self.posture is not None
         self.backend.set_kinematic_pose(
             self.posture.position, matrix_to_quat(self.posture.rotation), points[:, :-1], quat

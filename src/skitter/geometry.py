@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -13,6 +15,7 @@ __all__ = [
     "normalize",
     "quat_to_matrix",
     "rotate_about_axes",
+    "unit",
 ]
 
 
@@ -57,12 +60,21 @@ def rotate_about_axes(v: np.ndarray, axes: np.ndarray, angles: np.ndarray) -> np
     return v * c + cross(axes, v) * s + axes * dot * (1.0 - c)
 
 
+def unit(v: np.ndarray) -> np.ndarray:
+    """One 3-vector made unit length (cheaper than `normalize` for a single vector)."""
+    return v / max(math.sqrt(float(v @ v)), 1e-12)
+
+
 def frame_from_forward_up(forward: np.ndarray, up: np.ndarray) -> np.ndarray:
-    """Rotation matrix with columns (forward, left, up); forward is made orthogonal to up."""
-    z = normalize(up)
-    x = normalize(forward - np.sum(forward * z, axis=-1, keepdims=True) * z)
-    y = cross(z, x)
-    return np.stack([x, y, z], axis=-1)
+    """Rotation matrix (3, 3) with columns (forward, left, up); forward is made orthogonal
+    to up. For one frame: the controller builds two every tick."""
+    z = unit(up)
+    x = unit(forward - float(forward @ z) * z)
+    R = np.empty((3, 3))
+    R[:, 0] = x
+    R[:, 1] = (z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0])
+    R[:, 2] = z
+    return R
 
 
 def matrix_to_quat(R: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ from functools import cached_property
 import numpy as np
 
 from skitter.filters import EMA
-from skitter.geometry import cross, frame_from_forward_up, normalize
+from skitter.geometry import cross, frame_from_forward_up, unit
 
 __all__ = ["FootLayout", "Posture", "PostureFilter", "posture_from_feet", "ring_order"]
 
@@ -41,6 +41,7 @@ class FootLayout:
 
     def __init__(self, side: np.ndarray, pair: np.ndarray) -> None:
         self.ring = ring_order(side, pair)
+        self.ring_next = np.roll(self.ring, -1)
         n_pairs = int(pair.max()) + 1
         pair_weight = np.linspace(1.0, -1.0, n_pairs) if n_pairs > 1 else np.zeros(1)
         # forward = sum over pairs of weight * midpoint = this per-leg weight @ feet
@@ -58,16 +59,15 @@ def posture_from_feet(
     up = mean unit normal of the triangles (centroid, foot i, foot i+1) around the footprint.
     """
     centre = feet.mean(axis=0)
-    ring = feet[layout.ring] - centre
-    normals = cross(ring, np.roll(ring, -1, axis=0))
+    normals = cross(feet[layout.ring] - centre, feet[layout.ring_next] - centre)
     area = np.sqrt((normals * normals).sum(axis=-1))
     good = area > 1e-12 * max(1.0, float(area.max(initial=0.0)))
-    up = normalize((normals[good] / area[good, None]).sum(axis=0))
+    up = unit((normals[good] / area[good, None]).sum(axis=0))
     forward = layout.forward_weights @ feet
     forward = forward - forward.dot(up) * up
     if forward.dot(forward) < 1e-18:
         forward = fallback_forward - fallback_forward.dot(up) * up
-    return Posture(centre + body_height * up, normalize(forward), up)
+    return Posture(centre + body_height * up, unit(forward), up)
 
 
 class PostureFilter:
@@ -86,7 +86,7 @@ class PostureFilter:
 
     def update(self, p: Posture) -> Posture:
         pos = self._pos.update(p.position)
-        up = normalize(self._up.update(p.up))
+        up = unit(self._up.update(p.up))
         fwd = self._fwd.update(p.forward)
-        fwd = normalize(fwd - fwd.dot(up) * up)
+        fwd = unit(fwd - fwd.dot(up) * up)
         return Posture(pos.copy(), fwd, up)

@@ -24,10 +24,12 @@ from skitter.kinematics import LegChains
 __all__ = ["MujocoBackend"]
 
 _RAY_GROUPS = np.array([1, 1, 0, 0, 0, 0], dtype=np.uint8)
-_BAD_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQACC,
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
+_BAD_WARNINGS = np.array(
+    [
+        int(mujoco.mjtWarning.mjWARN_BADQACC),
+        int(mujoco.mjtWarning.mjWARN_BADQPOS),
+        int(mujoco.mjtWarning.mjWARN_BADQVEL),
+    ]
 )
 
 
@@ -226,7 +228,7 @@ class MujocoBackend:
 
     def instability(self) -> str | None:
         d = self.data
-        count = sum(int(d.warning[w].number) for w in _BAD_WARNINGS)
+        count = int(d.warning.number[_BAD_WARNINGS].sum())
         if count > self._warnings_seen:
             self._warnings_seen = count
             return "engine instability warning (bad qacc/qpos/qvel)"
