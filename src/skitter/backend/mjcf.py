@@ -234,8 +234,10 @@ def compose(
     dt = 1.0 / scene.sim.physics_hz
     g = scene.ground
     world = [
-        '<light name="sun" directional="true" pos="0 0 3" dir="-0.3 0.4 -1" diffuse="0.8 0.8 0.8"'
-        ' castshadow="true"/>',
+        # A spotlight rather than a directional light: its shadow map covers only the
+        # scene, so the software renderer draws shadows without acne.
+        '<light name="sun" directional="false" pos="0.4 -1.4 3.5" dir="0.05 0.35 -1" '
+        'cutoff="50" exponent="1" diffuse="0.8 0.8 0.8" castshadow="true"/>',
         f'<geom name="ground" type="plane" size="{g.size} {g.size} 0.1" pos="0 0 {g.height}" '
         f'material="ground" {SUPPORT_COLLISION} group="{GROUP_SUPPORT}" '
         f'friction="{g.friction} 0.005 0.0001"/>',
@@ -265,7 +267,7 @@ def compose(
   gravity="{_f(scene.sim.gravity)}"/>
 <visual>
   <global offwidth="1920" offheight="1080"/>
-  <quality shadowsize="2048"/>
+  <quality shadowsize="4096"/>
   <headlight ambient="0.35 0.35 0.35" diffuse="0.4 0.4 0.4"/>
 </visual>
 {ASSETS}
