@@ -108,6 +108,7 @@ def run_scene(
         body = compute_metrics(result.arrays, result.info)
         metrics["sim_seconds"] = body.pop("sim_seconds")
         metrics["wall_seconds"] = wall
+        metrics["render_seconds"] = result.info["render_seconds"]
         metrics["realtime_factor"] = metrics["sim_seconds"] / wall if wall > 0 else 0.0
         metrics.update(body)
         metrics["settings"] = {

@@ -83,6 +83,7 @@ class Simulation:
         self.extent = scene.ground.size + 2.0
         self.controller_seconds = 0.0
         self.physics_seconds = 0.0
+        self.render_seconds = 0.0
 
     def camera(self, lookat: np.ndarray) -> Camera:
         v = self.run.scene.video
@@ -111,13 +112,7 @@ class Simulation:
             t1 = time.perf_counter()
             rec.add(state, tick, self.backend.creature_momentum(), walking)
             if frame_sink is not None and state.time >= next_frame - 1e-9:
-                look = tick.kin_root_pos.copy()
-                cam_target = look if cam_target is None else cam_target + 0.15 * (look - cam_target)
-                frame_sink(
-                    self.backend.render(
-                        self.camera(cam_target), scene.video.width, scene.video.height
-                    )
-                )
+                cam_target = self._draw(frame_sink, tick.kin_root_pos, cam_target)
                 next_frame += frame_dt
             t2 = time.perf_counter()
             self.backend.step(self.substeps)
@@ -153,10 +148,22 @@ class Simulation:
             ),
             "controller_seconds": self.controller_seconds,
             "physics_seconds": self.physics_seconds,
+            "render_seconds": self.render_seconds,
             "engine": {"name": self.backend.engine, "version": self.backend.engine_version},
             "gravity": float(np.linalg.norm(scene.sim.gravity)),
         }
         return RunResult(status, reason, arrays, info)
+
+    def _draw(
+        self, frame_sink: FrameSink, look: np.ndarray, cam_target: np.ndarray | None
+    ) -> np.ndarray:
+        """Render one frame; the camera eases after the creature so the video does not jitter."""
+        start = time.perf_counter()
+        cam_target = look.copy() if cam_target is None else cam_target + 0.15 * (look - cam_target)
+        v = self.run.scene.video
+        frame_sink(self.backend.render(self.camera(cam_target), v.width, v.height))
+        self.render_seconds += time.perf_counter() - start
+        return cam_target
 
     def _status(self, kin_root: np.ndarray) -> tuple[str, str]:
         problem = self.backend.instability()
