@@ -123,3 +123,37 @@ def test_progress_and_summary_on_success(tmp_path) -> None:
     }
     assert required <= set(metrics)
     assert metrics["engine"]["name"] == "mujoco" and metrics["engine"]["version"]
+
+
+def test_a_blow_up_ends_diverged_and_keeps_the_record(tmp_path) -> None:
+    """An absurd body gain blows the physics up: exit 1, status 'diverged', record kept."""
+    out = tmp_path / "boom"
+    proc = skitter(
+        "run",
+        "bridge",
+        "--no-video",
+        "--out",
+        str(out),
+        "--seconds",
+        "3",
+        "--set",
+        "creature.body_pid.kp=1000000",
+    )
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "diverged"
+    assert "instability" in metrics["reason"] or "non-finite" in metrics["reason"]
+    traj = np.load(out / "trajectory.npz")
+    assert 0 < len(traj["t"]) < 300
+    assert np.isfinite(traj["body_pos"][0]).all()
+
+
+def test_video_does_not_change_the_physics(tmp_path) -> None:
+    """Rendering reads the state only: the same run with and without video is identical."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert skitter("run", "bridge", "--seconds", "1", "--out", str(a)).returncode == 0
+    assert skitter("run", "bridge", "--seconds", "1", "--no-video", "--out", str(b)).returncode == 0
+    ta, tb = np.load(a / "trajectory.npz"), np.load(b / "trajectory.npz")
+    assert np.array_equal(ta["body_pos"], tb["body_pos"])
+    assert np.array_equal(ta["foot_pos"], tb["foot_pos"])
