@@ -1,8 +1,13 @@
 """Benchmark: skitter's full loop against the engine's own stepping of the same model.
 
-Run with `make bench` (pinned to one core). For each case the same compiled model is
-stepped twice in one process: by skitter (controller + physics, no video) and raw, with
-no controller, from the same starting state. Writes bench/results.json.
+Run with `make bench` (pinned to one core). For each case, in one process:
+- skitter: the whole loop (controller + physics, no video);
+- raw: the same compiled model stepped with no controller from the same start (the
+  creature stands; the engine's best case);
+- replay: the same model stepped with no controller but fed, tick by tick, the inputs
+  skitter gave it (joint targets, body force, foot attach/release), so the engine does
+  exactly the work of the walk. skitter / replay is the cost of the controller alone.
+Writes bench/results.json.
 """
 
 from __future__ import annotations
@@ -17,6 +22,8 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import numpy as np
+
 from skitter.config.load import load_run, parse_overrides
 from skitter.simulation import Simulation
 
@@ -28,8 +35,46 @@ REPEATS = 3
 SECONDS = 6.0
 
 
+_INPUTS = ("set_joint_targets", "apply_root_force", "attach_feet", "release_feet")
+
+
+def record_inputs(sim: Simulation, seconds: float) -> list[list[tuple[str, tuple]]]:
+    """Run `sim`, logging every input it gives the engine, grouped by control tick."""
+    ticks: list[list[tuple[str, tuple]]] = [[]]
+    backend = sim.backend
+    for name in _INPUTS:
+        original = getattr(backend, name)
+
+        def logged(*args, _name=name, _original=original):
+            ticks[-1].append((_name, tuple(np.array(a, copy=True) for a in args)))
+            return _original(*args)
+
+        setattr(backend, name, logged)
+    step = backend.step
+
+    def stepped(n: int) -> None:
+        step(n)
+        ticks.append([])
+
+    backend.step = stepped
+    sim.execute(seconds)
+    return ticks[:-1]
+
+
+def replay_rate(sim: Simulation, ticks: list[list[tuple[str, tuple]]]) -> tuple[float, float]:
+    """Engine steps/s feeding `ticks` to a fresh simulation, and its final root position."""
+    backend = sim.backend
+    start = time.perf_counter()
+    for calls in ticks:
+        for name, args in calls:
+            getattr(backend, name)(*args)
+        backend.step(sim.substeps)
+    elapsed = time.perf_counter() - start
+    return len(ticks) * sim.substeps / elapsed, backend.root_position()
+
+
 def measure(scene: str, overrides: list[str]) -> dict:
-    skitter_rates, raw_rates, shares, rtfs, physics_rates = [], [], [], [], []
+    skitter_rates, raw_rates, shares, rtfs, physics_rates, replay_rates = [], [], [], [], [], []
     for _ in range(REPEATS):
         run = load_run(scene, overrides=parse_overrides(overrides))
         raw_sim = Simulation(run)
@@ -44,6 +89,11 @@ def measure(scene: str, overrides: list[str]) -> dict:
         rtfs.append(done * sim.backend.timestep / wall)
         shares.append(sim.controller_seconds / wall)
         physics_rates.append(done / sim.physics_seconds)
+        inputs = record_inputs(Simulation(run), SECONDS)
+        rate, replay_root = replay_rate(Simulation(run), inputs)
+        replay_rates.append(rate)
+        # Same start, same inputs, deterministic engine: the replay ends where skitter did.
+        assert np.allclose(replay_root, sim.backend.root_position(), atol=1e-9)
     best = max(range(REPEATS), key=lambda i: skitter_rates[i])
     return {
         "scene": scene,
@@ -56,6 +106,8 @@ def measure(scene: str, overrides: list[str]) -> dict:
         "raw_engine_steps_per_s": max(raw_rates),
         "ratio_to_raw": skitter_rates[best] / max(raw_rates),
         "ratio_to_raw_median": statistics.median(skitter_rates) / statistics.median(raw_rates),
+        "replay_engine_steps_per_s": max(replay_rates),
+        "ratio_to_replay": skitter_rates[best] / max(replay_rates),
         "realtime_factor": rtfs[best],
         "controller_share_of_wall": shares[best],
         # The engine's own rate inside the walking run: contacts and constraints switching
@@ -74,13 +126,17 @@ def main() -> int:
             "cpus": os.cpu_count(),
         },
         "targets": {"realtime_factor": 10.0, "ratio_to_raw": 0.6},
+        "columns": {
+            "raw": "engine alone, creature standing, no controller",
+            "replay": "engine alone, fed the walk's recorded inputs, no controller",
+        },
         "results": results,
     }
     out = Path(__file__).with_name("results.json")
     out.write_text(json.dumps(payload, indent=2) + "\n")
     print(
         f"{'case':44s} {'skitter/s':>10s} {'raw/s':>10s} {'ratio':>6s} {'rtf':>6s} "
-        f"{'ctrl%':>6s} {'phys/s':>8s}"
+        f"{'ctrl%':>6s} {'replay/s':>9s} {'ratio':>6s}"
     )
     for r in results:
         label = r["scene"] + (" " + " ".join(r["overrides"]) if r["overrides"] else "")
@@ -89,7 +145,7 @@ def main() -> int:
             f"{r['raw_engine_steps_per_s']:10.0f} "
             f"{r['ratio_to_raw']:6.2f} {r['realtime_factor']:6.2f} "
             f"{100 * r['controller_share_of_wall']:5.1f}% "
-            f"{r['physics_only_steps_per_s_in_run']:8.0f}"
+            f"{r['replay_engine_steps_per_s']:9.0f} {r['ratio_to_replay']:6.2f}"
         )
     print(f"wrote {out}")
     return 0

@@ -100,6 +100,8 @@ class HybridController:
         self.q_before = self.q  # the angles one tick earlier, for the IK's extrapolated start
         self.chain = chains.local_chain(self.q)
         self._segment_quats = np.zeros((L, J, 4))
+        self._bases: tuple[np.ndarray, np.ndarray] = (np.zeros((L, 3)), np.zeros((L, 3, 3)))
+        self._display_stale = False
         mass = backend.creature_mass
         bp = creature.body_pid
         self.body_pid = PID(mass * bp.kp, mass * bp.ki, mass * bp.kd, bp.integral_limit, (3,))
@@ -143,7 +145,9 @@ class HybridController:
         self.clock.cycles = -1e-9  # legs whose phase starts at the duty factor lift at once
         quat = matrix_to_quat(R)
         self.backend.set_creature_pose(self.posture.position, quat, self.q)
-        self._pose_kinematic(base_pos, base_rot)
+        self._bases = (base_pos, base_rot)
+        self._display_stale = True
+        self.pose_display()
         if self.control.foot_constraints:
             legs = np.arange(self.chains.n_legs)
             self.backend.attach_feet(legs, self.anchor_body, self.anchor_local)
@@ -164,13 +168,23 @@ class HybridController:
             local, self.q, self.q_before, _IK_SWEEPS, _IK_TOLERANCE
         )
         self.q_before, self.q = self.q, q
-        kin_points = self._pose_kinematic(base_pos, base_rot)
+        self._bases = (base_pos, base_rot)
+        self._display_stale = True
+        kin_feet = base_pos + (self.chain[0][:, -1, None] @ base_rot.transpose(0, 2, 1))[:, 0]
         self._drive_joints(state)
         force = self._follow_force(state)
         anchors = np.where(self.planted[:, None], feet, np.nan)
-        return Tick(
-            self.posture.position, R, kin_points[:, -1], self.planted.copy(), anchors, force
-        )
+        return Tick(self.posture.position, R, kin_feet, self.planted.copy(), anchors, force)
+
+    def pose_display(self) -> None:
+        """Pose the engine's kinematic copy (mocap bodies) as the kinematic model stands.
+
+        The copy is only seen: it never collides and rays ignore it. So it is written when
+        someone looks (a video frame, a viewer), not on every tick.
+        """
+        if self._display_stale:
+            self._pose_kinematic(*self._bases)
+            self._display_stale = False
 
     @property
     def planted(self) -> np.ndarray:
@@ -210,7 +224,7 @@ class HybridController:
             np.array([0, 0, 1.0]),
         )
         self.liftoff_offset[legs] = rel - start
-        self.touch_adjust[legs] = 0.0
+        self._update_touch_adjust(legs, self._swing_end(legs))
         self.mode[legs] = SWING
         self.has_anchor[legs] = False
         if self.control.foot_constraints:
@@ -290,13 +304,23 @@ class HybridController:
             u, self.stride[legs], self.step_height, self.direction[legs], np.array([0.0, 0.0, 1.0])
         )
         w = smoothstep(u)[:, None]
-        end_rel = self.footholds[legs] + 0.5 * self.stride[legs, None] * self.direction[legs]
-        self._update_touch_adjust(legs, p.position + end_rel @ R.T)
+        # The support under the end point moves; look again each tick in the swing's second
+        # half, when the bend toward it carries most weight (the first look is at lift-off).
+        late = u >= 0.5
+        if late.any():
+            self._update_touch_adjust(legs[late], self._swing_end(legs[late]))
         return (
             p.position
             + (rel + (1.0 - w) * self.liftoff_offset[legs]) @ R.T
             + w * self.touch_adjust[legs]
         )
+
+    def _swing_end(self, legs: np.ndarray) -> np.ndarray:
+        """Nominal touch-down points (world): the front of each ellipse."""
+        p = self.target
+        assert p is not None
+        end_rel = self.footholds[legs] + 0.5 * self.stride[legs, None] * self.direction[legs]
+        return p.position + end_rel @ p.rotation.T
 
     def _update_touch_adjust(self, legs: np.ndarray, ends: np.ndarray) -> None:
         """Bend each swing's end onto the support found below its nominal end point."""

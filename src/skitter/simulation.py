@@ -159,6 +159,7 @@ class Simulation:
     ) -> np.ndarray:
         """Render one frame; the camera eases after the creature so the video does not jitter."""
         start = time.perf_counter()
+        self.controller.pose_display()
         cam_target = look.copy() if cam_target is None else cam_target + 0.15 * (look - cam_target)
         v = self.run.scene.video
         frame_sink(self.backend.render(self.camera(cam_target), v.width, v.height))
@@ -169,7 +170,7 @@ class Simulation:
         problem = self.backend.instability()
         if problem:
             return "diverged", problem
-        root = self.backend.read_state().root_pos
+        root = self.backend.root_position()
         if np.abs(root).max() > self.extent:
             return "diverged", f"the creature left the scene (root at {np.round(root, 2).tolist()})"
         gap = float(np.linalg.norm(root - kin_root))

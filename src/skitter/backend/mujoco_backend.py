@@ -121,6 +121,10 @@ class MujocoBackend:
             support_pos=d.site_xpos[self._support_sites],
         )
 
+    def root_position(self) -> np.ndarray:
+        r = self._root_qpos
+        return self.data.qpos[r : r + 3].copy()
+
     def support_positions(self) -> np.ndarray:
         return self.data.site_xpos[self._support_sites].copy()
 
@@ -232,7 +236,10 @@ class MujocoBackend:
         if count > self._warnings_seen:
             self._warnings_seen = count
             return "engine instability warning (bad qacc/qpos/qvel)"
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        # MuJoCo flags (and resets) a non-finite or exploding state itself; this catches
+        # what slips between its checks.
+        r = self._root_qpos
+        if not np.isfinite(d.qpos[r : r + 7]).all():
             return "non-finite state"
         return None
 
