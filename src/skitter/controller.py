@@ -22,12 +22,13 @@ import numpy as np
 
 from skitter.backend.interface import Backend, DynamicState
 from skitter.config.creature import CreatureConfig
-from skitter.config.scene import Control
+from skitter.config.scene import Command, Control
 from skitter.filters import PID
-from skitter.gait import GaitClock, smoothstep, swing_arc, swing_progress
+from skitter.gait import GaitClock, smoothstep, swing_arc
 from skitter.geometry import matrix_to_quat, normalize
 from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_feet
+from skitter.steering import RateLimiter, clip_to_limit, leg_velocities
 
 __all__ = ["SEARCH", "STANCE", "SWING", "HybridController", "Tick"]
 
@@ -46,6 +47,7 @@ class Tick:
     planted: np.ndarray  # (L,) bool: on a foothold
     anchors: np.ndarray  # (L, 3) world anchor points, NaN where not planted
     root_force: np.ndarray  # (3,)
+    command: np.ndarray  # (3,) forward, lateral, yaw rate being walked
 
 
 class HybridController:
@@ -58,6 +60,7 @@ class HybridController:
         control_dt: float,
         world_up: np.ndarray,
         gravity: float,
+        command: Command,
     ) -> None:
         s = creature.scale
         g = creature.gait
@@ -71,8 +74,14 @@ class HybridController:
         self.search_seconds = g.search_seconds
         self.body_height = creature.posture.body_height * s
         self.footholds = chains.nominal_footholds(self.body_height)
-        self.stride = np.full(L, g.stride_length * s)
+        self.max_stride = g.stride_length * s
+        # Fastest a foot may travel under the body: the whole stride within one stance.
+        self.max_speed = self.max_stride / (g.duty_factor * g.period)
+        self.stride = np.zeros(L)  # per leg: the ellipse's long axis, from the command
         self.direction = np.tile([1.0, 0.0, 0.0], (L, 1))  # body frame, per leg
+        self.swing_start = np.zeros(L)  # gait cycles at each leg's last lift-off
+        self.limiter = RateLimiter(command.max_accel, command.max_yaw_accel, control_dt)
+        self.command_target = np.zeros(3)
         swing_seconds = (1.0 - g.duty_factor) * g.period
         self.search_step = 2.0 * self.step_height / swing_seconds * control_dt
         self.clock = GaitClock(
@@ -156,6 +165,7 @@ class HybridController:
     def tick(self, state: DynamicState, walking: bool) -> Tick:
         assert self.posture is not None and self.target is not None, "place() the creature first"
         if walking:
+            self._follow_command()
             self._advance_gait()
         feet = self._foot_targets()
         self.feet = feet
@@ -174,7 +184,15 @@ class HybridController:
         self._drive_joints(state)
         force = self._follow_force(state)
         anchors = np.where(self.planted[:, None], feet, np.nan)
-        return Tick(self.posture.position, R, kin_feet, self.planted.copy(), anchors, force)
+        return Tick(
+            self.posture.position,
+            R,
+            kin_feet,
+            self.planted.copy(),
+            anchors,
+            force,
+            self.limiter.value.copy(),
+        )
 
     def pose_display(self) -> None:
         """Pose the engine's kinematic copy (mocap bodies) as the kinematic model stands.
@@ -190,13 +208,37 @@ class HybridController:
     def planted(self) -> np.ndarray:
         return (self.mode == STANCE) & self.has_anchor
 
+    # -- command -------------------------------------------------------------------------
+    @property
+    def command(self) -> np.ndarray:
+        """The command being walked (forward, lateral, yaw rate), after rate limiting."""
+        return self.limiter.value
+
+    def set_command(self, target: np.ndarray) -> None:
+        """Steer toward (forward m/s, lateral m/s, yaw rad/s), scaled into the feet's limit."""
+        self.command_target = clip_to_limit(
+            np.asarray(target, float), self.footholds, self.max_speed
+        )
+
+    def _follow_command(self) -> None:
+        """Lay each leg's ellipse along its foot's stance velocity, stride from its speed."""
+        velocity = leg_velocities(self.limiter.update(self.command_target), self.footholds)
+        speed = np.sqrt((velocity * velocity).sum(axis=1))
+        moving = speed > 1e-9
+        self.direction[moving] = velocity[moving] / speed[moving, None]
+        self.stride = speed * self.clock.duty * self.clock.period
+
     # -- gait ----------------------------------------------------------------------------
+    def _swing_progress(self, cycles: float, legs: np.ndarray | slice = slice(None)) -> np.ndarray:
+        return (cycles - self.swing_start[legs]) / (1.0 - self.clock.duty)
+
     def _advance_gait(self) -> None:
         clock = self.clock
         old = clock.phases()
         new_cycles = clock.cycles + self.dt / clock.period
         new = clock.phases(new_cycles)
-        landing = (self.mode != STANCE) & (new < clock.duty)
+        airborne = self.mode != STANCE
+        landing = airborne & ((self.mode == SEARCH) | (self._swing_progress(new_cycles) >= 1.0))
         if landing.any():
             self._touch_down(np.nonzero(landing)[0])
             waiting = landing & (self.mode != STANCE)
@@ -207,9 +249,27 @@ class HybridController:
                 self._give_up(np.nonzero(waiting)[0])
         self.stalled = 0.0
         clock.cycles = new_cycles
-        lifting = (self.mode == STANCE) & (old < clock.duty) & (new >= clock.duty)
-        if lifting.any():
-            self._lift(np.nonzero(lifting)[0])
+        stance = self.mode == STANCE
+        due = stance & (old < clock.duty) & (new >= clock.duty)
+        if not (due.any() or stance.all()):
+            return
+        # How far each standing foot has been carried from its nominal foothold.
+        p = self.target
+        assert p is not None
+        off = (self.feet - p.position) @ p.rotation - self.footholds
+        drift = np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2)
+        # A leg steps on schedule when it has somewhere to go: the command moves it, or it
+        # was left off-centre. A leg carried out of its comfortable reach steps early, as
+        # long as half the legs stay down.
+        moving = self.stride > 0.05 * self.max_stride
+        lift = due & (moving | (drift > 0.15 * self.max_stride))
+        early = stance & ~due & (drift > 0.65 * self.max_stride)
+        if early.any():
+            room = self.chains.n_legs // 2 - int((~stance).sum() + lift.sum())
+            order = np.argsort(-np.where(early, drift, -1.0))[: max(room, 0)]
+            lift[order[early[order]]] = True
+        if lift.any():
+            self._lift(np.nonzero(lift)[0])
 
     def _lift(self, legs: np.ndarray) -> None:
         p = self.target
@@ -224,6 +284,7 @@ class HybridController:
             np.array([0, 0, 1.0]),
         )
         self.liftoff_offset[legs] = rel - start
+        self.swing_start[legs] = self.clock.cycles
         self._update_touch_adjust(legs, self._swing_end(legs))
         self.mode[legs] = SWING
         self.has_anchor[legs] = False
@@ -289,8 +350,7 @@ class HybridController:
             feet[hanging] = p.position + self.hold_rel[hanging] @ R.T
         swing = np.nonzero(self.mode == SWING)[0]
         if len(swing):
-            u = swing_progress(self.clock.phases()[swing], self.clock.duty)
-            feet[swing] = self._swing_targets(swing, u)
+            feet[swing] = self._swing_targets(swing, self._swing_progress(self.clock.cycles, swing))
             self.search_left[swing] = self.search_depth
         return feet
 

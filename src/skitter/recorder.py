@@ -25,6 +25,8 @@ class Recorder:
         self.momentum = np.zeros((ticks + 1, 3))
         self.root_force = np.zeros((ticks, 3))
         self.walking = np.zeros(ticks, dtype=bool)
+        self.command = np.zeros((ticks, 3))
+        self.kin_forward = np.zeros((ticks, 3))
 
     def add(self, state: DynamicState, tick: Tick, momentum: np.ndarray, walking: bool) -> None:
         i = self.n
@@ -40,6 +42,8 @@ class Recorder:
         self.momentum[i] = momentum
         self.root_force[i] = tick.root_force
         self.walking[i] = walking
+        self.command[i] = tick.command
+        self.kin_forward[i] = tick.kin_root_rot[:, 0]
         self.n += 1
 
     def arrays(

@@ -21,6 +21,7 @@ from skitter.controller import HybridController
 from skitter.errors import ConfigError
 from skitter.kinematics import LegChains
 from skitter.recorder import Recorder
+from skitter.steering import CommandSchedule, PurePursuit
 
 __all__ = ["RunResult", "Simulation", "body_length"]
 
@@ -69,7 +70,11 @@ class Simulation:
             self.control_dt,
             self.world_up,
             float(np.linalg.norm(scene.sim.gravity)),
+            scene.command,
         )
+        c = self.controller
+        self.schedule = CommandSchedule(scene.command, c.max_speed)
+        self.pursuit: PurePursuit | None = None
         self.walk_dir = np.array([*scene.start.direction, 0.0])
         self.walk_dir /= np.linalg.norm(self.walk_dir)
         try:
@@ -77,6 +82,11 @@ class Simulation:
         except ValueError as exc:
             raise ConfigError(run.scene_source, "start.position", str(exc)) from None
         self.body_length = body_length(run)
+        if scene.goal is not None:
+            reach = float(np.sqrt((c.footholds[:, :2] ** 2).sum(axis=1)).max())
+            self.pursuit = PurePursuit(
+                scene.goal, c.posture.position, c.max_speed, 0.8 * c.max_speed / reach
+            )
         self.anchor_height = (
             scene.bridge.height if scene.bridge is not None else scene.ground.height
         )
@@ -108,6 +118,7 @@ class Simulation:
             t0 = time.perf_counter()
             state = self.backend.read_state()
             walking = state.time >= scene.sim.stand_seconds - 1e-9
+            self._steer(state.time)
             tick = self.controller.tick(state, walking)
             t1 = time.perf_counter()
             rec.add(state, tick, self.backend.creature_momentum(), walking)
@@ -124,6 +135,9 @@ class Simulation:
             status, reason = self._status(tick.kin_root_pos)
             if status != "ok":
                 break
+            if self.pursuit is not None and self.pursuit.state.arrived:
+                status, reason = "arrived", ""
+                break
         wall = time.perf_counter() - wall_start
         arrays = rec.arrays(
             self.backend.creature_momentum(),
@@ -138,6 +152,7 @@ class Simulation:
             walk_dir=self.walk_dir,
             support_anchor_height=np.array(self.anchor_height),
             world_up=self.world_up,
+            path=self.pursuit.path if self.pursuit is not None else np.zeros((0, 3)),
         )
         info = {
             "wall_seconds": wall,
@@ -153,6 +168,15 @@ class Simulation:
             "gravity": float(np.linalg.norm(scene.sim.gravity)),
         }
         return RunResult(status, reason, arrays, info)
+
+    def _steer(self, time_s: float) -> None:
+        """Hand the controller this tick's command: from the path, else the time table."""
+        c = self.controller
+        if self.pursuit is not None:
+            assert c.posture is not None
+            c.set_command(self.pursuit.update(c.posture.position, c.posture.forward))
+        else:
+            c.set_command(self.schedule.at(time_s))
 
     def _draw(
         self, frame_sink: FrameSink, look: np.ndarray, cam_target: np.ndarray | None

@@ -143,7 +143,7 @@ def load_run(
     }
     scene, scene_source = load_scene(scene_name, scene_over)
     creature, creature_source = load_creature(creature_name or scene.creature, creature_over)
-    _check_pair(scene, creature, creature_source)
+    _check_pair(scene, creature, creature_source, scene_source)
     return LoadedRun(scene, creature, scene_source, creature_source)
 
 
@@ -222,7 +222,41 @@ def _check_scene(s: SceneConfig, source: str) -> None:
         raise ConfigError(source, "start.direction", "must be a non-zero vector")
 
 
-def _check_pair(s: SceneConfig, c: CreatureConfig, creature_source: str) -> None:
+def _check_pair(s: SceneConfig, c: CreatureConfig, creature_source: str, scene_source: str) -> None:
+    from skitter.kinematics import LegChains
+    from skitter.steering import command_limit_error
+
+    chains = LegChains.from_config(c)
+    holds = chains.nominal_footholds(c.posture.body_height * c.scale)
+    v_max = c.gait.stride_length * c.scale / (c.gait.duty_factor * c.gait.period)
+    cmd = s.command
+    checks = [("command", cmd.forward, cmd.lateral, cmd.yaw_rate)]
+    state = [cmd.forward, cmd.lateral, cmd.yaw_rate]
+    for i, step in enumerate(cmd.schedule):
+        for k, value in enumerate((step.forward, step.lateral, step.yaw_rate)):
+            if value is not None:
+                state[k] = value
+        checks.append((f"command.schedule[{i}]", *state))
+    for field, forward, lateral, yaw in checks:
+        error = command_limit_error(
+            v_max if forward is None else forward, lateral, yaw, holds, v_max
+        )
+        if error:
+            raise ConfigError(scene_source, field, error)
+    if s.goal is not None:
+        if s.goal.speed is not None and s.goal.speed > v_max:
+            raise ConfigError(
+                scene_source,
+                "goal.speed",
+                f"{s.goal.speed} m/s is above the creature's top speed {v_max:.3g} m/s "
+                "(stride_length / (duty_factor × period))",
+            )
+        for i, w in enumerate(s.goal.waypoints):
+            if len(w) != 3:
+                raise ConfigError(scene_source, f"goal.waypoints[{i}]", "must be [x, y, z]")
+    times = [step.t for step in cmd.schedule]
+    if times != sorted(times):
+        raise ConfigError(scene_source, "command.schedule", "steps must be sorted by t")
     dt = 1.0 / s.sim.control_hz
     if c.gait.period < 4 * dt:
         raise ConfigError(

@@ -6,7 +6,18 @@ from dataclasses import dataclass
 
 from skitter.config.schema import spec
 
-__all__ = ["Bridge", "Control", "Ground", "SceneConfig", "Sim", "Start", "Video"]
+__all__ = [
+    "Bridge",
+    "Command",
+    "CommandStep",
+    "Control",
+    "Goal",
+    "Ground",
+    "SceneConfig",
+    "Sim",
+    "Start",
+    "Video",
+]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -61,6 +72,39 @@ class Start:
 
 
 @dataclass(frozen=True, kw_only=True)
+class CommandStep:
+    """From time `t` on, steer toward these body-frame speeds (unset keys carry over)."""
+
+    t: float = spec(ge=0.0)
+    forward: float | None = spec(None)  # m/s
+    lateral: float | None = spec(None)  # m/s, toward the left
+    yaw_rate: float | None = spec(None)  # rad/s, counter-clockwise seen from above
+
+
+@dataclass(frozen=True, kw_only=True)
+class Command:
+    """The velocity command, in the body frame. Unset `forward` means the creature's
+    nominal speed, stride_length / (duty_factor × period)."""
+
+    forward: float | None = spec(None)
+    lateral: float = spec(0.0)
+    yaw_rate: float = spec(0.0)
+    schedule: tuple[CommandStep, ...] = spec([])  # a time table; steps sorted by t
+    max_accel: float = spec(0.5, gt=0.0)  # m/s², how fast the speeds may change
+    max_yaw_accel: float = spec(2.0, gt=0.0)  # rad/s²
+
+
+@dataclass(frozen=True, kw_only=True)
+class Goal:
+    """Waypoints to follow (pure pursuit); the run ends 'arrived' at the last one."""
+
+    waypoints: tuple[tuple[float, ...], ...] = spec(min_length=1)  # [[x, y, z], ...]
+    speed: float | None = spec(None, gt=0.0)  # m/s; unset: 80% of the nominal speed
+    lookahead: float = spec(0.25, gt=0.0)  # m
+    arrive_radius: float = spec(0.06, gt=0.0)  # m
+
+
+@dataclass(frozen=True, kw_only=True)
 class Video:
     width: int = spec(640, ge=16)
     height: int = spec(480, ge=16)
@@ -81,4 +125,6 @@ class SceneConfig:
     ground: Ground = spec(Ground())
     bridge: Bridge | None = spec(None)
     start: Start = spec()
+    command: Command = spec(Command())
+    goal: Goal | None = spec(None)
     video: Video = spec(Video())

@@ -1,0 +1,168 @@
+"""Velocity commands: the body-frame speeds a creature is asked to walk at, where they come
+from (a constant, a time table, a path to follow, a keyboard), and their limits.
+
+A command is (forward m/s, lateral m/s toward the left, yaw rate rad/s counter-clockwise).
+Plain numpy; nothing here knows the engine.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from skitter.config.scene import Command, Goal
+
+__all__ = [
+    "CommandSchedule",
+    "PurePursuit",
+    "RateLimiter",
+    "clip_to_limit",
+    "command_limit_error",
+    "leg_velocities",
+    "polyline_distance",
+]
+
+
+def leg_velocities(command: np.ndarray, footholds: np.ndarray) -> np.ndarray:
+    """Body-frame velocity (L, 3) of the body over each nominal foothold: v + ω ẑ × r.
+
+    During stance each foot moves by minus this relative to the body, so this is also the
+    direction along which that foot's ellipse is laid.
+    """
+    vx, vy, w = float(command[0]), float(command[1]), float(command[2])
+    out = np.zeros_like(footholds)
+    out[:, 0] = vx - w * footholds[:, 1]
+    out[:, 1] = vy + w * footholds[:, 0]
+    return out
+
+
+def command_limit_error(
+    forward: float, lateral: float, yaw_rate: float, footholds: np.ndarray, v_max: float
+) -> str | None:
+    """A sentence when some foot would have to move faster than the stride allows."""
+    speeds = np.linalg.norm(
+        leg_velocities(np.array([forward, lateral, yaw_rate]), footholds), axis=1
+    )
+    worst = int(np.argmax(speeds))
+    if speeds[worst] > v_max * (1.0 + 1e-9):
+        return (
+            f"command (forward {forward:g} m/s, lateral {lateral:g} m/s, yaw rate {yaw_rate:g} "
+            f"rad/s) needs a foot speed of {speeds[worst]:.3g} m/s; the limit is "
+            f"stride_length / (duty_factor × period) = {v_max:.3g} m/s"
+        )
+    return None
+
+
+def clip_to_limit(command: np.ndarray, footholds: np.ndarray, v_max: float) -> np.ndarray:
+    """The command scaled down, if need be, so that no foot moves faster than `v_max`."""
+    fastest = float(np.sqrt((leg_velocities(command, footholds) ** 2).sum(axis=1)).max())
+    return command * min(1.0, v_max / fastest) if fastest > 0 else command
+
+
+class RateLimiter:
+    """Moves a command toward its target no faster than the acceleration limits."""
+
+    def __init__(self, max_accel: float, max_yaw_accel: float, dt: float) -> None:
+        self.step_limit = np.array([max_accel, max_accel, max_yaw_accel]) * dt
+        self.value = np.zeros(3)
+
+    def update(self, target: np.ndarray) -> np.ndarray:
+        self.value = self.value + np.clip(target - self.value, -self.step_limit, self.step_limit)
+        return self.value
+
+
+class CommandSchedule:
+    """The scene's command: a constant, or piecewise-constant steps from a time table."""
+
+    def __init__(self, command: Command, nominal_speed: float) -> None:
+        forward = nominal_speed if command.forward is None else command.forward
+        self.times = [0.0]
+        self.values = [np.array([forward, command.lateral, command.yaw_rate])]
+        for step in command.schedule:
+            v = self.values[-1].copy()
+            for k, x in enumerate((step.forward, step.lateral, step.yaw_rate)):
+                if x is not None:
+                    v[k] = x
+            self.times.append(step.t)
+            self.values.append(v)
+
+    def at(self, t: float) -> np.ndarray:
+        i = int(np.searchsorted(self.times, t, side="right")) - 1
+        return self.values[max(i, 0)]
+
+
+def polyline_distance(point: np.ndarray, vertices: np.ndarray) -> tuple[float, float]:
+    """Distance from `point` to a polyline (horizontal, x-y), and the arc length there."""
+    p = point[:2]
+    a, b = vertices[:-1, :2], vertices[1:, :2]
+    ab = b - a
+    length = np.sqrt((ab * ab).sum(axis=1))
+    t = np.clip(((p - a) * ab).sum(axis=1) / np.maximum(length**2, 1e-18), 0.0, 1.0)
+    closest = a + t[:, None] * ab
+    d = np.sqrt(((closest - p) ** 2).sum(axis=1))
+    i = int(np.argmin(d))
+    return float(d[i]), float(length[:i].sum() + t[i] * length[i])
+
+
+@dataclass
+class PursuitState:
+    arrived: bool = False
+    arc: float = 0.0  # progress along the path, metres
+
+
+class PurePursuit:
+    """Pure pursuit over waypoints: steer at a point `lookahead` ahead along the path.
+
+    Forward speed falls with the heading error (cos), so a sharp corner becomes a turn
+    nearly in place; the yaw rate is v·2 sin(α)/lookahead, or a proportional turn when the
+    creature is nearly stopped, clipped to what the feet can do.
+    """
+
+    def __init__(self, goal: Goal, start: np.ndarray, nominal_speed: float, max_yaw_rate: float):
+        self.goal = goal
+        self.path = np.vstack([start[None, :3], np.asarray(goal.waypoints, float)])
+        seg = np.diff(self.path[:, :2], axis=0)
+        self.seg_len = np.sqrt((seg * seg).sum(axis=1))
+        self.total = float(self.seg_len.sum())
+        self.speed = goal.speed if goal.speed is not None else 0.8 * nominal_speed
+        self.max_yaw_rate = max_yaw_rate
+        self.state = PursuitState()
+
+    def _point_at(self, arc: float) -> np.ndarray:
+        arc = min(max(arc, 0.0), self.total)
+        ends = np.cumsum(self.seg_len)
+        i = min(int(np.searchsorted(ends, arc)), len(self.seg_len) - 1)
+        before = ends[i] - self.seg_len[i]
+        t = (arc - before) / max(self.seg_len[i], 1e-12)
+        return self.path[i, :2] + t * (self.path[i + 1, :2] - self.path[i, :2])
+
+    def update(self, position: np.ndarray, forward: np.ndarray) -> np.ndarray:
+        """The command (forward, lateral, yaw rate) for a body at `position` facing `forward`."""
+        st = self.state
+        final = self.path[-1, :2]
+        if math.dist(position[:2], final) < self.goal.arrive_radius:
+            st.arrived = True
+        if st.arrived:
+            return np.zeros(3)
+        _, arc = polyline_distance(position, self.path)
+        st.arc = max(st.arc, arc)
+        aim = self._point_at(st.arc + self.goal.lookahead)
+        if st.arc + self.goal.lookahead >= self.total:
+            aim = final
+        to_aim = aim - position[:2]
+        heading = math.atan2(forward[1], forward[0])
+        alpha = math.atan2(to_aim[1], to_aim[0]) - heading
+        alpha = (alpha + math.pi) % (2 * math.pi) - math.pi
+        remaining = self.total - st.arc
+        speed = self.speed * max(0.0, math.cos(alpha)) ** 2
+        speed = min(speed, max(remaining, 0.0) * 2.0 + 0.2 * self.speed)
+        yaw = 2.0 * speed * math.sin(alpha) / self.goal.lookahead + 1.5 * alpha * (
+            1.0 - speed / self.speed
+        )
+        yaw = max(-self.max_yaw_rate, min(self.max_yaw_rate, yaw))
+        return np.array([speed, 0.0, yaw])
+
+    def cross_track(self, position: np.ndarray) -> float:
+        return polyline_distance(position, self.path)[0]
