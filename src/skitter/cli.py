@@ -159,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{metrics['weight_support_ratio']:.2f}, sag {metrics['support_sag_m']['loaded_max']:.3f} m"
         f" -> {out}"
     )
-    if metrics["status"] != "ok":
+    if metrics["status"] not in ("ok", "arrived"):
         print(f"run ended early: {metrics['reason']}", file=sys.stderr)
         return EXIT_FAILED_RUN
     return EXIT_OK

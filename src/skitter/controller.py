@@ -238,7 +238,9 @@ class HybridController:
         new_cycles = clock.cycles + self.dt / clock.period
         new = clock.phases(new_cycles)
         airborne = self.mode != STANCE
-        landing = airborne & ((self.mode == SEARCH) | (self._swing_progress(new_cycles) >= 1.0))
+        landing = airborne & (
+            (self.mode == SEARCH) | (self._swing_progress(new_cycles) >= 1.0 - 1e-9)
+        )
         if landing.any():
             self._touch_down(np.nonzero(landing)[0])
             waiting = landing & (self.mode != STANCE)

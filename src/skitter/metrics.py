@@ -6,7 +6,14 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["compute_metrics", "foot_slip", "support_sag"]
+__all__ = [
+    "body_yaw",
+    "compute_metrics",
+    "foot_slip",
+    "smoothed_velocity",
+    "steering_metrics",
+    "support_sag",
+]
 
 
 def support_sag(arrays: dict[str, np.ndarray]) -> dict[str, float]:
@@ -29,6 +36,75 @@ def foot_slip(arrays: dict[str, np.ndarray]) -> np.ndarray:
     planted = arrays["foot_attached"]
     gap = arrays["foot_pos"][planted] - arrays["anchor_pos"][planted]
     return np.sqrt((gap * gap).sum(axis=-1))
+
+
+def body_yaw(arrays: dict[str, np.ndarray]) -> np.ndarray:
+    """Unwrapped heading (T,) of the dynamic root's forward axis, radians about world z."""
+    q = arrays["body_quat"]
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    fx = 1.0 - 2.0 * (y * y + z * z)
+    fy = 2.0 * (x * y + z * w)
+    return np.unwrap(np.arctan2(fy, fx))
+
+
+def smoothed_velocity(arrays: dict[str, np.ndarray], window: int) -> tuple[np.ndarray, np.ndarray]:
+    """Root velocity (T, 2) in the world x-y plane and yaw rate (T,), each a central
+    difference over `window` samples (a gait period: it cancels the stride's sway)."""
+    t, p, yaw = arrays["t"], arrays["body_pos"][:, :2], body_yaw(arrays)
+    n = len(t)
+    if n < 2:
+        return np.zeros((n, 2)), np.zeros(n)
+    half = max(1, min(window // 2, (n - 1) // 2))
+    lo = np.clip(np.arange(n) - half, 0, n - 1)
+    hi = np.clip(np.arange(n) + half, 0, n - 1)
+    span = np.maximum(t[hi] - t[lo], 1e-12)
+    return (p[hi] - p[lo]) / span[:, None], (yaw[hi] - yaw[lo]) / span
+
+
+def steering_metrics(arrays: dict[str, np.ndarray], status: str) -> dict[str, Any]:
+    """Commanded against achieved speeds, heading error, and path tracking."""
+    window = int(round(float(arrays["gait_period"]) / float(arrays["control_dt"])))
+    velocity, yaw_rate = smoothed_velocity(arrays, window)
+    yaw = body_yaw(arrays)
+    c, s = np.cos(yaw), np.sin(yaw)
+    forward = velocity[:, 0] * c + velocity[:, 1] * s
+    lateral = -velocity[:, 0] * s + velocity[:, 1] * c
+    cmd = arrays["command"]
+    walking = arrays["walking"]
+    mean = (lambda v: float(v[walking].mean())) if walking.any() else (lambda v: 0.0)
+    out: dict[str, Any] = {
+        "commanded_vs_achieved": {
+            "forward_mps": {"commanded": mean(cmd[:, 0]), "achieved": mean(forward)},
+            "lateral_mps": {"commanded": mean(cmd[:, 1]), "achieved": mean(lateral)},
+            "yaw_rate_rps": {"commanded": mean(cmd[:, 2]), "achieved": mean(yaw_rate)},
+        }
+    }
+    # Heading error: the achieved direction of travel against the commanded one, in the
+    # world, wherever the command asks for real motion.
+    cmd_world = np.stack([cmd[:, 0] * c - cmd[:, 1] * s, cmd[:, 0] * s + cmd[:, 1] * c], 1)
+    cmd_speed = np.sqrt((cmd_world**2).sum(axis=1))
+    moving = walking & (cmd_speed > 0.25 * max(float(cmd_speed.max(initial=0.0)), 1e-9))
+    if moving.any():
+        diff = np.arctan2(velocity[:, 1], velocity[:, 0]) - np.arctan2(
+            cmd_world[:, 1], cmd_world[:, 0]
+        )
+        diff = (diff + np.pi) % (2 * np.pi) - np.pi
+        out["heading_error_deg"] = float(np.degrees(np.abs(diff[moving])).mean())
+    else:
+        out["heading_error_deg"] = 0.0
+    path = arrays["path"]
+    if len(path) >= 2:
+        from skitter.steering import polyline_distance
+
+        errors = np.array([polyline_distance(p, path)[0] for p in arrays["body_pos"]])
+        arrived = status == "arrived"
+        out["path"] = {
+            "cross_track_mean_m": float(errors.mean()),
+            "cross_track_max_m": float(errors.max()),
+            "arrived": arrived,
+            "time_to_arrive_s": float(arrays["t"][-1]) if arrived else None,
+        }
+    return out
 
 
 def compute_metrics(arrays: dict[str, np.ndarray], info: dict[str, Any]) -> dict[str, Any]:
@@ -70,4 +146,5 @@ def compute_metrics(arrays: dict[str, np.ndarray], info: dict[str, Any]) -> dict
             str(name): float(v) for name, v in zip(arrays["leg_names"], stance, strict=True)
         },
         "footholds_missed": info["footholds_missed"],
+        **steering_metrics(arrays, info.get("status", "ok")),
     }

@@ -67,6 +67,8 @@ class Recorder:
             "support_pos",
             "root_force",
             "walking",
+            "command",
+            "kin_forward",
         ]
         out = {k: getattr(self, k)[:n].copy() for k in names}
         momentum = self.momentum[: n + 1].copy()

@@ -153,8 +153,11 @@ class Simulation:
             support_anchor_height=np.array(self.anchor_height),
             world_up=self.world_up,
             path=self.pursuit.path if self.pursuit is not None else np.zeros((0, 3)),
+            gait_period=np.array(self.controller.clock.period),
+            control_dt=np.array(self.control_dt),
         )
         info = {
+            "status": status,
             "wall_seconds": wall,
             "creature_mass_kg": self.backend.creature_mass,
             "body_length_m": self.body_length,

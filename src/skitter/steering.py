@@ -93,17 +93,23 @@ class CommandSchedule:
         return self.values[max(i, 0)]
 
 
-def polyline_distance(point: np.ndarray, vertices: np.ndarray) -> tuple[float, float]:
-    """Distance from `point` to a polyline (horizontal, x-y), and the arc length there."""
+def polyline_distance(
+    point: np.ndarray, vertices: np.ndarray, segments: slice = slice(None)
+) -> tuple[float, float]:
+    """Distance from `point` to a polyline (horizontal, x-y), and the arc length there.
+
+    `segments` limits the search (a path that crosses itself needs to know where it is)."""
     p = point[:2]
     a, b = vertices[:-1, :2], vertices[1:, :2]
+    offset = np.concatenate([[0.0], np.cumsum(np.sqrt(((b - a) ** 2).sum(axis=1)))])
+    a, b, offset = a[segments], b[segments], offset[:-1][segments]
     ab = b - a
     length = np.sqrt((ab * ab).sum(axis=1))
     t = np.clip(((p - a) * ab).sum(axis=1) / np.maximum(length**2, 1e-18), 0.0, 1.0)
     closest = a + t[:, None] * ab
     d = np.sqrt(((closest - p) ** 2).sum(axis=1))
     i = int(np.argmin(d))
-    return float(d[i]), float(length[:i].sum() + t[i] * length[i])
+    return float(d[i]), float(offset[i] + t[i] * length[i])
 
 
 @dataclass
@@ -142,12 +148,17 @@ class PurePursuit:
         """The command (forward, lateral, yaw rate) for a body at `position` facing `forward`."""
         st = self.state
         final = self.path[-1, :2]
-        if math.dist(position[:2], final) < self.goal.arrive_radius:
+        # Progress is searched on the current segment and the next, so a path that comes
+        # back to its start is not taken as done when it begins.
+        ends = np.cumsum(self.seg_len)
+        current = min(int(np.searchsorted(ends, st.arc)), len(self.seg_len) - 1)
+        _, arc = polyline_distance(position, self.path, slice(current, current + 2))
+        st.arc = max(st.arc, arc)
+        near_end = self.total - st.arc < self.goal.lookahead
+        if near_end and math.dist(position[:2], final) < self.goal.arrive_radius:
             st.arrived = True
         if st.arrived:
             return np.zeros(3)
-        _, arc = polyline_distance(position, self.path)
-        st.arc = max(st.arc, arc)
         aim = self._point_at(st.arc + self.goal.lookahead)
         if st.arc + self.goal.lookahead >= self.total:
             aim = final
