@@ -157,3 +157,31 @@ def test_video_does_not_change_the_physics(tmp_path) -> None:
     ta, tb = np.load(a / "trajectory.npz"), np.load(b / "trajectory.npz")
     assert np.array_equal(ta["body_pos"], tb["body_pos"])
     assert np.array_equal(ta["foot_pos"], tb["foot_pos"])
+
+
+@pytest.mark.parametrize(
+    ("overrides", "needles"),
+    [
+        (["goal.waypoints=[]"], ["square", "goal.waypoints", "at least 1"]),
+        (["goal.waypoints=[[1, 2]]"], ["square", "goal.waypoints[0]", "[x, y, z]"]),
+        (["goal.waypoints=3"], ["square", "goal.waypoints", "list"]),
+        (["goal.speed=0.9"], ["square", "goal.speed", "top speed"]),
+    ],
+)
+def test_bad_goals_exit_2(overrides: list[str], needles: list[str], tmp_path) -> None:
+    args = [x for o in overrides for x in ("--set", o)]
+    _assert_bad_input(skitter("run", "square", "--out", str(tmp_path / "o"), *args), *needles)
+
+
+def test_command_above_the_stride_limit_says_the_limit(tmp_path) -> None:
+    proc = skitter("run", "flat", "--out", str(tmp_path / "o"), "--set", "command.forward=0.5")
+    _assert_bad_input(proc, "flat", "command", "limit", "0.2 m/s")
+    proc = skitter(
+        "run",
+        "flat",
+        "--out",
+        str(tmp_path / "o"),
+        "--set",
+        "command.schedule=[{t=1.0, yaw_rate=3.0}]",
+    )
+    _assert_bad_input(proc, "command.schedule[0]", "limit")

@@ -63,7 +63,7 @@ def smoothed_velocity(arrays: dict[str, np.ndarray], window: int) -> tuple[np.nd
 
 def steering_metrics(arrays: dict[str, np.ndarray], status: str) -> dict[str, Any]:
     """Commanded against achieved speeds, heading error, and path tracking."""
-    window = int(round(float(arrays["gait_period"]) / float(arrays["control_dt"])))
+    window = round(float(arrays["gait_period"]) / float(arrays["control_dt"]))
     velocity, yaw_rate = smoothed_velocity(arrays, window)
     yaw = body_yaw(arrays)
     c, s = np.cos(yaw), np.sin(yaw)

@@ -1,0 +1,139 @@
+"""Walking in any direction: turning in place, backward, sideways, paths, start and stop."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from skitter.config.load import load_run, parse_overrides
+from skitter.metrics import body_yaw, compute_metrics, smoothed_velocity
+from skitter.simulation import Simulation
+from skitter.steering import PurePursuit, leg_velocities
+
+
+def _run(scene: str, seconds: float | None = None, *overrides: str) -> tuple[Any, dict, Simulation]:
+    sim = Simulation(load_run(scene, overrides=parse_overrides(list(overrides))))
+    result = sim.execute(seconds if seconds is not None else sim.run.scene.seconds)
+    return result, compute_metrics(result.arrays, {**result.info}), sim
+
+
+def _settled(arrays: dict[str, np.ndarray], after: float) -> np.ndarray:
+    return arrays["t"] >= after
+
+
+@pytest.mark.parametrize("scene", ["flat", "bridge"])
+def test_turn_in_place(scene: str) -> None:
+    """Yaw rate within 20% of the command, a full turn within 1.3 × 2π/ω, drift < ½ body."""
+    rate = 0.5
+    result, metrics, _ = _run(scene, 15.0, "command.forward=0", f"command.yaw_rate={rate}")
+    a = result.arrays
+    assert result.status == "ok", result.reason
+    yaw = body_yaw(a)
+    steady = _settled(a, 2.0)
+    achieved = np.polyfit(a["t"][steady], yaw[steady], 1)[0]
+    assert abs(achieved - rate) < 0.2 * rate
+    full = np.nonzero(yaw - yaw[0] >= 2 * np.pi)[0]
+    assert len(full) and a["t"][full[0]] < 1.3 * 2 * np.pi / rate
+    drift = np.linalg.norm(a["body_pos"][:, :2] - a["body_pos"][0, :2], axis=1).max()
+    assert drift < 0.5 * metrics["body_length_m"]
+
+
+@pytest.mark.parametrize(
+    ("command", "expected"),
+    [
+        (("command.forward=-0.1",), np.array([-0.1, 0.0])),
+        (("command.forward=0", "command.lateral=0.1"), np.array([0.0, 0.1])),
+        (("command.forward=0", "command.lateral=-0.12"), np.array([0.0, -0.12])),
+    ],
+)
+def test_backward_and_sideways(command: tuple[str, ...], expected: np.ndarray) -> None:
+    """Displacement direction within 15° of the command, speed within 25% of it."""
+    result, metrics, _ = _run("flat", 6.0, *command)
+    a = result.arrays
+    steady = _settled(a, 1.5)
+    velocity = np.polyfit(a["t"][steady], a["body_pos"][steady, :2], 1)[0]
+    angle = np.degrees(
+        np.arccos(velocity @ expected / np.linalg.norm(velocity) / np.linalg.norm(expected))
+    )
+    assert angle < 15.0
+    assert abs(np.linalg.norm(velocity) - np.linalg.norm(expected)) < 0.25 * np.linalg.norm(
+        expected
+    )
+    # The reported achieved speeds say the same, in the body frame.
+    cva = metrics["commanded_vs_achieved"]
+    assert abs(cva["forward_mps"]["achieved"] - expected[0]) < 0.03
+    assert abs(cva["lateral_mps"]["achieved"] - expected[1]) < 0.03
+
+
+def test_square_is_followed_and_arrives() -> None:
+    """Mean cross-track error under half a body length, and status 'arrived'."""
+    result, metrics, _ = _run("square")
+    assert result.status == "arrived"
+    path = metrics["path"]
+    assert path["arrived"] and path["time_to_arrive_s"] < 40.0
+    assert path["cross_track_mean_m"] < 0.5 * metrics["body_length_m"]
+    # The reported error agrees with the trajectory.
+    a = result.arrays
+    from skitter.steering import polyline_distance
+
+    errors = [polyline_distance(p, a["path"])[0] for p in a["body_pos"]]
+    assert abs(np.mean(errors) - path["cross_track_mean_m"]) < 1e-12
+
+
+def test_start_and_stop_keep_the_feet_planted() -> None:
+    """Through 0 → full speed → 0 → backward → 0, median slip stays under 2 mm, and the
+    body never jumps (no sample-to-sample speed above 2.5 × the top speed)."""
+    schedule = (
+        "command.schedule=[{t=0.5, forward=0.2}, {t=2.5, forward=0.0}, "
+        "{t=3.5, forward=-0.15, lateral=0.05}, {t=5.0, forward=0.0, lateral=0.0}]"
+    )
+    result, metrics, sim = _run("flat", 6.5, "command.forward=0", schedule)
+    assert result.status == "ok"
+    assert metrics["foot_slip_m"]["median"] < 0.002
+    a = result.arrays
+    step = np.linalg.norm(np.diff(a["body_pos"], axis=0), axis=1) / np.diff(a["t"])
+    assert step.max() < 2.5 * sim.controller.max_speed
+    # It really stopped at the end: the last second barely moves.
+    last = a["t"] > 5.8
+    assert np.ptp(a["body_pos"][last, 0]) < 0.01
+
+
+def test_commands_ramp_smoothly() -> None:
+    """The walked command changes by at most max_accel × dt per tick."""
+    result, _, sim = _run("flat", 2.0, "command.forward=0.2")
+    cmd = result.arrays["command"]
+    limit = sim.run.scene.command.max_accel * sim.control_dt
+    assert np.abs(np.diff(cmd[:, 0])).max() <= limit + 1e-12
+
+
+def test_leg_velocities_are_rigid_body_motion() -> None:
+    holds = np.array([[0.1, 0.1, 0], [-0.1, -0.1, 0]])
+    v = leg_velocities(np.array([0.1, 0.0, 1.0]), holds)
+    assert np.allclose(v, [[0.0, 0.1, 0], [0.2, -0.1, 0]])
+
+
+def test_pure_pursuit_points_at_the_path() -> None:
+    from skitter.config.scene import Goal
+
+    goal = Goal(waypoints=((1.0, 0.0, 0.0), (1.0, 1.0, 0.0)), lookahead=0.2)
+    pp = PurePursuit(goal, np.zeros(3), 0.2, 1.0)
+    ahead = pp.update(np.zeros(3), np.array([1.0, 0, 0]))
+    assert ahead[0] > 0.1 and abs(ahead[2]) < 1e-9
+    left = pp.update(np.array([0.9, 0.0, 0.0]), np.array([1.0, 0, 0]))
+    assert left[2] > 0  # turns left toward the second leg of the path
+    assert not pp.state.arrived
+    pp.update(np.array([1.0, 0.99, 0.0]), np.array([0, 1.0, 0]))
+    assert pp.state.arrived
+
+
+def test_smoothed_velocity_of_a_straight_line() -> None:
+    t = np.arange(100) * 0.01
+    arrays = {
+        "t": t,
+        "body_pos": np.stack([0.1 * t, 0 * t, 0 * t], 1),
+        "body_quat": np.tile([1.0, 0, 0, 0], (100, 1)),
+    }
+    v, w = smoothed_velocity(arrays, 10)
+    assert np.allclose(v, [0.1, 0.0]) and np.allclose(w, 0.0)
