@@ -185,3 +185,8 @@ def test_command_above_the_stride_limit_says_the_limit(tmp_path) -> None:
         "command.schedule=[{t=1.0, yaw_rate=3.0}]",
     )
     _assert_bad_input(proc, "command.schedule[0]", "limit")
+
+
+def test_unknown_overlay_exits_2(tmp_path) -> None:
+    proc = skitter("run", "bridge", "--overlay", "ghost,sparkles", "--out", str(tmp_path / "o"))
+    _assert_bad_input(proc, "--overlay", "sparkles", "unknown overlay")

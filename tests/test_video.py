@@ -38,3 +38,22 @@ def test_video_is_h264_at_30_fps_and_shows_the_spider(tmp_path) -> None:
     assert to_with < 0.3 * to_without
     # Frames change as it walks (not a still image).
     assert np.abs(frames[-1] - frames[0]).mean() > 0.5
+
+
+def test_overlays_draw_over_the_scene() -> None:
+    """With anchors and posture on, the frame gains their colours where the spider stands;
+    the ghost makes the kinematic model translucent cyan over the dynamic one."""
+    from skitter.config.load import load_run
+    from skitter.simulation import Simulation
+
+    sim = Simulation(load_run("bridge"), overlays=frozenset({"anchors", "posture", "ghost"}))
+    sim.execute(1.0)
+    cam = sim.camera(sim.controller.posture.position)
+    plain = sim.backend.render(cam, 640, 480).astype(int)
+    drawn = sim.backend.render(cam, 640, 480, overlay=sim.overlay()).astype(int)
+    r, g, b = drawn[..., 0], drawn[..., 1], drawn[..., 2]
+    yellow = (r > 200) & (g > 170) & (b < 90)  # anchor lines and dots
+    cyan = (b > 150) & (g > 120) & (r < 140)  # the ghost
+    assert yellow.sum() > 30
+    assert cyan.sum() > 500
+    assert np.abs(drawn - plain).sum(axis=-1).astype(bool).sum() > 2000

@@ -31,6 +31,12 @@ def _parser() -> argparse.ArgumentParser:
         "--video", action=argparse.BooleanOptionalAction, default=True, help="write video.mp4"
     )
     run.add_argument(
+        "--overlay",
+        metavar="NAMES",
+        help="draw debug overlays in the video, comma-separated: "
+        "ghost, anchors, paths, posture, goal",
+    )
+    run.add_argument(
         "--set",
         dest="overrides",
         action="append",
@@ -72,6 +78,7 @@ def run_scene(
     video: bool = True,
     overrides: dict[str, Any] | None = None,
     progress: Any = None,
+    overlays: frozenset[str] = frozenset(),
 ) -> dict[str, Any]:
     """Run one scene and publish its outputs; returns the metrics. Raises ConfigError."""
     from skitter.config.load import load_run
@@ -84,7 +91,7 @@ def run_scene(
         raise ConfigError("command line", "--seconds", f"must be positive, got {seconds}")
     duration = seconds if seconds is not None else run.scene.seconds
     target = out if out is not None else Path("out") / run.scene.name
-    sim = Simulation(run)
+    sim = Simulation(run, overlays=overlays)
     with staged_output(target) as stage:
         writer = None
         if video:
@@ -136,7 +143,9 @@ def main(argv: list[str] | None = None) -> int:
             print("creatures: " + ", ".join(packaged_names("creatures")))
             return EXIT_OK
         from skitter.config.load import parse_overrides
+        from skitter.overlays import parse_overlays
 
+        overlays = parse_overlays(args.overlay)
         metrics = run_scene(
             args.scene,
             args.creature,
@@ -145,6 +154,7 @@ def main(argv: list[str] | None = None) -> int:
             args.video,
             parse_overrides(args.overrides),
             _Progress(f"skitter run {args.scene}"),
+            overlays,
         )
     except ConfigError as exc:
         sys.stderr.write(f"skitter: error: {exc}\n")

@@ -20,6 +20,7 @@ from skitter.config.load import LoadedRun
 from skitter.controller import HybridController
 from skitter.errors import ConfigError
 from skitter.kinematics import LegChains
+from skitter.overlays import Overlay, build_overlay
 from skitter.recorder import Recorder
 from skitter.steering import CommandSchedule, PurePursuit
 
@@ -47,8 +48,11 @@ def body_length(run: LoadedRun) -> float:
 class Simulation:
     """One scene with one creature. Holds its own engine state: several can coexist."""
 
-    def __init__(self, run: LoadedRun, engine: str = "mujoco") -> None:
+    def __init__(
+        self, run: LoadedRun, engine: str = "mujoco", overlays: frozenset[str] = frozenset()
+    ) -> None:
         self.run = run
+        self.overlays = overlays
         scene = run.scene
         self.chains = LegChains.from_config(run.creature)
         self.substeps = round(scene.sim.physics_hz / scene.sim.control_hz)
@@ -189,9 +193,19 @@ class Simulation:
         self.controller.pose_display()
         cam_target = look.copy() if cam_target is None else cam_target + 0.15 * (look - cam_target)
         v = self.run.scene.video
-        frame_sink(self.backend.render(self.camera(cam_target), v.width, v.height))
+        frame_sink(
+            self.backend.render(self.camera(cam_target), v.width, v.height, overlay=self.overlay())
+        )
         self.render_seconds += time.perf_counter() - start
         return cam_target
+
+    def overlay(self) -> Overlay | None:
+        """This moment's debug drawings, or None without any overlay switched on."""
+        if not self.overlays:
+            return None
+        path = self.pursuit.path if self.pursuit is not None else None
+        feet = self.backend.read_state().foot_pos
+        return build_overlay(self.overlays, self.controller, feet, path)
 
     def _status(self, kin_root: np.ndarray) -> tuple[str, str]:
         problem = self.backend.instability()

@@ -105,7 +105,12 @@ class Backend(Protocol):
     def load_support_state(self, state: SupportState) -> None: ...
 
     def render(
-        self, camera: Camera, width: int, height: int, show_creature: bool = True
+        self,
+        camera: Camera,
+        width: int,
+        height: int,
+        show_creature: bool = True,
+        overlay: Any = None,
     ) -> np.ndarray: ...
 
     def close(self) -> None: ...

@@ -33,6 +33,50 @@ _BAD_WARNINGS = np.array(
 )
 
 
+def draw_overlay(scene: mujoco.MjvScene, model: mujoco.MjModel, overlay: Overlay) -> None:
+    """Append the overlay's lines and dots to a scene already updated from the data."""
+    if overlay.ghost:
+        # The kinematic copy becomes a translucent ghost over the dynamic model.
+        for i in range(scene.ngeom):
+            g = scene.geoms[i]
+            if (
+                g.objtype == mujoco.mjtObj.mjOBJ_GEOM
+                and model.geom_group[g.objid] == GROUP_KINEMATIC
+            ):
+                g.rgba[3] = 0.3
+                g.rgba[:3] = (0.4, 0.8, 1.0)
+    eye = np.eye(3).ravel()
+    for a, b, rgba in overlay.lines:
+        if scene.ngeom >= scene.maxgeom:
+            return
+        g = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(
+            g,
+            mujoco.mjtGeom.mjGEOM_LINE,
+            np.zeros(3),
+            np.zeros(3),
+            eye,
+            np.asarray(rgba, np.float32),
+        )
+        mujoco.mjv_connector(
+            g, mujoco.mjtGeom.mjGEOM_LINE, 2.0, np.asarray(a, float), np.asarray(b, float)
+        )
+        scene.ngeom += 1
+    for pos, radius, rgba in overlay.dots:
+        if scene.ngeom >= scene.maxgeom:
+            return
+        g = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(
+            g,
+            mujoco.mjtGeom.mjGEOM_SPHERE,
+            np.full(3, radius),
+            np.asarray(pos, float),
+            eye,
+            np.asarray(rgba, np.float32),
+        )
+        scene.ngeom += 1
+
+
 class MujocoBackend:
     engine = "mujoco"
     engine_version = mujoco.__version__
@@ -264,7 +308,12 @@ class MujocoBackend:
 
     # -- output --------------------------------------------------------------------------
     def render(
-        self, camera: Camera, width: int, height: int, show_creature: bool = True
+        self,
+        camera: Camera,
+        width: int,
+        height: int,
+        show_creature: bool = True,
+        overlay: Overlay | None = None,
     ) -> np.ndarray:
         if self._renderer is None or (self._renderer.width, self._renderer.height) != (
             width,
@@ -277,7 +326,9 @@ class MujocoBackend:
             self._opt = mujoco.MjvOption()
             self._opt.geomgroup[GROUP_DYNAMIC] = 0
             self._opt.sitegroup[:] = 0
+        ghost = overlay is not None and overlay.ghost
         self._opt.geomgroup[GROUP_KINEMATIC] = int(show_creature)
+        self._opt.geomgroup[GROUP_DYNAMIC] = int(show_creature and ghost)
         cam = self._cam
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
         cam.lookat[:] = camera.lookat
@@ -287,6 +338,8 @@ class MujocoBackend:
         # Mocap poses written since the last step reach the body frames only here.
         mujoco.mj_kinematics(self.model, self.data)
         self._renderer.update_scene(self.data, camera=cam, scene_option=self._opt)
+        if overlay is not None:
+            draw_overlay(self._renderer.scene, self.model, overlay)
         return self._renderer.render()
 
     def raw_step_rate(self, steps: int) -> float:
