@@ -12,6 +12,7 @@ The controller's state becomes lines and dots; a backend draws them. Names:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 import numpy as np
 
@@ -30,7 +31,7 @@ class Overlay:
     dots: list[tuple[np.ndarray, float, tuple[float, ...]]] = field(default_factory=list)
 
     def polyline(self, points: np.ndarray, rgba: tuple[float, ...]) -> None:
-        for a, b in zip(points[:-1], points[1:], strict=True):
+        for a, b in pairwise(points):
             self.lines.append((a, b, rgba))
 
 

@@ -19,6 +19,7 @@ from skitter.backend.interface import Camera, DynamicState, RayHits, SupportStat
 from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC, compose
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import SceneConfig
+from skitter.overlays import Overlay
 from skitter.kinematics import LegChains
 
 __all__ = ["MujocoBackend"]
