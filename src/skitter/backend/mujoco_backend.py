@@ -19,8 +19,8 @@ from skitter.backend.interface import Camera, DynamicState, RayHits, SupportStat
 from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC, compose
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import SceneConfig
-from skitter.overlays import Overlay
 from skitter.kinematics import LegChains
+from skitter.overlays import Overlay
 
 __all__ = ["MujocoBackend"]
 
