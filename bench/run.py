@@ -29,7 +29,9 @@ from skitter.simulation import Simulation
 
 CASES = [
     ("bridge", []),
-    ("bridge", ["sim.control_hz=50", "creature.posture.ema_factor=0.44"]),
+    ("bridge", ["sim.control_hz=50", "creature.posture.ema_factor=0.23"]),
+    ("square", []),
+    ("bridge_turn", []),
 ]
 REPEATS = 3
 SECONDS = 6.0
@@ -75,6 +77,7 @@ def replay_rate(sim: Simulation, ticks: list[list[tuple[str, tuple]]]) -> tuple[
 
 def measure(scene: str, overrides: list[str]) -> dict:
     skitter_rates, raw_rates, shares, rtfs, physics_rates, replay_rates = [], [], [], [], [], []
+    controller_us: list[float] = []
     for _ in range(REPEATS):
         run = load_run(scene, overrides=parse_overrides(overrides))
         raw_sim = Simulation(run)
@@ -88,6 +91,7 @@ def measure(scene: str, overrides: list[str]) -> dict:
         skitter_rates.append(done / wall)
         rtfs.append(done * sim.backend.timestep / wall)
         shares.append(sim.controller_seconds / wall)
+        controller_us.append(1e6 * sim.controller_seconds / len(result.arrays["t"]))
         physics_rates.append(done / sim.physics_seconds)
         inputs = record_inputs(Simulation(run), SECONDS)
         rate, replay_root = replay_rate(Simulation(run), inputs)
@@ -110,6 +114,7 @@ def measure(scene: str, overrides: list[str]) -> dict:
         "ratio_to_replay": skitter_rates[best] / max(replay_rates),
         "realtime_factor": rtfs[best],
         "controller_share_of_wall": shares[best],
+        "controller_us_per_tick": min(controller_us),
         # The engine's own rate inside the walking run: contacts and constraints switching
         # under a walking creature cost more than the raw run's standing creature.
         "physics_only_steps_per_s_in_run": physics_rates[best],
@@ -119,6 +124,9 @@ def measure(scene: str, overrides: list[str]) -> dict:
 
 def main() -> int:
     results = [measure(scene, over) for scene, over in CASES]
+    straight = results[0]["controller_us_per_tick"]
+    for r in results:
+        r["controller_time_vs_straight_bridge"] = r["controller_us_per_tick"] / straight
     payload = {
         "machine": {
             "python": sys.version.split()[0],
@@ -136,7 +144,7 @@ def main() -> int:
     out.write_text(json.dumps(payload, indent=2) + "\n")
     print(
         f"{'case':44s} {'skitter/s':>10s} {'raw/s':>10s} {'ratio':>6s} {'rtf':>6s} "
-        f"{'ctrl%':>6s} {'replay/s':>9s} {'ratio':>6s}"
+        f"{'ctrl%':>6s} {'replay/s':>9s} {'ratio':>6s} {'us/tick':>8s} {'vs str':>6s}"
     )
     for r in results:
         label = r["scene"] + (" " + " ".join(r["overrides"]) if r["overrides"] else "")
@@ -145,7 +153,8 @@ def main() -> int:
             f"{r['raw_engine_steps_per_s']:10.0f} "
             f"{r['ratio_to_raw']:6.2f} {r['realtime_factor']:6.2f} "
             f"{100 * r['controller_share_of_wall']:5.1f}% "
-            f"{r['replay_engine_steps_per_s']:9.0f} {r['ratio_to_replay']:6.2f}"
+            f"{r['replay_engine_steps_per_s']:9.0f} {r['ratio_to_replay']:6.2f} "
+            f"{r['controller_us_per_tick']:8.0f} {r['controller_time_vs_straight_bridge']:6.2f}"
         )
     print(f"wrote {out}")
     return 0

@@ -124,14 +124,21 @@ class HybridController:
         self.weight_feedforward = mass * gravity * self.world_up
 
     # -- start ---------------------------------------------------------------------------
-    def place(self, position_xy: np.ndarray, direction_xy: np.ndarray) -> None:
-        """Stand the creature on whatever is below `position_xy`, facing `direction_xy`."""
-        up = self.world_up
-        forward = normalize(np.array([direction_xy[0], direction_xy[1], 0.0]))
-        top = np.array([position_xy[0], position_xy[1], 0.0]) + up * 50.0
-        hit = self.backend.cast_rays(top[None], -up[None], 100.0)
+    def place(self, position: np.ndarray, direction: np.ndarray, up: np.ndarray) -> None:
+        """Stand the creature on the support found along -`up` from `position`, facing
+        `direction`. A 2-D position (x, y) is searched from high above."""
+        up = normalize(np.asarray(up, float))
+        direction = np.asarray(direction, float)
+        forward = np.zeros(3)
+        forward[: len(direction)] = direction
+        forward = normalize(forward - forward.dot(up) * up)
+        if len(position) == 2:
+            origin, reach = np.array([position[0], position[1], 0.0]) + up * 50.0, 100.0
+        else:
+            origin, reach = np.asarray(position, float), 1.0
+        hit = self.backend.cast_rays(origin[None], -up[None], reach)
         if not np.isfinite(hit.distance[0]):
-            raise ValueError("nothing to stand on below the start position")
+            raise ValueError("nothing to stand on along -up from the start position")
         guess = Posture(hit.point[0] + up * self.body_height, forward, up)
         holds = guess.position + self.footholds @ guess.rotation.T
         probe = holds + up * (self.body_height + self.step_height)

@@ -79,10 +79,12 @@ class Simulation:
         c = self.controller
         self.schedule = CommandSchedule(scene.command, c.max_speed)
         self.pursuit: PurePursuit | None = None
-        self.walk_dir = np.array([*scene.start.direction, 0.0])
+        start_up = self.world_up if scene.start.up is None else np.asarray(scene.start.up, float)
+        self.walk_dir = np.zeros(3)
+        self.walk_dir[: len(scene.start.direction)] = scene.start.direction
         self.walk_dir /= np.linalg.norm(self.walk_dir)
         try:
-            self.controller.place(np.asarray(scene.start.position), self.walk_dir[:2])
+            self.controller.place(np.asarray(scene.start.position), self.walk_dir, start_up)
         except ValueError as exc:
             raise ConfigError(run.scene_source, "start.position", str(exc)) from None
         self.body_length = body_length(run)

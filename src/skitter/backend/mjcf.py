@@ -242,6 +242,13 @@ def compose(
         f'material="ground" {SUPPORT_COLLISION} group="{GROUP_SUPPORT}" '
         f'friction="{g.friction} 0.005 0.0001"/>',
     ]
+    for t in scene.terrain:
+        size = t.size if t.shape == "box" else t.size[:2]
+        world.append(
+            f'<geom name="{t.name}" type="{t.shape}" pos="{_f(t.pos)}" size="{_f(size)}" '
+            f'euler="{_f(np.radians(t.euler_deg))}" rgba="{_f(t.rgba)}" {SUPPORT_COLLISION} '
+            f'group="{GROUP_SUPPORT}" friction="{t.friction} 0.005 0.0001"/>'
+        )
     equality, actuators = [], []
     support_bodies: list[str] = []
     support_joints: list[str] = []

@@ -218,6 +218,15 @@ def _check_scene(s: SceneConfig, source: str) -> None:
     for key in ("width", "height"):
         if getattr(s.video, key) % 16:
             raise ConfigError(source, f"video.{key}", "must be a multiple of 16 (H.264 blocks)")
+    for key in ("position", "direction"):
+        if len(getattr(s.start, key)) > 3:
+            raise ConfigError(source, f"start.{key}", "expected 2 or 3 values")
+    if s.start.up is not None and np.linalg.norm(s.start.up) < 1e-9:
+        raise ConfigError(source, "start.up", "must be a non-zero vector")
+    for i, t in enumerate(s.terrain):
+        need = 3 if t.shape == "box" else 2
+        if len(t.size) != need:
+            raise ConfigError(source, f"terrain[{i}].size", f"a {t.shape} needs {need} values")
     if np.linalg.norm(s.start.direction) < 1e-9:
         raise ConfigError(source, "start.direction", "must be a non-zero vector")
 

@@ -16,6 +16,7 @@ __all__ = [
     "SceneConfig",
     "Sim",
     "Start",
+    "Terrain",
     "Video",
 ]
 
@@ -67,8 +68,24 @@ class Bridge:
 
 @dataclass(frozen=True, kw_only=True)
 class Start:
-    position: tuple[float, ...] = spec(length=2)  # x, y; the creature stands on what is below
-    direction: tuple[float, ...] = spec([1.0, 0.0], length=2)  # walking direction, horizontal
+    # (x, y): stand on whatever is below; (x, y, z): on what lies along -up from there.
+    position: tuple[float, ...] = spec(min_length=2)
+    direction: tuple[float, ...] = spec([1.0, 0.0], min_length=2)  # walking direction
+    up: tuple[float, ...] | None = spec(None, length=3)  # default: against gravity
+
+
+@dataclass(frozen=True, kw_only=True)
+class Terrain:
+    """A static support: a box (slopes, steps, walls, ceilings) or a cylinder (poles)."""
+
+    name: str = spec()
+    shape: str = spec("box", choices=("box", "cylinder"))
+    pos: tuple[float, ...] = spec(length=3)
+    # box: half-extents (x, y, z); cylinder: (radius, half-length), its axis along local z
+    size: tuple[float, ...] = spec(gt=0.0, min_length=2)
+    euler_deg: tuple[float, ...] = spec([0.0, 0.0, 0.0], length=3)  # x-y-z rotations
+    friction: float = spec(1.0, ge=0.0)
+    rgba: tuple[float, ...] = spec([0.55, 0.57, 0.6, 1.0], ge=0.0, le=1.0, length=4)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -124,6 +141,7 @@ class SceneConfig:
     control: Control = spec(Control())
     ground: Ground = spec(Ground())
     bridge: Bridge | None = spec(None)
+    terrain: tuple[Terrain, ...] = spec([])
     start: Start = spec()
     command: Command = spec(Command())
     goal: Goal | None = spec(None)
