@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
-# Install the system libraries skitter needs when they are missing: EGL + Mesa's software
-# renderer for headless MuJoCo rendering. Only root can install; others get a hint.
+# Install the system packages skitter needs when they are missing: EGL + Mesa's software
+# renderer for headless rendering, Xvfb + xdotool + xwd for the viewer test. Only root can
+# install; others get a hint.
 set -euo pipefail
 
 missing=()
-for pkg in libegl1 libgl1 libgl1-mesa-dri libosmesa6; do
+# GL for headless rendering; a virtual X screen, key injection and screen grabs for the
+# viewer test.
+for pkg in libegl1 libgl1 libgl1-mesa-dri libosmesa6 libglx-mesa0 xvfb xdotool x11-apps; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' || missing+=("$pkg")
 done
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -45,6 +46,14 @@ def _parser() -> argparse.ArgumentParser:
         help="override a scene field (sim.control_hz=50) or a creature field "
         "(creature.mass_scale=2); VALUE is read as TOML",
     )
+    view = sub.add_parser("view", help="walk the creature live in a window, steered by keys")
+    view.add_argument("scene", help="packaged scene name or path to a .toml file")
+    view.add_argument("--creature", help="packaged creature name or path")
+    view.add_argument("--size", default="960x540", help="window size, WIDTHxHEIGHT")
+    view.add_argument("--seconds", type=float, help="close after this many wall seconds")
+    view.add_argument("--log", type=Path, help="write the viewer's log (JSON) here on exit")
+    view.add_argument("--screenshot", type=Path, help="write the last frame (PNG) here")
+    view.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     sub.add_parser("list", help="list the packaged scenes and creatures")
     return p
 
@@ -133,6 +142,34 @@ def run_scene(
     return metrics
 
 
+def _view(args: argparse.Namespace) -> int:
+    from skitter.config.load import load_run, parse_overrides
+
+    try:
+        width, height = (int(v) for v in args.size.lower().split("x"))
+        if width < 64 or height < 64:
+            raise ValueError
+    except ValueError:
+        raise ConfigError(
+            "command line", "--size", f"expected WIDTHxHEIGHT, got {args.size!r}"
+        ) from None
+    if args.seconds is not None and not args.seconds > 0:
+        raise ConfigError("command line", "--seconds", f"must be positive, got {args.seconds}")
+    run = load_run(args.scene, args.creature, parse_overrides(args.overrides))
+    # A window's own GL context does the drawing; set before mujoco is first imported.
+    os.environ.setdefault("MUJOCO_GL", "glfw")
+    from skitter.backend.mujoco_window import WindowError
+    from skitter.viewer import view
+
+    try:
+        result = view(run, width, height, args.seconds, args.log, args.screenshot)
+    except WindowError as exc:
+        sys.stderr.write(f"skitter: error: {exc}\n")
+        return EXIT_BAD_INPUT
+    print(f"viewer closed: {result['status']}")
+    return EXIT_OK
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -144,6 +181,9 @@ def main(argv: list[str] | None = None) -> int:
             return EXIT_OK
         from skitter.config.load import parse_overrides
         from skitter.overlays import parse_overlays
+
+        if args.command == "view":
+            return _view(args)
 
         overlays = parse_overlays(args.overlay)
         metrics = run_scene(

@@ -24,6 +24,7 @@ from skitter.backend.interface import Backend, DynamicState
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import Command, Control
 from skitter.filters import PID
+from skitter.footholds import Footholds, find_footholds
 from skitter.gait import GaitClock, smoothstep, swing_arc
 from skitter.geometry import matrix_to_quat, normalize
 from skitter.kinematics import LegChains
@@ -74,6 +75,7 @@ class HybridController:
         self.search_seconds = g.search_seconds
         self.body_height = creature.posture.body_height * s
         self.footholds = chains.nominal_footholds(self.body_height)
+        self.reach = 0.97 * chains.lengths.sum(axis=1)  # how far a foot may be from its hip
         self.max_stride = g.stride_length * s
         # Fastest a foot may travel under the body: the whole stride within one stance.
         self.max_speed = self.max_stride / (g.duty_factor * g.period)
@@ -140,14 +142,14 @@ class HybridController:
         if not np.isfinite(hit.distance[0]):
             raise ValueError("nothing to stand on along -up from the start position")
         guess = Posture(hit.point[0] + up * self.body_height, forward, up)
-        holds = guess.position + self.footholds @ guess.rotation.T
-        probe = holds + up * (self.body_height + self.step_height)
-        down = np.broadcast_to(-up, probe.shape)
-        hits = self.backend.cast_rays(probe, down, 3.0 * (self.body_height + self.step_height))
-        if not np.isfinite(hits.distance).all():
-            raise ValueError("some foot has nothing to stand on at the start position")
-        self.feet = hits.point
-        self._plant(np.arange(self.chains.n_legs), hits.body, hits.point)
+        nominal = guess.position + self.footholds @ guess.rotation.T
+        legs = np.arange(self.chains.n_legs)
+        holds = self._footholds(legs, nominal, guess)
+        if not holds.found.all():
+            missing = [self.chains.names[i] for i in np.nonzero(~holds.found)[0]]
+            raise ValueError(f"legs {', '.join(missing)} find nothing to stand on at the start")
+        self.feet = holds.point
+        self._plant(legs, holds.body, holds.point)
         self.posture = self.filter.reset(
             posture_from_feet(self.feet, self.layout, self.body_height, forward)
         )
@@ -391,15 +393,27 @@ class HybridController:
         end_rel = self.footholds[legs] + 0.5 * self.stride[legs, None] * self.direction[legs]
         return p.position + end_rel @ p.rotation.T
 
+    def _footholds(self, legs: np.ndarray, nominal: np.ndarray, p: Posture) -> Footholds:
+        """Search near the nominal points for where legs `legs` can stand (footholds.py)."""
+        hips = p.position + self.chains.attach[legs] @ p.rotation.T
+        toward = -self.chains.side[legs, None] * p.rotation[:, 1]
+        planted = self.planted
+        return find_footholds(
+            self.backend,
+            nominal,
+            p.up,
+            toward,
+            hips,
+            self.reach[legs],
+            self.step_height + self.search_depth,
+            np.unique(self.anchor_body[planted]) if planted.any() else np.zeros(0, int),
+        )
+
     def _update_touch_adjust(self, legs: np.ndarray, ends: np.ndarray) -> None:
-        """Bend each swing's end onto the support found below its nominal end point."""
+        """Bend each swing's end onto the foothold found near its nominal end point."""
         assert self.target is not None
-        up = self.target.up
-        span = self.step_height + self.search_depth
-        origin = ends + up * span
-        hits = self.backend.cast_rays(origin, np.broadcast_to(-up, origin.shape), 2.0 * span)
-        found = np.isfinite(hits.distance)
-        self.touch_adjust[legs] = np.where(found[:, None], hits.point - ends, 0.0)
+        holds = self._footholds(legs, ends, self.target)
+        self.touch_adjust[legs] = np.where(holds.found[:, None], holds.point - ends, 0.0)
 
     # -- kinematic display and dynamic drive ---------------------------------------------
     def _pose_kinematic(self, base_pos: np.ndarray, base_rot: np.ndarray) -> np.ndarray:

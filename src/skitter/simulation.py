@@ -16,8 +16,9 @@ from typing import Any
 import numpy as np
 
 from skitter.backend import Backend, Camera, make_backend
+from skitter.backend.interface import DynamicState
 from skitter.config.load import LoadedRun
-from skitter.controller import HybridController
+from skitter.controller import HybridController, Tick
 from skitter.errors import ConfigError
 from skitter.kinematics import LegChains
 from skitter.overlays import Overlay, build_overlay
@@ -100,6 +101,7 @@ class Simulation:
         self.controller_seconds = 0.0
         self.physics_seconds = 0.0
         self.render_seconds = 0.0
+        self.manual_command: np.ndarray | None = None
 
     def camera(self, lookat: np.ndarray) -> Camera:
         v = self.run.scene.video
@@ -121,28 +123,15 @@ class Simulation:
         cam_target: np.ndarray | None = None
         wall_start = time.perf_counter()
         for i in range(ticks):
-            t0 = time.perf_counter()
-            state = self.backend.read_state()
-            walking = state.time >= scene.sim.stand_seconds - 1e-9
-            self._steer(state.time)
-            tick = self.controller.tick(state, walking)
-            t1 = time.perf_counter()
+            state, tick, walking = self.control_tick()
             rec.add(state, tick, self.backend.creature_momentum(), walking)
             if frame_sink is not None and state.time >= next_frame - 1e-9:
                 cam_target = self._draw(frame_sink, tick.kin_root_pos, cam_target)
                 next_frame += frame_dt
-            t2 = time.perf_counter()
-            self.backend.step(self.substeps)
-            t3 = time.perf_counter()
-            self.controller_seconds += t1 - t0
-            self.physics_seconds += t3 - t2
+            status, reason = self.physics_steps(tick)
             if progress is not None:
                 progress((i + 1) / ticks)
-            status, reason = self._status(tick.kin_root_pos)
             if status != "ok":
-                break
-            if self.pursuit is not None and self.pursuit.state.arrived:
-                status, reason = "arrived", ""
                 break
         wall = time.perf_counter() - wall_start
         arrays = rec.arrays(
@@ -178,10 +167,33 @@ class Simulation:
         }
         return RunResult(status, reason, arrays, info)
 
+    def control_tick(self) -> tuple[DynamicState, Tick, bool]:
+        """One control tick: read the state, steer, run the controller. No physics yet."""
+        start = time.perf_counter()
+        state = self.backend.read_state()
+        walking = state.time >= self.run.scene.sim.stand_seconds - 1e-9
+        self._steer(state.time)
+        tick = self.controller.tick(state, walking)
+        self.controller_seconds += time.perf_counter() - start
+        return state, tick, walking
+
+    def physics_steps(self, tick: Tick) -> tuple[str, str]:
+        """The physics steps of one control period, then the run's status and its reason."""
+        start = time.perf_counter()
+        self.backend.step(self.substeps)
+        self.physics_seconds += time.perf_counter() - start
+        status = self._status(tick.kin_root_pos)
+        if status[0] == "ok" and self.pursuit is not None and self.pursuit.state.arrived:
+            return "arrived", ""
+        return status
+
     def _steer(self, time_s: float) -> None:
-        """Hand the controller this tick's command: from the path, else the time table."""
+        """Hand the controller this tick's command: the manual one when set (a viewer's
+        keyboard), else from the path, else from the time table."""
         c = self.controller
-        if self.pursuit is not None:
+        if self.manual_command is not None:
+            c.set_command(self.manual_command)
+        elif self.pursuit is not None:
             assert c.posture is not None
             c.set_command(self.pursuit.update(c.posture.position, c.posture.forward))
         else:
@@ -201,13 +213,14 @@ class Simulation:
         self.render_seconds += time.perf_counter() - start
         return cam_target
 
-    def overlay(self) -> Overlay | None:
-        """This moment's debug drawings, or None without any overlay switched on."""
-        if not self.overlays:
+    def overlay(self, names: frozenset[str] | None = None) -> Overlay | None:
+        """This moment's debug drawings (`names`, else the run's), or None if there are none."""
+        names = self.overlays if names is None else names
+        if not names:
             return None
         path = self.pursuit.path if self.pursuit is not None else None
         feet = self.backend.read_state().foot_pos
-        return build_overlay(self.overlays, self.controller, feet, path)
+        return build_overlay(names, self.controller, feet, path)
 
     def _status(self, kin_root: np.ndarray) -> tuple[str, str]:
         problem = self.backend.instability()

@@ -44,8 +44,8 @@ def draw_overlay(scene: mujoco.MjvScene, model: mujoco.MjModel, overlay: Overlay
                 g.objtype == mujoco.mjtObj.mjOBJ_GEOM
                 and model.geom_group[g.objid] == GROUP_KINEMATIC
             ):
-                g.rgba[3] = 0.3
-                g.rgba[:3] = (0.4, 0.8, 1.0)
+                g.rgba[3] = 0.45
+                g.rgba[:3] = (0.3, 0.85, 1.0)
     eye = np.eye(3).ravel()
     for a, b, rgba in overlay.lines:
         if scene.ngeom >= scene.maxgeom:

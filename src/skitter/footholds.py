@@ -1,0 +1,65 @@
+"""Finding where a foot can land: straight down first, then a fan of rays toward the body.
+
+A swing's nominal end can lie over nothing (beside a thread, off a branch's flank, over a
+gap). Rather than grope blindly, the foot looks along -up, and where that finds nothing
+within reach it tries rays tilted ever more toward the body's midline, which find the flank
+of a narrow support. Hits on a body the other feet already stand on are preferred.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skitter.backend.interface import Backend
+
+__all__ = ["FAN_DEGREES", "Footholds", "find_footholds"]
+
+FAN_DEGREES = (25.0, 45.0, 60.0, 72.0, 82.0)
+
+
+@dataclass(frozen=True)
+class Footholds:
+    found: np.ndarray  # (N,) bool
+    point: np.ndarray  # (N, 3)
+    body: np.ndarray  # (N,) int
+
+
+def find_footholds(
+    backend: Backend,
+    nominal: np.ndarray,
+    up: np.ndarray,
+    toward_body: np.ndarray,
+    hips: np.ndarray,
+    reach: np.ndarray,
+    span: float,
+    preferred_bodies: np.ndarray,
+) -> Footholds:
+    """Footholds near `nominal` (N, 3) for legs whose hips are at `hips`, reaching `reach`.
+
+    `toward_body` (N, 3) are unit vectors, normal to up, from each point to the midline.
+    Rays start `span` above each point.
+    """
+    origin = nominal + up * span
+    down = np.broadcast_to(-up, origin.shape)
+    hits = backend.cast_rays(origin, down, 2.0 * span)
+    ok = np.isfinite(hits.distance) & (np.linalg.norm(hits.point - hips, axis=1) <= reach)
+    found, point, body = ok.copy(), hits.point.copy(), hits.body.copy()
+    missing = np.nonzero(~ok)[0]
+    if len(missing):
+        best = np.full(len(missing), np.inf)  # rank: angle order, preferred bodies first
+        for rank, degrees in enumerate(FAN_DEGREES):
+            a = np.radians(degrees)
+            dirs = -up * np.cos(a) + toward_body[missing] * np.sin(a)
+            fan = backend.cast_rays(origin[missing], dirs, 4.0 * span)
+            close = np.isfinite(fan.distance) & (
+                np.linalg.norm(fan.point - hips[missing], axis=1) <= reach[missing]
+            )
+            score = np.where(np.isin(fan.body, preferred_bodies), rank, rank + len(FAN_DEGREES))
+            better = close & (score < best)
+            best[better] = score[better]
+            idx = missing[better]
+            found[idx], point[idx], body[idx] = True, fan.point[better], fan.body[better]
+    point[~found] = nominal[~found]
+    return Footholds(found, point, body)
