@@ -64,7 +64,7 @@ def test_keys_turn_the_creature_and_the_window_shows_it(tmp_path) -> None:
             time.sleep(1.5)
             ghost = grab(display, window)
             xdotool(display, "key", "--window", window, "Escape")
-            out, err = proc.communicate(timeout=60)
+            _, err = proc.communicate(timeout=60)
         finally:
             if proc.poll() is None:
                 proc.kill()
