@@ -63,6 +63,11 @@ def test_keys_turn_the_creature_and_the_window_shows_it(tmp_path) -> None:
             xdotool(display, "key", "--window", window, "1")  # ghost overlay on
             time.sleep(1.5)
             ghost = grab(display, window)
+            xdotool(display, "key", "--window", window, "space")  # pause
+            time.sleep(1.5)
+            xdotool(display, "key", "--window", window, "space")  # resume
+            xdotool(display, "key", "--window", window, "r")  # reset
+            time.sleep(1.5)
             xdotool(display, "key", "--window", window, "Escape")
             _, err = proc.communicate(timeout=60)
         finally:
@@ -70,7 +75,16 @@ def test_keys_turn_the_creature_and_the_window_shows_it(tmp_path) -> None:
                 proc.kill()
     assert proc.returncode == 0, err
     assert "Traceback" not in err
-    samples = np.array(json.loads(log.read_text())["samples"])
+    record = json.loads(log.read_text())
+    samples = np.array(record["samples"])
+    # R started the scene over: simulated time fell back to near zero, once.
+    assert record["resets"] == 1
+    restart = int(np.argmax(np.diff(samples[:, 0]) < -1.0)) + 1
+    assert restart > 1 and samples[restart, 0] < 0.5
+    # Space paused it: simulated time stood still over several frames.
+    still = np.diff(samples[:restart, 0]) == 0
+    assert still.sum() >= 3
+    samples = samples[:restart]
     t, yaw = samples[:, 0], samples[:, 1]
     # Holding Left for 4 s turned it by well over a quarter turn, counter-clockwise, in place.
     assert yaw[-1] - yaw[0] > 1.0

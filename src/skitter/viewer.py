@@ -129,8 +129,10 @@ class Viewer:
         st = self.sim.backend.read_state()
         speed = float(np.linalg.norm(st.root_vel[:2]))
         cmd = self.sim.controller.command
-        (w0, s0), (w1, s1) = self.rate_window[0], self.rate_window[-1]
-        rate = (s1 - s0) / (w1 - w0) if w1 > w0 else 1.0
+        rate = 1.0
+        if len(self.rate_window) > 1:
+            (w0, s0), (w1, s1) = self.rate_window[0], self.rate_window[-1]
+            rate = (s1 - s0) / (w1 - w0) if w1 > w0 else 1.0
         realtime = "real time" if rate > 0.95 or self.paused else f"CANNOT KEEP UP: x{rate:.2f}"
         state = "paused" if self.paused and self.status in ("ok", "arrived") else self.status
         left = "speed\ncommand\nyaw rate cmd\nstatus\nspeed\noverlays"
