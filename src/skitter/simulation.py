@@ -94,9 +94,13 @@ class Simulation:
             self.pursuit = PurePursuit(
                 scene.goal, c.posture.position, c.max_speed, 0.8 * c.max_speed / reach
             )
-        self.anchor_height = (
-            scene.bridge.height if scene.bridge is not None else scene.ground.height
-        )
+        # The height the supports are pinned at: the reference their sag is measured from.
+        if scene.bridge is not None:
+            self.anchor_height = scene.bridge.height
+        elif scene.rods:
+            self.anchor_height = scene.rods[0].base[2] + scene.rods[0].radius
+        else:
+            self.anchor_height = scene.ground.height
         self.extent = scene.ground.size + 2.0
         self.controller_seconds = 0.0
         self.physics_seconds = 0.0

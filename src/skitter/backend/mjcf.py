@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skitter.config.creature import CreatureConfig
-from skitter.config.scene import Bridge, SceneConfig
+from skitter.config.scene import Bridge, Rod, SceneConfig
 from skitter.kinematics import LegChains
 
 __all__ = ["BridgeLayout", "ModelNames", "bridge_layout", "compose"]
@@ -131,6 +131,53 @@ def _bridge_xml(b: Bridge, layout: BridgeLayout) -> tuple[str, str, list[str], l
         f'anchor="{_f([length, 0, 0])}" solref="0.005 1"/>'
     )
     return "\n".join(parts), eq, bodies, joints
+
+
+def _rod_xml(r: Rod) -> tuple[str, str, list[str], list[str]]:
+    """A rod's bodies (a chain from its base), its far-end pin, and body and joint names."""
+    n = r.segments
+    seg = r.length / n
+    d = np.asarray(r.direction, float) / np.linalg.norm(r.direction)
+    # The chain's frame: x along the rod, z as close to world up as x allows.
+    z = np.array([0.0, 0.0, 1.0]) if abs(d[2]) < 0.95 else np.array([1.0, 0.0, 0.0])
+    y = np.cross(z, d)
+    y /= np.linalg.norm(y)
+    frame = np.stack([d, y, np.cross(d, y)], axis=1)
+    mass = r.density * np.pi * r.radius**2 * seg
+    k = r.bending_stiffness / seg
+    coll = f'{SUPPORT_COLLISION} group="{GROUP_SUPPORT}" friction="{r.friction} 0.005 0.0001"'
+    chain = ""
+    for i in reversed(range(n)):
+        pos = (
+            f'pos="{_f(r.base)}" quat="{_frame_quat(frame)}"' if i == 0 else f'pos="{seg:.6g} 0 0"'
+        )
+        tip = ""
+        if i == n - 1 and r.tip_mass > 0:
+            tip = (
+                f'<body name="{r.name}_tip_mass" pos="{seg:.6g} 0 0">'
+                f'<geom type="sphere" size="{r.radius:.6g}" mass="{r.tip_mass}" '
+                f'{NO_COLLISION} rgba="0.8 0.2 0.2 1"/></body>'
+            )
+        chain = (
+            f'<body name="{r.name}{i}" {pos}>'
+            f'<joint name="{r.name}{i}_bend_y" type="hinge" axis="0 1 0" stiffness="{k:.6g}" '
+            f'damping="{r.damping}"/>'
+            f'<joint name="{r.name}{i}_bend_z" type="hinge" axis="0 0 1" stiffness="{k:.6g}" '
+            f'damping="{r.damping}"/>'
+            f'<geom name="{r.name}{i}" type="capsule" fromto="0 0 0 {seg:.6g} 0 0" '
+            f'size="{r.radius:.6g}" mass="{mass:.6g}" rgba="{_f(r.rgba)}" {coll}/>'
+            f'<site name="{r.name}{i}_ref" pos="{seg / 2:.6g} 0 {r.radius:.6g}" size="0.003"/>'
+            f"{tip}{chain}</body>"
+        )
+    eq = ""
+    if r.anchored == "both":
+        eq = (
+            f'<connect name="{r.name}_end" body1="{r.name}{n - 1}" body2="world" '
+            f'anchor="{seg:.6g} 0 0" solref="0.005 1"/>'
+        )
+    bodies = [f"{r.name}{i}" for i in range(n)]
+    joints = [f"{r.name}{i}_bend_{a}" for i in range(n) for a in "yz"]
+    return chain, eq, bodies, joints
 
 
 def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str, str]:
@@ -258,6 +305,12 @@ def compose(
         )
         world.append(bx)
         equality.append(beq)
+    for rod in scene.rods:
+        rx, req, rbodies, rjoints = _rod_xml(rod)
+        world.append(rx)
+        equality.append(req)
+        support_bodies += rbodies
+        support_joints += rjoints
     leg_names: tuple[str, ...] = ()
     n_joints = 0
     parts: tuple[str, ...] = ()

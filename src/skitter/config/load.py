@@ -223,6 +223,12 @@ def _check_scene(s: SceneConfig, source: str) -> None:
             raise ConfigError(source, f"start.{key}", "expected 2 or 3 values")
     if s.start.up is not None and np.linalg.norm(s.start.up) < 1e-9:
         raise ConfigError(source, "start.up", "must be a non-zero vector")
+    names = [r.name for r in s.rods]
+    if len(set(names)) != len(names):
+        raise ConfigError(source, "rods", "rod names must be unique")
+    for i, r in enumerate(s.rods):
+        if np.linalg.norm(r.direction) < 1e-9:
+            raise ConfigError(source, f"rods[{i}].direction", "must be a non-zero vector")
     for i, t in enumerate(s.terrain):
         need = 3 if t.shape == "box" else 2
         if len(t.size) != need:

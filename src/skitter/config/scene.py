@@ -15,6 +15,7 @@ __all__ = [
     "Ground",
     "SceneConfig",
     "Sim",
+    "Rod",
     "Start",
     "Terrain",
     "Video",
@@ -64,6 +65,27 @@ class Bridge:
     start: tuple[float, ...] = spec([0.0, 0.0], length=2)  # x, y of the first post's edge
     landing_length: float = spec(0.5, gt=0.0)  # the flat top of each post, along the span
     friction: float = spec(1.0, ge=0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Rod:
+    """An elastic rod of capsule segments joined by pairs of hinges (bending both ways):
+    a branch cantilevered from its base, or pinned at both ends. Each hinge's stiffness is
+    bending_stiffness / segment length, the discrete form of a beam of stiffness EI."""
+
+    name: str = spec("branch")
+    base: tuple[float, ...] = spec(length=3)  # the anchored end, metres
+    direction: tuple[float, ...] = spec([1.0, 0.0, 0.0], length=3)  # from the base along it
+    length: float = spec(gt=0.0)
+    radius: float = spec(gt=0.0)
+    segments: int = spec(8, ge=2, le=64)
+    bending_stiffness: float = spec(gt=0.0)  # EI, N·m²
+    damping: float = spec(0.05, ge=0.0)  # N·m·s/rad per hinge
+    density: float = spec(400.0, gt=0.0)  # kg/m³
+    anchored: str = spec("one", choices=("one", "both"))
+    tip_mass: float = spec(0.0, ge=0.0)  # kg hung at the free end (the static check)
+    friction: float = spec(1.0, ge=0.0)
+    rgba: tuple[float, ...] = spec([0.42, 0.3, 0.18, 1.0], ge=0.0, le=1.0, length=4)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -142,6 +164,7 @@ class SceneConfig:
     ground: Ground = spec(Ground())
     bridge: Bridge | None = spec(None)
     terrain: tuple[Terrain, ...] = spec([])
+    rods: tuple[Rod, ...] = spec([])
     start: Start = spec()
     command: Command = spec(Command())
     goal: Goal | None = spec(None)
