@@ -1,0 +1,113 @@
+"""Supports beyond the bridge: slopes, walls, ceilings, a pole, a bending branch; and every
+shipped scene runs to its end and renders."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skitter.cli import run_scene
+from skitter.config.load import load_run, packaged_names, parse_overrides
+from skitter.metrics import compute_metrics
+from skitter.simulation import Simulation
+
+# How far each scene's default run must carry the spider: three body lengths, or the
+# whole support where it is shorter.
+MIN_DISTANCE = {
+    "bridge": 0.9,
+    "slope": 0.48,
+    "wall": 0.48,
+    "ceiling": 0.48,
+    "pole": 0.48,
+    "branch": 0.55,
+    "flat": 0.48,
+    "bridge_slalom": 0.9,
+}
+
+
+def _run(scene: str, *overrides: str, seconds: float | None = None):
+    sim = Simulation(load_run(scene, overrides=parse_overrides(list(overrides))))
+    result = sim.execute(seconds if seconds is not None else sim.run.scene.seconds)
+    return result, compute_metrics(result.arrays, result.info), sim
+
+
+@pytest.mark.parametrize("scene", packaged_names("scenes"))
+def test_every_shipped_scene_runs_to_its_end(scene: str) -> None:
+    result, metrics, _ = _run(scene)
+    assert result.status in ("ok", "arrived"), result.reason
+    if scene in MIN_DISTANCE:
+        assert metrics["distance_m"] >= MIN_DISTANCE[scene]
+    assert metrics["foot_slip_m"]["median"] < 0.005
+    assert all(v == 0 for v in metrics["footholds_missed"].values())
+
+
+@pytest.mark.parametrize("scene", packaged_names("scenes"))
+def test_every_shipped_scene_renders(scene: str, tmp_path) -> None:
+    metrics = run_scene(scene, seconds=0.3, out=tmp_path / scene, video=True)
+    assert metrics["status"] == "ok"
+    assert (tmp_path / scene / "video.mp4").stat().st_size > 5000
+
+
+def test_ceiling_holds_only_with_foot_constraints() -> None:
+    """10 s upside down without falling; with friction only, it falls."""
+    result, metrics, _ = _run("ceiling", seconds=10.0)
+    assert result.status == "ok"
+    assert metrics["distance_m"] > 0.48
+    up = result.arrays["kin_forward"]  # it walked along the ceiling, not off it
+    assert np.abs(result.arrays["body_pos"][:, 2] - 0.55).max() < 0.05
+    assert np.allclose(up[-1], [1, 0, 0], atol=0.2)
+    fallen, _, _ = _run("ceiling", "control.foot_constraints=false", seconds=10.0)
+    assert fallen.status == "fell"
+
+
+def test_wall_climb_goes_up_the_wall() -> None:
+    result, metrics, _ = _run("wall")
+    z = result.arrays["body_pos"][:, 2]
+    assert z[-1] - z[0] > 0.48
+    assert np.abs(result.arrays["body_pos"][:, 0] - 0.44).max() < 0.03  # stays on the face
+
+
+def test_pole_feet_grasp_the_flanks() -> None:
+    """On an 8 cm pole, left feet stand on its left flank and right feet on its right."""
+    result, _, sim = _run("pole")
+    a = result.arrays
+    names = list(a["leg_names"])
+    planted = a["foot_attached"]
+    for i, name in enumerate(names):
+        y = a["anchor_pos"][planted[:, i], i, 1]
+        assert (np.sign(y) == (1 if name.startswith("L") else -1)).mean() > 0.95
+    # ...on the pole's surface, within 3 mm of its radius from its axis (y = 0, z = 0.4).
+    r = np.hypot(a["anchor_pos"][planted][:, 1], a["anchor_pos"][planted][:, 2] - 0.4)
+    assert np.median(np.abs(r - 0.04)) < 0.003
+
+
+def test_branch_bends_like_the_cantilever_it_is() -> None:
+    """Standing still near the tip, the spider bends the branch within 25% of the rod
+    model's static deflection under the same weight hung at the tip (no creature)."""
+    settle = "sim.settle_seconds=3"
+    free = Simulation(load_run("branch", overrides=parse_overrides([settle])))
+    mass = free.backend.creature_mass
+    hung = Simulation(
+        load_run("branch", overrides=parse_overrides([settle, f"rods.0.tip_mass={mass}"]))
+    )
+    tip_free = free.rest_state.support_pos[-1, 2]
+    static = tip_free - hung.rest_state.support_pos[-1, 2]
+    result, _, _ = _run(
+        "branch",
+        settle,
+        "start.position=[0.85, 0.0]",
+        "command.forward=0",
+        "sim.stand_seconds=10",
+        seconds=3.0,
+    )
+    standing = tip_free - result.arrays["support_pos"][-50:, -1, 2].mean()
+    assert static > 0.02
+    assert abs(standing - static) < 0.25 * static
+
+
+def test_branch_carries_the_weight_and_sags_more_under_more() -> None:
+    _, light, _ = _run("branch")
+    _, heavy, _ = _run("branch", "creature.mass_scale=2")
+    assert 0.85 <= light["weight_support_ratio"] <= 1.15
+    assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
+    assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + 0.01
