@@ -106,15 +106,24 @@ def _apply_overrides(data: dict[str, Any], overrides: dict[str, Any], source: st
                 raise ConfigError(source, dotted, "cannot set a field inside a plain value")
 
 
-def load_creature(
-    name_or_path: str, overrides: dict[str, Any] | None = None
-) -> tuple[CreatureConfig, str]:
-    path = find_file(name_or_path, "creatures")
+def _load(
+    kind: str, cls: type, name_or_path: str, overrides: dict[str, Any] | None, override_label: str
+) -> tuple[Any, str]:
+    """Find, parse, override and validate one file; `kind` is 'scenes' or 'creatures'."""
+    path = find_file(name_or_path, kind)
     source = str(path) if "/" in name_or_path or name_or_path.endswith(".toml") else name_or_path
     data = _read_toml(path)
     if overrides:
-        _apply_overrides(data, overrides, f"{source} (--set creature.*)")
-    creature = from_dict(CreatureConfig, data, source)
+        _apply_overrides(data, overrides, f"{source} ({override_label})")
+    return from_dict(cls, data, source), source
+
+
+def load_creature(
+    name_or_path: str, overrides: dict[str, Any] | None = None
+) -> tuple[CreatureConfig, str]:
+    creature, source = _load(
+        "creatures", CreatureConfig, name_or_path, overrides, "--set creature.*"
+    )
     _check_creature(creature, source)
     return creature, source
 
@@ -122,12 +131,7 @@ def load_creature(
 def load_scene(
     name_or_path: str, overrides: dict[str, Any] | None = None
 ) -> tuple[SceneConfig, str]:
-    path = find_file(name_or_path, "scenes")
-    source = str(path) if "/" in name_or_path or name_or_path.endswith(".toml") else name_or_path
-    data = _read_toml(path)
-    if overrides:
-        _apply_overrides(data, overrides, f"{source} (--set)")
-    scene = from_dict(SceneConfig, data, source)
+    scene, source = _load("scenes", SceneConfig, name_or_path, overrides, "--set")
     _check_scene(scene, source)
     return scene, source
 
