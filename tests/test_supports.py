@@ -61,7 +61,7 @@ def test_ceiling_holds_only_with_foot_constraints() -> None:
 
 
 def test_wall_climb_goes_up_the_wall() -> None:
-    result, metrics, _ = _run("wall")
+    result, _, _ = _run("wall")
     z = result.arrays["body_pos"][:, 2]
     assert z[-1] - z[0] > 0.48
     assert np.abs(result.arrays["body_pos"][:, 0] - 0.44).max() < 0.03  # stays on the face
@@ -69,7 +69,7 @@ def test_wall_climb_goes_up_the_wall() -> None:
 
 def test_pole_feet_grasp_the_flanks() -> None:
     """On an 8 cm pole, left feet stand on its left flank and right feet on its right."""
-    result, _, sim = _run("pole")
+    result, _, _ = _run("pole")
     a = result.arrays
     names = list(a["leg_names"])
     planted = a["foot_attached"]
