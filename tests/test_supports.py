@@ -22,7 +22,10 @@ MIN_DISTANCE = {
     "branch": 0.55,
     "flat": 0.48,
     "bridge_slalom": 0.9,
+    "thread_under": 0.48,
 }
+# Median foot slip bound; a thin thread that swings under the feet lets them drift more.
+SLIP_LIMIT = {"thread_under": 0.012}
 
 
 def _run(scene: str, *overrides: str, seconds: float | None = None):
@@ -37,7 +40,7 @@ def test_every_shipped_scene_runs_to_its_end(scene: str) -> None:
     assert result.status in ("ok", "arrived"), result.reason
     if scene in MIN_DISTANCE:
         assert metrics["distance_m"] >= MIN_DISTANCE[scene]
-    assert metrics["foot_slip_m"]["median"] < 0.005
+    assert metrics["foot_slip_m"]["median"] < SLIP_LIMIT.get(scene, 0.005)
     assert all(v == 0 for v in metrics["footholds_missed"].values())
 
 
@@ -111,3 +114,15 @@ def test_branch_carries_the_weight_and_sags_more_under_more() -> None:
     assert 0.85 <= light["weight_support_ratio"] <= 1.15
     assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
     assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + 0.01
+
+
+def test_thread_carries_the_weight_and_sags_more_under_more() -> None:
+    """Hanging under a stretchy thread: the thread carries the weight, and sags more for a
+    heavier spider."""
+    _, light, _ = _run("thread_under")
+    _, heavy, _ = _run("thread_under", "creature.mass_scale=2")
+    assert 0.85 <= light["weight_support_ratio"] <= 1.15
+    assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
+    rest = light["support_sag_m"]["rest"]
+    assert light["support_sag_m"]["loaded_max"] > rest + 0.03
+    assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + 0.02

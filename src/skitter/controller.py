@@ -151,7 +151,7 @@ class HybridController:
         self.feet = holds.point
         self._plant(legs, holds.body, holds.point)
         self.posture = self.filter.reset(
-            posture_from_feet(self.feet, self.layout, self.body_height, forward)
+            posture_from_feet(self.feet, self.layout, self.body_height, forward, up)
         )
         self.target = self.posture
         self.prev_kin_pos = self.posture.position.copy()
@@ -178,7 +178,9 @@ class HybridController:
             self._advance_gait()
         feet = self._foot_targets()
         self.feet = feet
-        self.target = posture_from_feet(feet, self.layout, self.body_height, self.target.forward)
+        self.target = posture_from_feet(
+            feet, self.layout, self.body_height, self.target.forward, self.target.up
+        )
         self.posture = self.filter.update(self.target)
         R = self.posture.rotation
         base_pos, base_rot = self.chains.bases(self.posture.position, R)

@@ -1,9 +1,12 @@
-"""Finding where a foot can land: straight down first, then a fan of rays toward the body.
+"""Finding where a foot can land: straight down first, then a fan of rays toward the body,
+then the nearest narrow support.
 
 A swing's nominal end can lie over nothing (beside a thread, off a branch's flank, over a
 gap). Rather than grope blindly, the foot looks along -up, and where that finds nothing
 within reach it tries rays tilted ever more toward the body's midline, which find the flank
-of a narrow support. Hits on a body the other feet already stand on are preferred.
+of a narrow support. Hits on a body the other feet already stand on are preferred. A thread
+is too thin for rays to find, so last comes a distance query: the nearest point of any
+narrow support (capsule, cylinder) within the leg's reach.
 """
 
 from __future__ import annotations
@@ -61,5 +64,11 @@ def find_footholds(
             best[better] = score[better]
             idx = missing[better]
             found[idx], point[idx], body[idx] = True, fan.point[better], fan.body[better]
+    missing = np.nonzero(~found)[0]
+    if len(missing):
+        near, where, which = backend.nearest_support_points(nominal[missing], float(reach.max()))
+        near &= np.linalg.norm(where - hips[missing], axis=1) <= reach[missing]
+        idx = missing[near]
+        found[idx], point[idx], body[idx] = True, where[near], which[near]
     point[~found] = nominal[~found]
     return Footholds(found, point, body)

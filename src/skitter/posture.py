@@ -49,7 +49,11 @@ class FootLayout:
 
 
 def posture_from_feet(
-    feet: np.ndarray, layout: FootLayout, body_height: float, fallback_forward: np.ndarray
+    feet: np.ndarray,
+    layout: FootLayout,
+    body_height: float,
+    fallback_forward: np.ndarray,
+    fallback_up: np.ndarray | None = None,
 ) -> Posture:
     """Target pose from foot positions (L, 3), unfiltered.
 
@@ -57,12 +61,19 @@ def posture_from_feet(
     forward = from the rear left/right midpoints to the front ones (front pairs weigh +1,
     rear pairs -1, linearly in between);
     up = mean unit normal of the triangles (centroid, foot i, foot i+1) around the footprint.
+
+    Feet nearly on one line (all on a thread) leave up undefined: then `fallback_up` (the
+    last up) is kept, if given.
     """
     centre = feet.mean(axis=0)
     normals = cross(feet[layout.ring] - centre, feet[layout.ring_next] - centre)
     area = np.sqrt((normals * normals).sum(axis=-1))
     good = area > 1e-12 * max(1.0, float(area.max(initial=0.0)))
-    up = unit((normals[good] / area[good, None]).sum(axis=0))
+    spread = float(((feet - centre) ** 2).sum(axis=1).mean())
+    if fallback_up is not None and 0.5 * area.sum() < 0.05 * spread:
+        up = fallback_up
+    else:
+        up = unit((normals[good] / area[good, None]).sum(axis=0))
     forward = layout.forward_weights @ feet
     forward = forward - forward.dot(up) * up
     if forward.dot(forward) < 1e-18:

@@ -45,19 +45,26 @@ class ModelNames:
     body_parts: tuple[str, ...]
 
 
-def bridge_layout(b: Bridge) -> BridgeLayout:
-    """Board slopes of a hanging chain: linear in arc length (a parabola), 'slack' long."""
-    n, length = b.boards, b.board_size[0]
-    gap = n * length / (1.0 + b.slack)
+def hanging_angles(n: int, link: float, slack: float) -> np.ndarray:
+    """Slopes (n,) of a chain of n links hung between two points at the same height, the
+    chain `slack` longer than the gap: linear in arc length (a parabola), positive downhill."""
+    gap = n * link / (1.0 + slack)
     shape = 1.0 - 2.0 * (np.arange(n) + 0.5) / n
     lo, hi = 0.0, np.pi / 2
     for _ in range(80):
         mid = 0.5 * (lo + hi)
-        if np.cos(mid * shape).sum() * length > gap:
+        if np.cos(mid * shape).sum() * link > gap:
             lo = mid
         else:
             hi = mid
-    return BridgeLayout(0.5 * (lo + hi) * shape, gap, b.start[0], b.start[1], b.height)
+    return 0.5 * (lo + hi) * shape
+
+
+def bridge_layout(b: Bridge) -> BridgeLayout:
+    """Board slopes and the post gap of the bridge, hung with its slack."""
+    n, length = b.boards, b.board_size[0]
+    gap = n * length / (1.0 + b.slack)
+    return BridgeLayout(hanging_angles(n, length, b.slack), gap, b.start[0], b.start[1], b.height)
 
 
 def _f(v: object) -> str:
@@ -66,6 +73,11 @@ def _f(v: object) -> str:
 
 def _quat_y(angle: float) -> str:
     return _f([np.cos(angle / 2), 0.0, np.sin(angle / 2), 0.0])
+
+
+def _rot_y(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 def _frame_quat(R: np.ndarray) -> str:
@@ -145,12 +157,15 @@ def _rod_xml(r: Rod) -> tuple[str, str, list[str], list[str]]:
     frame = np.stack([d, y, np.cross(d, y)], axis=1)
     mass = r.density * np.pi * r.radius**2 * seg
     k = r.bending_stiffness / seg
+    # Pinned at both ends, the rod is built hanging with its slack (its springs' rest shape).
+    slope = hanging_angles(n, seg, r.slack) if r.anchored == "both" else np.zeros(n)
     coll = f'{SUPPORT_COLLISION} group="{GROUP_SUPPORT}" friction="{r.friction} 0.005 0.0001"'
     chain = ""
     for i in reversed(range(n)):
-        pos = (
-            f'pos="{_f(r.base)}" quat="{_frame_quat(frame)}"' if i == 0 else f'pos="{seg:.6g} 0 0"'
-        )
+        if i == 0:
+            pos = f'pos="{_f(r.base)}" quat="{_frame_quat(frame @ _rot_y(slope[0]))}"'
+        else:
+            pos = f'pos="{seg:.6g} 0 0" quat="{_quat_y(slope[i] - slope[i - 1])}"'
         tip = ""
         if i == n - 1 and r.tip_mass > 0:
             tip = (
@@ -169,6 +184,16 @@ def _rod_xml(r: Rod) -> tuple[str, str, list[str], list[str]]:
             f'<site name="{r.name}{i}_ref" pos="{seg / 2:.6g} 0 {r.radius:.6g}" size="0.003"/>'
             f"{tip}{chain}</body>"
         )
+    if r.anchored == "both" and r.stretch_stiffness > 0:
+        first = f'pos="{_f(r.base)}" quat="{_frame_quat(frame @ _rot_y(slope[0]))}"'
+        chain = (
+            f'<body name="{r.name}_end_spring" pos="{_f(r.base)}" quat="{_frame_quat(frame)}">'
+            '<inertial pos="0 0 0" mass="0.002" diaginertia="1e-8 1e-8 1e-8"/>'
+            f'<joint name="{r.name}_stretch" type="slide" axis="1 0 0" '
+            f'stiffness="{r.stretch_stiffness}" damping="{max(r.damping, 0.05)}"/>'
+            + chain.replace(first, f'pos="0 0 0" quat="{_quat_y(slope[0])}"', 1)
+            + "</body>"
+        )
     eq = ""
     if r.anchored == "both":
         eq = (
@@ -177,6 +202,8 @@ def _rod_xml(r: Rod) -> tuple[str, str, list[str], list[str]]:
         )
     bodies = [f"{r.name}{i}" for i in range(n)]
     joints = [f"{r.name}{i}_bend_{a}" for i in range(n) for a in "yz"]
+    if r.anchored == "both" and r.stretch_stiffness > 0:
+        joints.insert(0, f"{r.name}_stretch")
     return chain, eq, bodies, joints
 
 

@@ -141,6 +141,12 @@ class MujocoBackend:
             self.creature_mass = float(m.body_mass[in_creature].sum())
             self._is_foot_eq = np.zeros(m.neq, dtype=bool)
             self._is_foot_eq[self._foot_eqs] = True
+        # Narrow supports (capsules, cylinders) for nearest-point foothold queries.
+        narrow = np.isin(
+            m.geom_type, [mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER]
+        )
+        support = (m.geom_contype & 1).astype(bool) & (m.geom_group == 0)
+        self._narrow = np.nonzero(narrow & support)[0]
         self._warnings_seen = 0
         self._renderer: mujoco.Renderer | None = None
         mujoco.mj_forward(m, self.data)
@@ -195,6 +201,34 @@ class MujocoBackend:
         hit = np.isfinite(dist)
         point = origins + directions * np.where(hit, dist, 0.0)[:, None]
         return RayHits(dist, body, point, normal)
+
+    def nearest_support_points(
+        self, points: np.ndarray, max_distance: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Nearest surface points of narrow supports (capsules, cylinders: threads, rods,
+        blades) to `points` (N, 3): (found (N,), surface point (N, 3), body (N,))."""
+        n = len(points)
+        if len(self._narrow) == 0:
+            return np.zeros(n, bool), points.copy(), np.zeros(n, int)
+        g = self._narrow
+        d = self.data
+        axis = d.geom_xmat[g].reshape(-1, 3, 3)[:, :, 2]
+        half = self.model.geom_size[g, 1]
+        radius = self.model.geom_size[g, 0]
+        a = d.geom_xpos[g] - axis * half[:, None]
+        ab = 2.0 * axis * half[:, None]
+        rel = points[:, None, :] - a[None]  # (N, G, 3)
+        t = np.clip((rel * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
+        closest = a[None] + t[..., None] * ab[None]
+        off = points[:, None, :] - closest
+        dist = np.sqrt((off * off).sum(-1))
+        best = np.argmin(dist - radius[None], axis=1)
+        rows = np.arange(n)
+        gap = dist[rows, best]
+        toward = off[rows, best] / np.maximum(gap, 1e-12)[:, None]
+        surface = closest[rows, best] + toward * radius[best][:, None]
+        found = gap - radius[best] <= max_distance
+        return found, surface, self.model.geom_bodyid[g[best]]
 
     def to_world(self, bodies: np.ndarray, local_points: np.ndarray) -> np.ndarray:
         d = self.data

@@ -83,6 +83,10 @@ class Rod:
     damping: float = spec(0.05, ge=0.0)  # N·m·s/rad per hinge
     density: float = spec(400.0, gt=0.0)  # kg/m³
     anchored: str = spec("one", choices=("one", "both"))
+    slack: float = spec(0.0, ge=0.0, lt=0.5)  # pinned at both ends: length / gap - 1
+    # Pinned at both ends: the base end slides along the rod on this spring, so the rod can
+    # stretch like silk (N/m); 0 keeps it inextensible.
+    stretch_stiffness: float = spec(0.0, ge=0.0)
     tip_mass: float = spec(0.0, ge=0.0)  # kg hung at the free end (the static check)
     friction: float = spec(1.0, ge=0.0)
     rgba: tuple[float, ...] = spec([0.42, 0.3, 0.18, 1.0], ge=0.0, le=1.0, length=4)
