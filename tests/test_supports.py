@@ -23,6 +23,7 @@ MIN_DISTANCE = {
     "flat": 0.48,
     "bridge_slalom": 0.9,
     "thread_under": 0.48,
+    "grass": 0.48,
 }
 # Median foot slip bound; a thin thread that swings under the feet lets them drift more.
 SLIP_LIMIT = {"thread_under": 0.012}
@@ -126,3 +127,18 @@ def test_thread_carries_the_weight_and_sags_more_under_more() -> None:
     rest = light["support_sag_m"]["rest"]
     assert light["support_sag_m"]["loaded_max"] > rest + 0.03
     assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + 0.02
+
+
+def test_grass_carries_the_spider_on_its_blades() -> None:
+    """Across the field the feet stand on blades (the body stays well above the ground),
+    the blades carry the weight, and they bend more under a heavier spider."""
+    light_run, light, _ = _run("grass")
+    _, heavy, _ = _run("grass", "creature.mass_scale=2")
+    a = light_run.arrays
+    planted = a["foot_attached"]
+    # Feet grip the blades (the ground offers no footholds here), mostly well up the stems.
+    assert np.median(a["anchor_pos"][planted][:, 2]) > 0.04
+    assert a["body_pos"][a["walking"], 2].min() > 0.08
+    assert 0.85 <= light["weight_support_ratio"] <= 1.15
+    assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
+    assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + 0.01

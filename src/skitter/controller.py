@@ -139,9 +139,14 @@ class HybridController:
         else:
             origin, reach = np.asarray(position, float), 1.0
         hit = self.backend.cast_rays(origin[None], -up[None], reach)
-        if not np.isfinite(hit.distance[0]):
-            raise ValueError("nothing to stand on along -up from the start position")
-        guess = Posture(hit.point[0] + up * self.body_height, forward, up)
+        if np.isfinite(hit.distance[0]):
+            ground = hit.point[0]
+        else:  # thin supports (blades, threads) slip between rays: take the nearest one
+            near, point, _ = self.backend.nearest_support_points(origin[None], 0.2)
+            if not near[0]:
+                raise ValueError("nothing to stand on along -up from the start position")
+            ground = point[0]
+        guess = Posture(ground + up * self.body_height, forward, up)
         nominal = guess.position + self.footholds @ guess.rotation.T
         legs = np.arange(self.chains.n_legs)
         holds = self._footholds(legs, nominal, guess)

@@ -97,6 +97,8 @@ class Simulation:
         # The height the supports are pinned at: the reference their sag is measured from.
         if scene.bridge is not None:
             self.anchor_height = scene.bridge.height
+        elif scene.grass is not None:
+            self.anchor_height = scene.ground.height + scene.grass.height
         elif scene.rods:
             self.anchor_height = scene.rods[0].base[2] + scene.rods[0].radius
         else:

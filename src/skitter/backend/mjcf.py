@@ -3,7 +3,8 @@
 Collision bits: creature geoms collide only with supports (contype 2, conaffinity 1),
 support geoms only with the creature (contype 1, conaffinity 2), and the kinematic copy
 with nothing. Geom groups: 0 supports, 1 decoration, 2 kinematic creature (shown),
-3 dynamic creature (hidden in videos). Ray casts see groups 0 and 1 only.
+3 dynamic creature (hidden in videos), 5 scenery that collides but offers no footholds.
+Ray casts see groups 0 and 1 only.
 """
 
 from __future__ import annotations
@@ -13,12 +14,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from skitter.config.creature import CreatureConfig
-from skitter.config.scene import Bridge, Rod, SceneConfig
+from skitter.config.scene import Bridge, Grass, Rod, SceneConfig
 from skitter.kinematics import LegChains
 
 __all__ = ["BridgeLayout", "ModelNames", "bridge_layout", "compose"]
 
 GROUP_SUPPORT, GROUP_DECOR, GROUP_KINEMATIC, GROUP_DYNAMIC = 0, 1, 2, 3
+GROUP_SCENERY = 5  # drawn, collides, but rays for footholds ignore it
 SUPPORT_COLLISION = 'contype="1" conaffinity="2"'
 CREATURE_COLLISION = 'contype="2" conaffinity="1"'
 NO_COLLISION = 'contype="0" conaffinity="0"'
@@ -145,8 +147,42 @@ def _bridge_xml(b: Bridge, layout: BridgeLayout) -> tuple[str, str, list[str], l
     return "\n".join(parts), eq, bodies, joints
 
 
-def _rod_xml(r: Rod) -> tuple[str, str, list[str], list[str]]:
-    """A rod's bodies (a chain from its base), its far-end pin, and body and joint names."""
+def grass_blades(g: Grass | None) -> list[Rod]:
+    """The blades of a grass field as rods rooted in the ground, seeded jitter included."""
+    if g is None:
+        return []
+    rng = np.random.default_rng(g.seed)
+    blades = []
+    for i in range(g.count[0]):
+        for j in range(g.count[1]):
+            dx, dy = rng.uniform(-g.jitter, g.jitter, 2) * np.asarray(g.spacing)
+            blades.append(
+                Rod(
+                    name=f"blade{i}_{j}_",
+                    base=(
+                        g.origin[0] + i * g.spacing[0] + dx,
+                        g.origin[1] + j * g.spacing[1] + dy,
+                        0.0,
+                    ),
+                    direction=(0.0, 0.0, 1.0),
+                    length=g.height,
+                    radius=g.radius,
+                    segments=g.segments,
+                    bending_stiffness=g.bending_stiffness,
+                    damping=g.damping,
+                    density=g.density,
+                    friction=g.friction,
+                    rgba=(0.35, 0.6, 0.2, 1.0),
+                )
+            )
+    return blades
+
+
+def _rod_xml(r: Rod, dt: float) -> tuple[str, str, list[str], list[str]]:
+    """A rod's bodies (a chain from its base), its far-end pin, and body and joint names.
+
+    Thin, light segments on stiff hinges ring faster than the time step can follow, so each
+    hinge gets an armature (rotor inertia) that holds its frequency to 1/(2 dt)."""
     n = r.segments
     seg = r.length / n
     d = np.asarray(r.direction, float) / np.linalg.norm(r.direction)
@@ -157,6 +193,7 @@ def _rod_xml(r: Rod) -> tuple[str, str, list[str], list[str]]:
     frame = np.stack([d, y, np.cross(d, y)], axis=1)
     mass = r.density * np.pi * r.radius**2 * seg
     k = r.bending_stiffness / seg
+    armature = 4.0 * k * dt * dt
     # Pinned at both ends, the rod is built hanging with its slack (its springs' rest shape).
     slope = hanging_angles(n, seg, r.slack) if r.anchored == "both" else np.zeros(n)
     coll = f'{SUPPORT_COLLISION} group="{GROUP_SUPPORT}" friction="{r.friction} 0.005 0.0001"'
@@ -176,9 +213,9 @@ def _rod_xml(r: Rod) -> tuple[str, str, list[str], list[str]]:
         chain = (
             f'<body name="{r.name}{i}" {pos}>'
             f'<joint name="{r.name}{i}_bend_y" type="hinge" axis="0 1 0" stiffness="{k:.6g}" '
-            f'damping="{r.damping}"/>'
+            f'damping="{r.damping}" armature="{armature:.6g}"/>'
             f'<joint name="{r.name}{i}_bend_z" type="hinge" axis="0 0 1" stiffness="{k:.6g}" '
-            f'damping="{r.damping}"/>'
+            f'damping="{r.damping}" armature="{armature:.6g}"/>'
             f'<geom name="{r.name}{i}" type="capsule" fromto="0 0 0 {seg:.6g} 0 0" '
             f'size="{r.radius:.6g}" mass="{mass:.6g}" rgba="{_f(r.rgba)}" {coll}/>'
             f'<site name="{r.name}{i}_ref" pos="{seg / 2:.6g} 0 {r.radius:.6g}" size="0.003"/>'
@@ -313,7 +350,8 @@ def compose(
         '<light name="sun" directional="false" pos="0.4 -1.4 3.5" dir="0.05 0.35 -1" '
         'cutoff="50" exponent="1" diffuse="0.8 0.8 0.8" castshadow="true"/>',
         f'<geom name="ground" type="plane" size="{g.size} {g.size} 0.1" pos="0 0 {g.height}" '
-        f'material="ground" {SUPPORT_COLLISION} group="{GROUP_SUPPORT}" '
+        f'material="ground" {SUPPORT_COLLISION} '
+        f'group="{GROUP_SUPPORT if g.footholds else GROUP_SCENERY}" '
         f'friction="{g.friction} 0.005 0.0001"/>',
     ]
     for t in scene.terrain:
@@ -332,11 +370,13 @@ def compose(
         )
         world.append(bx)
         equality.append(beq)
-    for rod in scene.rods:
-        rx, req, rbodies, rjoints = _rod_xml(rod)
+    blades = grass_blades(scene.grass)
+    for rod in [*scene.rods, *blades]:
+        rx, req, rbodies, rjoints = _rod_xml(rod, dt)
         world.append(rx)
         equality.append(req)
-        support_bodies += rbodies
+        # A blade's reference point is its tip alone: hundreds of blades, one point each.
+        support_bodies += rbodies[-1:] if rod in blades else rbodies
         support_joints += rjoints
     leg_names: tuple[str, ...] = ()
     n_joints = 0

@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 
 from skitter.backend.interface import Camera, DynamicState, RayHits, SupportState
-from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC, compose
+from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC, GROUP_SCENERY, compose
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import SceneConfig
 from skitter.kinematics import LegChains
@@ -361,6 +361,7 @@ class MujocoBackend:
             self._opt = mujoco.MjvOption()
             self._opt.geomgroup[GROUP_DYNAMIC] = 0
             self._opt.sitegroup[:] = 0
+            self._opt.geomgroup[GROUP_SCENERY] = 1
         ghost = overlay is not None and overlay.ghost
         self._opt.geomgroup[GROUP_KINEMATIC] = int(show_creature)
         self._opt.geomgroup[GROUP_DYNAMIC] = int(show_creature and ghost)

@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from skitter.backend.interface import Camera
-from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC
+from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC, GROUP_SCENERY
 from skitter.backend.mujoco_backend import MujocoBackend, draw_overlay
 from skitter.overlays import Overlay
 
@@ -51,6 +51,7 @@ class MujocoWindow:
         self._context = mujoco.MjrContext(self.model, mujoco.mjtFontScale.mjFONTSCALE_150)
         self._option = mujoco.MjvOption()
         self._option.sitegroup[:] = 0
+        self._option.geomgroup[GROUP_SCENERY] = 1
         self._perturb = mujoco.MjvPerturb()
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_FREE

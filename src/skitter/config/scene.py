@@ -12,6 +12,7 @@ __all__ = [
     "CommandStep",
     "Control",
     "Goal",
+    "Grass",
     "Ground",
     "Rod",
     "SceneConfig",
@@ -40,6 +41,8 @@ class Control:
 @dataclass(frozen=True, kw_only=True)
 class Ground:
     height: float = spec(0.0)
+    # false: feet never seek footholds on the ground (rays ignore it); it still collides.
+    footholds: bool = spec(True)
     size: float = spec(5.0, gt=0.0)  # half-extent, metres
     friction: float = spec(1.0, ge=0.0)
 
@@ -90,6 +93,24 @@ class Rod:
     tip_mass: float = spec(0.0, ge=0.0)  # kg hung at the free end (the static check)
     friction: float = spec(1.0, ge=0.0)
     rgba: tuple[float, ...] = spec([0.42, 0.3, 0.18, 1.0], ge=0.0, le=1.0, length=4)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Grass:
+    """A field of blades, each a short elastic rod rooted in the ground, in a grid."""
+
+    origin: tuple[float, ...] = spec(length=2)  # x, y of the first blade
+    count: tuple[int, ...] = spec(length=2)  # blades along x and along y
+    spacing: tuple[float, ...] = spec(gt=0.0, length=2)  # metres between blades, x and y
+    height: float = spec(gt=0.0)
+    radius: float = spec(gt=0.0)
+    segments: int = spec(3, ge=2, le=16)
+    bending_stiffness: float = spec(gt=0.0)  # EI, N·m²
+    damping: float = spec(0.002, ge=0.0)
+    density: float = spec(600.0, gt=0.0)
+    jitter: float = spec(0.3, ge=0.0, lt=0.5)  # random offset, fraction of the spacing
+    seed: int = spec(0, ge=0)  # the offsets are seeded: the same field every run
+    friction: float = spec(1.0, ge=0.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -169,6 +190,7 @@ class SceneConfig:
     bridge: Bridge | None = spec(None)
     terrain: tuple[Terrain, ...] = spec([])
     rods: tuple[Rod, ...] = spec([])
+    grass: Grass | None = spec(None)
     start: Start = spec()
     command: Command = spec(Command())
     goal: Goal | None = spec(None)
