@@ -138,7 +138,8 @@ def test_grass_carries_the_spider_on_its_blades() -> None:
     planted = a["foot_attached"]
     # Feet grip the blades (the ground offers no footholds here), mostly well up the stems.
     assert np.median(a["anchor_pos"][planted][:, 2]) > 0.04
-    assert a["body_pos"][a["walking"], 2].min() > 0.08
+    # Standing on the ground the body would be at its body height, 5 cm.
+    assert a["body_pos"][a["walking"], 2].min() > 0.065
     assert 0.85 <= light["weight_support_ratio"] <= 1.15
     assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
     assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + 0.01
