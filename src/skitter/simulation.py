@@ -97,6 +97,8 @@ class Simulation:
         # The height the supports are pinned at: the reference their sag is measured from.
         if scene.bridge is not None:
             self.anchor_height = scene.bridge.height
+        elif scene.cloth is not None:
+            self.anchor_height = scene.cloth.center[2]
         elif scene.grass is not None:
             self.anchor_height = scene.ground.height + scene.grass.height
         elif scene.rods:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skitter.config.creature import CreatureConfig
-from skitter.config.scene import Bridge, Grass, Rod, SceneConfig
+from skitter.config.scene import Bridge, Cloth, Grass, Rod, SceneConfig
 from skitter.kinematics import LegChains
 
 __all__ = ["BridgeLayout", "ModelNames", "bridge_layout", "compose"]
@@ -39,8 +39,9 @@ class BridgeLayout:
 class ModelNames:
     """Names the backend resolves to ids once, after compiling."""
 
-    support_bodies: tuple[str, ...]
+    support_bodies: tuple[str, ...]  # bodies with a reference site each
     support_sites: tuple[str, ...]
+    support_point_bodies: tuple[str, ...]  # bodies that are their own reference (cloth nodes)
     support_joints: tuple[str, ...]
     leg_names: tuple[str, ...]
     n_joints: int
@@ -145,6 +146,74 @@ def _bridge_xml(b: Bridge, layout: BridgeLayout) -> tuple[str, str, list[str], l
         f'anchor="{_f([length, 0, 0])}" solref="0.005 1"/>'
     )
     return "\n".join(parts), eq, bodies, joints
+
+
+def cloth_layout(c: Cloth) -> tuple[np.ndarray, list[int], list[int]]:
+    """Node positions (nx*ny, 3) of a sheet hung on a circular arc (`length` of cloth over a
+    `span`), its triangles, and the pinned node ids."""
+    nx, ny = c.count
+    if c.length - c.span < 1e-9:
+        theta, radius = 0.0, np.inf
+    else:
+        lo, hi = c.span / 2 * (1 + 1e-12), 1e4
+        for _ in range(200):  # the arc's radius: its length is 2 R asin(span / 2R)
+            radius = 0.5 * (lo + hi)
+            if 2 * radius * np.arcsin(c.span / (2 * radius)) > c.length:
+                lo = radius
+            else:
+                hi = radius
+        theta = 2 * np.arcsin(c.span / (2 * radius))
+    a = np.linspace(-theta / 2, theta / 2, nx)
+    if np.isfinite(radius):
+        x = radius * np.sin(a)
+        z = -(radius * np.cos(a) - radius * np.cos(theta / 2))
+    else:
+        x, z = np.linspace(-c.span / 2, c.span / 2, nx), np.zeros(nx)
+    y = np.linspace(-c.width / 2, c.width / 2, ny)
+    points = np.zeros((nx, ny, 3))
+    points[..., 0] = x[:, None]
+    points[..., 1] = y[None, :]
+    points[..., 2] = z[:, None]
+    points = points.reshape(-1, 3) + np.asarray(c.center)
+    elements = []
+    for i in range(nx - 1):
+        for j in range(ny - 1):
+            k = i * ny + j
+            elements += [k, k + ny, k + ny + 1, k, k + ny + 1, k + 1]
+    if c.pins == "edges":
+        pins = [*range(ny), *range((nx - 1) * ny, nx * ny)]
+    elif c.pins == "corners":
+        pins = [0, ny - 1, (nx - 1) * ny, nx * ny - 1]
+    else:
+        pins = sorted(set(c.pin_ids))
+    return points, elements, pins
+
+
+def _cloth_xml(c: Cloth) -> tuple[str, list[str]]:
+    """The flexcomp of a cloth, and the bodies of the (unpinned) nodes used as its reference
+    points: every other node along each side, so a 20 x 20 sheet reports 100."""
+    points, elements, pins = cloth_layout(c)
+    nx, ny = c.count
+    pinned = set(pins)
+    refs = [
+        f"{c.name}_{i * ny + j}"
+        for i in range(0, nx, 2)
+        for j in range(0, ny, 2)
+        if i * ny + j not in pinned
+    ]
+    xml = (
+        f'<flexcomp name="{c.name}" type="direct" dim="2" '
+        # Pinned nodes drop their share of the mass: ask for more so `mass` moves.
+        f'mass="{c.mass * nx * ny / (nx * ny - len(pins)):.6g}" '
+        f'radius="{c.radius}" rgba="{_f(c.rgba)}" '
+        f'point="{_f(points.ravel())}" element="{" ".join(map(str, elements))}">'
+        f'<contact selfcollide="none" {SUPPORT_COLLISION} condim="3" '
+        f'solref="{_f(c.contact_solref)}" friction="{c.friction} 0.005 0.0001"/>'
+        f'<edge equality="true" solref="{_f(c.edge_solref)}"/>'
+        f'<pin id="{" ".join(map(str, pins))}"/>'
+        "</flexcomp>"
+    )
+    return xml, refs
 
 
 def grass_blades(g: Grass | None) -> list[Rod]:
@@ -378,6 +447,10 @@ def compose(
         # A blade's reference point is its tip alone: hundreds of blades, one point each.
         support_bodies += rbodies[-1:] if rod in blades else rbodies
         support_joints += rjoints
+    point_bodies: list[str] = []
+    if scene.cloth is not None:
+        cxml, point_bodies = _cloth_xml(scene.cloth)
+        world.append(cxml)
     leg_names: tuple[str, ...] = ()
     n_joints = 0
     parts: tuple[str, ...] = ()
@@ -391,6 +464,7 @@ def compose(
     xml = f"""<mujoco model="skitter_{scene.name}">
 <compiler angle="radian" autolimits="true" inertiafromgeom="true"/>
 <option timestep="{dt:.6g}" integrator="implicitfast" cone="elliptic"
+  solver="{scene.sim.solver}" tolerance="{scene.sim.tolerance:.3g}"
   gravity="{_f(scene.sim.gravity)}"/>
 <visual>
   <global offwidth="1920" offheight="1080"/>
@@ -407,6 +481,7 @@ def compose(
     names = ModelNames(
         support_bodies=tuple(support_bodies),
         support_sites=tuple(f"{b}_ref" for b in support_bodies),
+        support_point_bodies=tuple(point_bodies),
         support_joints=tuple(support_joints),
         leg_names=leg_names,
         n_joints=n_joints,

@@ -94,20 +94,17 @@ class MujocoBackend:
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.timestep = float(m.opt.timestep)
-        self.support_names = names.support_bodies
 
         def ids(kind: mujoco.mjtObj, labels: list[str] | tuple[str, ...]) -> np.ndarray:
             return np.array([mujoco.mj_name2id(m, kind, n) for n in labels], dtype=int)
 
         self._support_sites = ids(mujoco.mjtObj.mjOBJ_SITE, names.support_sites)
-        self._support_joints = {
-            n: int(i)
-            for n, i in zip(
-                names.support_joints,
-                ids(mujoco.mjtObj.mjOBJ_JOINT, names.support_joints),
-                strict=True,
-            )
-        }
+        self._support_xbodies = ids(mujoco.mjtObj.mjOBJ_BODY, names.support_point_bodies)
+        self.support_names = (*names.support_bodies, *names.support_point_bodies)
+        self._flex_vert_body = [
+            m.flex_vertbodyid[m.flex_vertadr[f] : m.flex_vertadr[f] + m.flex_vertnum[f]]
+            for f in range(m.nflex)
+        ]
         self.has_creature = creature is not None
         self.creature_mass = 0.0
         if creature is not None:
@@ -138,6 +135,7 @@ class MujocoBackend:
             for b in range(self._root_body + 1, m.nbody):
                 in_creature[b] = in_creature[m.body_parentid[b]]
             self._creature_geom = in_creature[m.geom_bodyid]
+            self._in_creature = in_creature
             self.creature_mass = float(m.body_mass[in_creature].sum())
             self._is_foot_eq = np.zeros(m.neq, dtype=bool)
             self._is_foot_eq[self._foot_eqs] = True
@@ -147,6 +145,21 @@ class MujocoBackend:
         )
         support = (m.geom_contype & 1).astype(bool) & (m.geom_group == 0)
         self._narrow = np.nonzero(narrow & support)[0]
+        # The supports' own joints (every joint outside the creature), keyed so that the
+        # same joint is found in the model built without the creature.
+        creature_body = np.zeros(m.nbody, dtype=bool)
+        if creature is not None:
+            creature_body = self._in_creature
+        self._support_joints = {}
+        for j in range(m.njnt):
+            body = int(m.jnt_bodyid[j])
+            if creature_body[body] or m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
+                continue
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+            if not name:
+                first = int(np.nonzero(m.jnt_bodyid == body)[0][0])
+                name = f"{mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, body)}#{j - first}"
+            self._support_joints[name] = j
         self._warnings_seen = 0
         self._renderer: mujoco.Renderer | None = None
         mujoco.mj_forward(m, self.data)
@@ -169,7 +182,7 @@ class MujocoBackend:
             root_vel=d.qvel[self._root_dof : self._root_dof + 3].copy(),
             joint_q=d.qpos[self._joint_qpos],
             foot_pos=d.site_xpos[self._foot_sites],
-            support_pos=d.site_xpos[self._support_sites],
+            support_pos=self.support_positions(),
         )
 
     def root_position(self) -> np.ndarray:
@@ -177,7 +190,8 @@ class MujocoBackend:
         return self.data.qpos[r : r + 3].copy()
 
     def support_positions(self) -> np.ndarray:
-        return self.data.site_xpos[self._support_sites].copy()
+        d = self.data
+        return np.concatenate([d.site_xpos[self._support_sites], d.xpos[self._support_xbodies]])
 
     # -- queries -------------------------------------------------------------------------
     def cast_rays(
@@ -192,12 +206,23 @@ class MujocoBackend:
         nrm = np.zeros(3)
         m, d = self.model, self.data
         # mj_ray takes one ray per call (mj_multiRay shares one origin), so this loops.
+        vert = np.zeros(1, dtype=np.int32)
         for i in range(n):
             x = mujoco.mj_ray(m, d, origins[i], directions[i], _RAY_GROUPS, 1, -1, geom, nrm)
             if 0.0 <= x <= max_distance:
                 dist[i] = x
                 body[i] = m.geom_bodyid[geom[0]]
                 normal[i] = nrm
+            # mj_ray does not see flexes (cloth); each needs its own ray. A hit belongs to
+            # the nearest node's body.
+            for f, vert_body in enumerate(self._flex_vert_body):
+                x = mujoco.mj_rayFlex(
+                    m, d, 0, True, True, True, False, f, origins[i], directions[i], vert, nrm
+                )
+                if 0.0 <= x <= max_distance and x < dist[i]:
+                    dist[i] = x
+                    body[i] = vert_body[vert[0]]
+                    normal[i] = nrm
         hit = np.isfinite(dist)
         point = origins + directions * np.where(hit, dist, 0.0)[:, None]
         return RayHits(dist, body, point, normal)

@@ -233,12 +233,38 @@ def _check_scene(s: SceneConfig, source: str) -> None:
     for i, r in enumerate(s.rods):
         if np.linalg.norm(r.direction) < 1e-9:
             raise ConfigError(source, f"rods[{i}].direction", "must be a non-zero vector")
+    if s.cloth is not None:
+        _check_cloth(s.cloth, source)
     for i, t in enumerate(s.terrain):
         need = 3 if t.shape == "box" else 2
         if len(t.size) != need:
             raise ConfigError(source, f"terrain[{i}].size", f"a {t.shape} needs {need} values")
     if np.linalg.norm(s.start.direction) < 1e-9:
         raise ConfigError(source, "start.direction", "must be a non-zero vector")
+
+
+def _check_cloth(c: Any, source: str) -> None:
+    from skitter.config.scene import MAX_CLOTH_NODES
+
+    nx, ny = c.count
+    if nx < 2 or ny < 2:
+        raise ConfigError(source, "cloth.count", f"needs at least 2 x 2 nodes, got {nx} x {ny}")
+    if nx * ny > MAX_CLOTH_NODES:
+        raise ConfigError(
+            source, "cloth.count", f"{nx * ny} nodes is over the limit of {MAX_CLOTH_NODES}"
+        )
+    if c.span > c.length:
+        raise ConfigError(source, "cloth.span", "cannot exceed the cloth's length")
+    if c.pins == "ids":
+        if not c.pin_ids:
+            raise ConfigError(source, "cloth.pin_ids", "pins = 'ids' needs node ids to pin")
+        bad = [i for i in c.pin_ids if not 0 <= i < nx * ny]
+        if bad:
+            raise ConfigError(
+                source,
+                "cloth.pin_ids",
+                f"no node {bad[0]}: the cloth has {nx * ny} (0 to {nx * ny - 1})",
+            )
 
 
 def _check_pair(s: SceneConfig, c: CreatureConfig, creature_source: str, scene_source: str) -> None:

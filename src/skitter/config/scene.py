@@ -8,6 +8,7 @@ from skitter.config.schema import spec
 
 __all__ = [
     "Bridge",
+    "Cloth",
     "Command",
     "CommandStep",
     "Control",
@@ -26,6 +27,8 @@ __all__ = [
 @dataclass(frozen=True, kw_only=True)
 class Sim:
     physics_hz: float = spec(1000.0, gt=0.0)
+    solver: str = spec("Newton", choices=("Newton", "CG", "PGS"))  # CG is far faster for cloth
+    tolerance: float = spec(1e-8, gt=0.0)
     control_hz: float = spec(100.0, gt=0.0)
     settle_seconds: float = spec(2.0, ge=0.0)  # empty supports settle this long first
     stand_seconds: float = spec(0.5, ge=0.0)  # the creature stands before it walks
@@ -93,6 +96,33 @@ class Rod:
     tip_mass: float = spec(0.0, ge=0.0)  # kg hung at the free end (the static check)
     friction: float = spec(1.0, ge=0.0)
     rgba: tuple[float, ...] = spec([0.42, 0.3, 0.18, 1.0], ge=0.0, le=1.0, length=4)
+
+
+MAX_CLOTH_NODES = 900
+
+
+@dataclass(frozen=True, kw_only=True)
+class Cloth:
+    """A sheet (MuJoCo flex) hung between two pinned edges, or pinned at chosen nodes.
+
+    Nodes are numbered i * ny + j, i along x (the length) and j along y (the width). The
+    sheet is built hanging: `length` of cloth over a `span` between the pinned ends.
+    """
+
+    name: str = spec("cloth")
+    center: tuple[float, ...] = spec(length=3)  # middle of the pinned ends, metres
+    length: float = spec(gt=0.0)  # along x
+    width: float = spec(gt=0.0)  # along y
+    span: float = spec(gt=0.0)  # gap between the pinned short edges, at most `length`
+    count: tuple[int, ...] = spec(length=2)  # nodes along x and y; at least 2 x 2
+    mass: float = spec(gt=0.0)  # kg of the moving part
+    pins: str = spec("edges", choices=("edges", "corners", "ids"))
+    pin_ids: tuple[int, ...] = spec([])  # with pins = "ids"
+    radius: float = spec(0.005, gt=0.0)  # node collision radius
+    edge_solref: tuple[float, ...] = spec([0.01, 1.0], length=2)  # stretch softness
+    contact_solref: tuple[float, ...] = spec([0.005, 1.0], length=2)
+    friction: float = spec(1.0, ge=0.0)
+    rgba: tuple[float, ...] = spec([0.85, 0.45, 0.25, 1.0], ge=0.0, le=1.0, length=4)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -191,6 +221,7 @@ class SceneConfig:
     terrain: tuple[Terrain, ...] = spec([])
     rods: tuple[Rod, ...] = spec([])
     grass: Grass | None = spec(None)
+    cloth: Cloth | None = spec(None)
     start: Start = spec()
     command: Command = spec(Command())
     goal: Goal | None = spec(None)
