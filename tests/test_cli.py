@@ -190,3 +190,27 @@ def test_command_above_the_stride_limit_says_the_limit(tmp_path) -> None:
 def test_unknown_overlay_exits_2(tmp_path) -> None:
     proc = skitter("run", "bridge", "--overlay", "ghost,sparkles", "--out", str(tmp_path / "o"))
     _assert_bad_input(proc, "--overlay", "sparkles", "unknown overlay")
+
+
+@pytest.mark.parametrize(
+    ("scene", "overrides", "needles"),
+    [
+        ("hammock", ["cloth.count=[1, 20]"], ["hammock", "cloth.count", "at least 2 x 2"]),
+        ("hammock", ["cloth.count=[40, 40]"], ["cloth.count", "1600 nodes", "limit of 900"]),
+        ("hammock", ['cloth.pins="ids"'], ["cloth.pin_ids", "needs node ids"]),
+        (
+            "hammock",
+            ['cloth.pins="ids"', "cloth.pin_ids=[0, 400]"],
+            ["cloth.pin_ids", "no node 400"],
+        ),
+        ("branch", ["rods.0.radius=0"], ["branch", "rods[0].radius", "greater than 0"]),
+        ("branch", ["rods.0.bending_stiffness=-1"], ["rods[0].bending_stiffness", "than 0"]),
+        ("thread_under", ["rods.0.length=0"], ["thread_under", "rods[0].length", "than 0"]),
+        ("grass", ["grass.radius=0"], ["grass", "grass.radius", "greater than 0"]),
+    ],
+)
+def test_bad_supports_exit_2(
+    scene: str, overrides: list[str], needles: list[str], tmp_path
+) -> None:
+    args = [x for o in overrides for x in ("--set", o)]
+    _assert_bad_input(skitter("run", scene, "--out", str(tmp_path / "o"), *args), *needles)

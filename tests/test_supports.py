@@ -24,6 +24,7 @@ MIN_DISTANCE = {
     "bridge_slalom": 0.9,
     "thread_under": 0.48,
     "grass": 0.48,
+    "hammock": 0.48,
 }
 # Median foot slip bound; a thin thread that swings under the feet lets them drift more.
 SLIP_LIMIT = {"thread_under": 0.012}
@@ -143,3 +144,18 @@ def test_grass_carries_the_spider_on_its_blades() -> None:
     assert 0.85 <= light["weight_support_ratio"] <= 1.15
     assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
     assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + 0.01
+
+
+def test_hammock_dents_under_the_spider() -> None:
+    """The cloth carries the weight through its nodes, dents below its rest shape under the
+    spider, and more under a heavier one."""
+    run, light, _ = _run("hammock")
+    _, heavy, _ = _run("hammock", "creature.mass_scale=2")
+    assert 0.85 <= light["weight_support_ratio"] <= 1.15
+    assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
+    rest = light["support_sag_m"]["rest"]
+    assert light["support_sag_m"]["loaded_max"] > rest + 0.03
+    assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + 0.01
+    # The feet stood on the cloth: anchors lie on the sheet, well below its pinned edges.
+    a = run.arrays
+    assert np.median(a["anchor_pos"][a["foot_attached"]][:, 2]) < 0.5 - 0.1
