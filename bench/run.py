@@ -32,9 +32,13 @@ CASES = [
     ("bridge", ["sim.control_hz=50", "creature.posture.ema_factor=0.23"]),
     ("square", []),
     ("bridge_turn", []),
+    ("hammock", []),
+    ("branch", []),
+    ("thread_under", []),
+    ("grass", []),
 ]
-REPEATS = 3
-SECONDS = 6.0
+REPEATS = 2
+SECONDS = 5.0
 
 
 _INPUTS = ("set_joint_targets", "apply_root_force", "attach_feet", "release_feet")

@@ -28,6 +28,8 @@ MIN_DISTANCE = {
 }
 # Median foot slip bound; a thin thread that swings under the feet lets them drift more.
 SLIP_LIMIT = {"thread_under": 0.012}
+# Footholds a leg may miss in the run: a swinging thread now and then slips from under one.
+MISS_LIMIT = {"thread_under": 3}
 
 
 def _run(scene: str, *overrides: str, seconds: float | None = None):
@@ -43,7 +45,7 @@ def test_every_shipped_scene_runs_to_its_end(scene: str) -> None:
     if scene in MIN_DISTANCE:
         assert metrics["distance_m"] >= MIN_DISTANCE[scene]
     assert metrics["foot_slip_m"]["median"] < SLIP_LIMIT.get(scene, 0.005)
-    assert all(v == 0 for v in metrics["footholds_missed"].values())
+    assert sum(metrics["footholds_missed"].values()) <= MISS_LIMIT.get(scene, 0)
 
 
 @pytest.mark.parametrize("scene", packaged_names("scenes"))

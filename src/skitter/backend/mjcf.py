@@ -465,6 +465,7 @@ def compose(
 <compiler angle="radian" autolimits="true" inertiafromgeom="true"/>
 <option timestep="{dt:.6g}" integrator="implicitfast" cone="elliptic"
   solver="{scene.sim.solver}" tolerance="{scene.sim.tolerance:.3g}"
+  iterations="{scene.sim.iterations}"
   gravity="{_f(scene.sim.gravity)}"/>
 <visual>
   <global offwidth="1920" offheight="1080"/>

@@ -29,6 +29,7 @@ class Sim:
     physics_hz: float = spec(1000.0, gt=0.0)
     solver: str = spec("Newton", choices=("Newton", "CG", "PGS"))  # CG is far faster for cloth
     tolerance: float = spec(1e-8, gt=0.0)
+    iterations: int = spec(100, ge=1)  # solver iterations per step, at most
     control_hz: float = spec(100.0, gt=0.0)
     settle_seconds: float = spec(2.0, ge=0.0)  # empty supports settle this long first
     stand_seconds: float = spec(0.5, ge=0.0)  # the creature stands before it walks
