@@ -14,7 +14,6 @@ __all__ = [
     "matrix_to_quat",
     "normalize",
     "quat_to_matrix",
-    "rotate_about_axes",
     "unit",
 ]
 
@@ -50,14 +49,6 @@ def axis_angle_matrices(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
     R[..., 2, 1] = z * y * t + x * s
     R[..., 2, 2] = c + z * z * t
     return R
-
-
-def rotate_about_axes(v: np.ndarray, axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Rodrigues: rotate vectors v (..., 3) about unit axes (..., 3) by angles (...)."""
-    c = np.cos(angles)[..., None]
-    s = np.sin(angles)[..., None]
-    dot = np.sum(axes * v, axis=-1, keepdims=True)
-    return v * c + cross(axes, v) * s + axes * dot * (1.0 - c)
 
 
 def unit(v: np.ndarray) -> np.ndarray:

@@ -55,9 +55,6 @@ class Viewer:
         self.sim = Simulation(run)
         self.window = MujocoWindow(self.sim.backend, width, height, f"skitter: {run.scene.name}")
         self.held: set[str] = set()
-        self._start()
-
-    def _start(self) -> None:
         self.overlays: set[str] = set()
         self.paused = False
         self.status, self.reason = "ok", ""

@@ -313,7 +313,7 @@ def _rod_xml(r: Rod, dt: float) -> tuple[str, str, list[str], list[str]]:
     return chain, eq, bodies, joints
 
 
-def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str, str]:
+def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str]:
     """Dynamic creature, kinematic (mocap) copy, foot equalities and joint actuators."""
     s, ms = c.scale, c.mass_scale
     mass_k = ms * s**3
@@ -388,7 +388,7 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str, 
     )
     kinematic = '<body name="kin_root" mocap="true">' + "".join(kin_geoms) + "</body>"
     kinematic += "".join(kin_legs)
-    return dynamic + kinematic, "".join(equalities), "".join(actuators), ""
+    return dynamic + kinematic, "".join(equalities), "".join(actuators)
 
 
 ASSETS = """
@@ -455,7 +455,7 @@ def compose(
     n_joints = 0
     parts: tuple[str, ...] = ()
     if creature is not None and chains is not None:
-        cx, ceq, cact, _ = _creature_xml(creature, chains)
+        cx, ceq, cact = _creature_xml(creature, chains)
         world.append(cx)
         equality.append(ceq)
         actuators.append(cact)
