@@ -112,52 +112,42 @@ def test_branch_bends_like_the_cantilever_it_is() -> None:
     assert abs(standing - static) < 0.25 * static
 
 
-def test_branch_carries_the_weight_and_sags_more_under_more() -> None:
-    _, light, _ = _run("branch")
-    _, heavy, _ = _run("branch", "creature.mass_scale=2")
+def _weight_and_sag(scene: str, more_sag: float, dent: float = 0.0):
+    """Run `scene` at mass_scale 1 and 2: the supports carry 85-115% of the weight in both,
+    the heavier spider sags them `more_sag` deeper, and the lighter one `dent` below rest."""
+    run, light, _ = _run(scene)
+    _, heavy, _ = _run(scene, "creature.mass_scale=2")
     assert 0.85 <= light["weight_support_ratio"] <= 1.15
     assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
-    assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + 0.01
+    assert light["support_sag_m"]["loaded_max"] > light["support_sag_m"]["rest"] + dent
+    assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + more_sag
+    return run
+
+
+def test_branch_carries_the_weight_and_sags_more_under_more() -> None:
+    _weight_and_sag("branch", more_sag=0.01)
 
 
 def test_thread_carries_the_weight_and_sags_more_under_more() -> None:
-    """Hanging under a stretchy thread: the thread carries the weight, and sags more for a
-    heavier spider."""
-    _, light, _ = _run("thread_under")
-    _, heavy, _ = _run("thread_under", "creature.mass_scale=2")
-    assert 0.85 <= light["weight_support_ratio"] <= 1.15
-    assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
-    rest = light["support_sag_m"]["rest"]
-    assert light["support_sag_m"]["loaded_max"] > rest + 0.03
-    assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + 0.02
+    """Hanging under a stretchy thread: the thread carries the weight and stretches."""
+    _weight_and_sag("thread_under", more_sag=0.02, dent=0.03)
 
 
 def test_grass_carries_the_spider_on_its_blades() -> None:
     """Across the field the feet stand on blades (the body stays well above the ground),
     the blades carry the weight, and they bend more under a heavier spider."""
-    light_run, light, _ = _run("grass")
-    _, heavy, _ = _run("grass", "creature.mass_scale=2")
-    a = light_run.arrays
+    a = _weight_and_sag("grass", more_sag=0.01).arrays
     planted = a["foot_attached"]
     # Feet grip the blades (the ground offers no footholds here), mostly well up the stems.
     assert np.median(a["anchor_pos"][planted][:, 2]) > 0.04
     # Standing on the ground the body would be at its body height, 5 cm.
     assert a["body_pos"][a["walking"], 2].min() > 0.065
-    assert 0.85 <= light["weight_support_ratio"] <= 1.15
-    assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
-    assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + 0.01
 
 
 def test_hammock_dents_under_the_spider() -> None:
     """The cloth carries the weight through its nodes, dents below its rest shape under the
     spider, and more under a heavier one."""
-    run, light, _ = _run("hammock")
-    _, heavy, _ = _run("hammock", "creature.mass_scale=2")
-    assert 0.85 <= light["weight_support_ratio"] <= 1.15
-    assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
-    rest = light["support_sag_m"]["rest"]
-    assert light["support_sag_m"]["loaded_max"] > rest + 0.03
-    assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + 0.01
+    run = _weight_and_sag("hammock", more_sag=0.01, dent=0.03)
     # The feet stood on the cloth: anchors lie on the sheet, well below its pinned edges.
     a = run.arrays
     assert np.median(a["anchor_pos"][a["foot_attached"]][:, 2]) < 0.5 - 0.1
