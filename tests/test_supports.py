@@ -25,6 +25,7 @@ MIN_DISTANCE = {
     "thread_under": 0.48,
     "grass": 0.48,
     "hammock": 0.48,
+    "steps": 0.48,
 }
 # Median foot slip bound; a thin thread that swings under the feet lets them drift more.
 SLIP_LIMIT = {"thread_under": 0.012}
@@ -65,6 +66,12 @@ def test_ceiling_holds_only_with_foot_constraints() -> None:
     assert np.allclose(up[-1], [1, 0, 0], atol=0.2)
     fallen, _, _ = _run("ceiling", "control.foot_constraints=false", seconds=10.0)
     assert fallen.status == "fell"
+
+
+def test_steps_are_climbed() -> None:
+    """Up three 4 cm steps: the body ends a body height above the top step (12 cm)."""
+    result, _, _ = _run("steps")
+    assert result.arrays["body_pos"][-1, 2] > 0.12 + 0.04
 
 
 def test_wall_climb_goes_up_the_wall() -> None:
