@@ -7,6 +7,7 @@ Plain numpy; nothing here knows the engine.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -129,42 +130,54 @@ class PurePursuit:
     def __init__(self, goal: Goal, start: np.ndarray, nominal_speed: float, max_yaw_rate: float):
         self.goal = goal
         self.path = np.vstack([start[None, :3], np.asarray(goal.waypoints, float)])
-        seg = np.diff(self.path[:, :2], axis=0)
-        self.seg_len = np.sqrt((seg * seg).sum(axis=1))
-        self.total = float(self.seg_len.sum())
+        # Plain floats: the per-tick work is a few segments, cheaper without numpy.
+        self._xy = [(float(x), float(y)) for x, y in self.path[:, :2]]
+        self._len = [math.dist(a, b) for a, b in zip(self._xy[:-1], self._xy[1:], strict=True)]
+        self._ends = list(np.cumsum(self._len))
+        self.total = float(self._ends[-1])
         self.speed = goal.speed if goal.speed is not None else 0.8 * nominal_speed
         self.max_yaw_rate = max_yaw_rate
         self.state = PursuitState()
+        self._segment = 0
 
-    def _point_at(self, arc: float) -> np.ndarray:
+    def _point_at(self, arc: float) -> tuple[float, float]:
         arc = min(max(arc, 0.0), self.total)
-        ends = np.cumsum(self.seg_len)
-        i = min(int(np.searchsorted(ends, arc)), len(self.seg_len) - 1)
-        before = ends[i] - self.seg_len[i]
-        t = (arc - before) / max(self.seg_len[i], 1e-12)
-        return self.path[i, :2] + t * (self.path[i + 1, :2] - self.path[i, :2])
+        i = min(bisect.bisect_left(self._ends, arc), len(self._len) - 1)
+        t = (arc - (self._ends[i] - self._len[i])) / max(self._len[i], 1e-12)
+        (ax, ay), (bx, by) = self._xy[i], self._xy[i + 1]
+        return ax + t * (bx - ax), ay + t * (by - ay)
+
+    def _progress(self, x: float, y: float) -> float:
+        """Arc length of the nearest point on the current segment or the next: a path that
+        comes back to its start is not taken as done when it begins."""
+        best, arc = math.inf, 0.0
+        for i in range(self._segment, min(self._segment + 2, len(self._len))):
+            (ax, ay), (bx, by) = self._xy[i], self._xy[i + 1]
+            dx, dy = bx - ax, by - ay
+            t = ((x - ax) * dx + (y - ay) * dy) / max(dx * dx + dy * dy, 1e-18)
+            t = min(max(t, 0.0), 1.0)
+            d = math.hypot(x - ax - t * dx, y - ay - t * dy)
+            if d < best:
+                best, arc = d, self._ends[i] - self._len[i] + t * self._len[i]
+        return arc
 
     def update(self, position: np.ndarray, forward: np.ndarray) -> np.ndarray:
         """The command (forward, lateral, yaw rate) for a body at `position` facing `forward`."""
         st = self.state
-        final = self.path[-1, :2]
-        # Progress is searched on the current segment and the next, so a path that comes
-        # back to its start is not taken as done when it begins.
-        ends = np.cumsum(self.seg_len)
-        current = min(int(np.searchsorted(ends, st.arc)), len(self.seg_len) - 1)
-        _, arc = polyline_distance(position, self.path, slice(current, current + 2))
-        st.arc = max(st.arc, arc)
+        x, y = float(position[0]), float(position[1])
+        final = self._xy[-1]
+        st.arc = max(st.arc, self._progress(x, y))
+        self._segment = min(bisect.bisect_left(self._ends, st.arc), len(self._len) - 1)
         near_end = self.total - st.arc < self.goal.lookahead
-        if near_end and math.dist(position[:2], final) < self.goal.arrive_radius:
+        if near_end and math.dist((x, y), final) < self.goal.arrive_radius:
             st.arrived = True
         if st.arrived:
             return np.zeros(3)
         aim = self._point_at(st.arc + self.goal.lookahead)
         if st.arc + self.goal.lookahead >= self.total:
             aim = final
-        to_aim = aim - position[:2]
-        heading = math.atan2(forward[1], forward[0])
-        alpha = math.atan2(to_aim[1], to_aim[0]) - heading
+        heading = math.atan2(float(forward[1]), float(forward[0]))
+        alpha = math.atan2(aim[1] - y, aim[0] - x) - heading
         alpha = (alpha + math.pi) % (2 * math.pi) - math.pi
         remaining = self.total - st.arc
         speed = self.speed * max(0.0, math.cos(alpha)) ** 2
@@ -174,6 +187,3 @@ class PurePursuit:
         )
         yaw = max(-self.max_yaw_rate, min(self.max_yaw_rate, yaw))
         return np.array([speed, 0.0, yaw])
-
-    def cross_track(self, position: np.ndarray) -> float:
-        return polyline_distance(position, self.path)[0]
