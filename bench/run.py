@@ -30,6 +30,7 @@ from skitter.simulation import Simulation
 CASES = [
     ("bridge", []),
     ("bridge", ["sim.control_hz=50", "creature.posture.ema_factor=0.23"]),
+    ("flat", []),
     ("square", []),
     ("bridge_turn", []),
     ("hammock", []),
@@ -128,9 +129,13 @@ def measure(scene: str, overrides: list[str]) -> dict:
 
 def main() -> int:
     results = [measure(scene, over) for scene, over in CASES]
-    straight = results[0]["controller_us_per_tick"]
+    # Steering's cost: controller time per tick against straight walking on the same
+    # support (square against flat ground, bridge_turn against the bridge).
+    straight = {r["scene"]: r["controller_us_per_tick"] for r in results if not r["overrides"]}
+    baseline = {"square": "flat", "bridge_turn": "bridge", "bridge_slalom": "bridge"}
     for r in results:
-        r["controller_time_vs_straight_bridge"] = r["controller_us_per_tick"] / straight
+        ref = straight[baseline.get(r["scene"], r["scene"])]
+        r["controller_time_vs_straight"] = r["controller_us_per_tick"] / ref
     payload = {
         "machine": {
             "python": sys.version.split()[0],
@@ -158,7 +163,7 @@ def main() -> int:
             f"{r['ratio_to_raw']:6.2f} {r['realtime_factor']:6.2f} "
             f"{100 * r['controller_share_of_wall']:5.1f}% "
             f"{r['replay_engine_steps_per_s']:9.0f} {r['ratio_to_replay']:6.2f} "
-            f"{r['controller_us_per_tick']:8.0f} {r['controller_time_vs_straight_bridge']:6.2f}"
+            f"{r['controller_us_per_tick']:8.0f} {r['controller_time_vs_straight']:6.2f}"
         )
     print(f"wrote {out}")
     return 0
