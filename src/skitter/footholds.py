@@ -20,6 +20,12 @@ from skitter.backend.interface import Backend
 __all__ = ["FAN_DEGREES", "Footholds", "find_footholds"]
 
 FAN_DEGREES = (25.0, 45.0, 60.0, 72.0, 82.0)
+_FAN_COS_SIN = [(float(np.cos(np.radians(a))), float(np.sin(np.radians(a)))) for a in FAN_DEGREES]
+
+
+def _within(points: np.ndarray, hips: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    d = points - hips
+    return (d * d).sum(axis=1) <= reach * reach
 
 
 @dataclass(frozen=True)
@@ -47,27 +53,28 @@ def find_footholds(
     origin = nominal + up * span
     down = np.broadcast_to(-up, origin.shape)
     hits = backend.cast_rays(origin, down, 2.0 * span)
-    ok = np.isfinite(hits.distance) & (np.linalg.norm(hits.point - hips, axis=1) <= reach)
+    ok = np.isfinite(hits.distance) & _within(hits.point, hips, reach)
     found, point, body = ok.copy(), hits.point.copy(), hits.body.copy()
-    missing = np.nonzero(~ok)[0]
-    if len(missing):
-        best = np.full(len(missing), np.inf)  # rank: angle order, preferred bodies first
-        for rank, degrees in enumerate(FAN_DEGREES):
-            a = np.radians(degrees)
-            dirs = -up * np.cos(a) + toward_body[missing] * np.sin(a)
-            fan = backend.cast_rays(origin[missing], dirs, 4.0 * span)
-            close = np.isfinite(fan.distance) & (
-                np.linalg.norm(fan.point - hips[missing], axis=1) <= reach[missing]
-            )
-            score = np.where(np.isin(fan.body, preferred_bodies), rank, rank + len(FAN_DEGREES))
-            better = close & (score < best)
-            best[better] = score[better]
-            idx = missing[better]
-            found[idx], point[idx], body[idx] = True, fan.point[better], fan.body[better]
+    # Scores: the fan's angle order, hits on preferred bodies before all others. A leg stops
+    # looking once it has a preferred hit: no later angle can beat it.
+    best = np.full(len(nominal), np.inf)
+    for rank, (c, s) in enumerate(_FAN_COS_SIN):
+        looking = np.nonzero(~ok & (best >= len(FAN_DEGREES)))[0]
+        if not len(looking):
+            break
+        dirs = toward_body[looking] * s - up * c
+        fan = backend.cast_rays(origin[looking], dirs, 4.0 * span)
+        close = np.isfinite(fan.distance) & _within(fan.point, hips[looking], reach[looking])
+        preferred = (fan.body[:, None] == preferred_bodies[None, :]).any(axis=1)
+        score = np.where(preferred, rank, rank + len(FAN_DEGREES))
+        better = close & (score < best[looking])
+        idx = looking[better]
+        best[idx] = score[better]
+        found[idx], point[idx], body[idx] = True, fan.point[better], fan.body[better]
     missing = np.nonzero(~found)[0]
     if len(missing):
         near, where, which = backend.nearest_support_points(nominal[missing], float(reach.max()))
-        near &= np.linalg.norm(where - hips[missing], axis=1) <= reach[missing]
+        near &= _within(where, hips[missing], reach[missing])
         idx = missing[near]
         found[idx], point[idx], body[idx] = True, where[near], which[near]
     point[~found] = nominal[~found]
