@@ -214,3 +214,15 @@ def test_bad_supports_exit_2(
 ) -> None:
     args = [x for o in overrides for x in ("--set", o)]
     _assert_bad_input(skitter("run", scene, "--out", str(tmp_path / "o"), *args), *needles)
+
+
+def test_view_without_a_display_says_so_in_one_line(tmp_path) -> None:
+    env = {k: v for k, v in ENV.items() if k != "DISPLAY"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "skitter", "view", "bridge", "--seconds", "1"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    _assert_bad_input(proc, "cannot open a window", "DISPLAY")

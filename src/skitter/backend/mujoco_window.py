@@ -7,6 +7,8 @@ its own pixels back. Multisampling is off: with Mesa's llvmpipe it crashed some 
 
 from __future__ import annotations
 
+import warnings
+
 import glfw
 import mujoco
 import numpy as np
@@ -36,7 +38,10 @@ class WindowError(RuntimeError):
 
 class MujocoWindow:
     def __init__(self, backend: MujocoBackend, width: int, height: int, title: str) -> None:
-        if not glfw.init():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", glfw.GLFWError)  # reported below, in one line
+            ok = glfw.init()
+        if not ok:
             raise WindowError("cannot open a window: no display (is DISPLAY set?)")
         glfw.window_hint(glfw.SAMPLES, 0)
         self._window = glfw.create_window(width, height, title, None, None)
