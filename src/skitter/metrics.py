@@ -13,6 +13,7 @@ __all__ = [
     "smoothed_velocity",
     "steering_metrics",
     "support_sag",
+    "walking_plane",
 ]
 
 
@@ -38,19 +39,33 @@ def foot_slip(arrays: dict[str, np.ndarray]) -> np.ndarray:
     return np.sqrt((gap * gap).sum(axis=-1))
 
 
+def walking_plane(arrays: dict[str, np.ndarray]) -> np.ndarray:
+    """Axes (2, 3) of the plane the creature started walking in: the walking direction
+    and, counter-clockwise about the start's up, its left. World x and y on flat ground;
+    on a wall or a ceiling, the wall's or the ceiling's plane."""
+    up = np.asarray(arrays.get("start_up", (0.0, 0.0, 1.0)), float)
+    d = np.asarray(arrays.get("walk_dir", (1.0, 0.0, 0.0)), float)
+    e1 = d - d.dot(up) * up
+    e1 /= np.linalg.norm(e1)
+    return np.stack([e1, np.cross(up, e1)])
+
+
 def body_yaw(arrays: dict[str, np.ndarray]) -> np.ndarray:
-    """Unwrapped heading (T,) of the dynamic root's forward axis, radians about world z."""
+    """Unwrapped heading (T,) of the dynamic root's forward axis in the walking plane."""
     q = arrays["body_quat"]
     w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    fx = 1.0 - 2.0 * (y * y + z * z)
-    fy = 2.0 * (x * y + z * w)
-    return np.unwrap(np.arctan2(fy, fx))
+    forward = np.stack(
+        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + z * w), 2.0 * (x * z - y * w)], axis=1
+    )
+    f = forward @ walking_plane(arrays).T
+    return np.unwrap(np.arctan2(f[:, 1], f[:, 0]))
 
 
 def smoothed_velocity(arrays: dict[str, np.ndarray], window: int) -> tuple[np.ndarray, np.ndarray]:
-    """Root velocity (T, 2) in the world x-y plane and yaw rate (T,), each a central
+    """Root velocity (T, 2) in the walking plane and yaw rate (T,), each a central
     difference over `window` samples (a gait period: it cancels the stride's sway)."""
-    t, p, yaw = arrays["t"], arrays["body_pos"][:, :2], body_yaw(arrays)
+    t, yaw = arrays["t"], body_yaw(arrays)
+    p = arrays["body_pos"] @ walking_plane(arrays).T
     n = len(t)
     if n < 2:
         return np.zeros((n, 2)), np.zeros(n)

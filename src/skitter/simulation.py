@@ -81,6 +81,7 @@ class Simulation:
         self.schedule = CommandSchedule(scene.command, c.max_speed)
         self.pursuit: PurePursuit | None = None
         start_up = self.world_up if scene.start.up is None else np.asarray(scene.start.up, float)
+        self.start_up = start_up / np.linalg.norm(start_up)
         self.walk_dir = np.zeros(3)
         self.walk_dir[: len(scene.start.direction)] = scene.start.direction
         self.walk_dir /= np.linalg.norm(self.walk_dir)
@@ -157,6 +158,7 @@ class Simulation:
             world_up=self.world_up,
             path=self.pursuit.path if self.pursuit is not None else np.zeros((0, 3)),
             gait_period=np.array(self.controller.clock.period),
+            start_up=self.start_up,
             control_dt=np.array(self.control_dt),
         )
         info = {
