@@ -90,7 +90,7 @@ def test_local_chain_matches_forward(chains: LegChains) -> None:
 def test_engine_model_matches_numpy_kinematics() -> None:
     """The compiled MuJoCo creature puts its feet where LegChains.forward says (within 1 µm)."""
     from skitter.backend import make_backend
-    from skitter.geometry import axis_angle_matrices, matrices_to_quats
+    from skitter.geometry import axis_angle_matrices, matrix_to_quat
 
     run = load_run("bridge")
     chains = LegChains.from_config(run.creature)
@@ -103,7 +103,7 @@ def test_engine_model_matches_numpy_kinematics() -> None:
             np.array(rng.uniform(-1, 1)),
         )
         pos = np.array([0.3, 0.1, 1.2])
-        backend.set_creature_pose(pos, matrices_to_quats(R), q)
+        backend.set_creature_pose(pos, matrix_to_quat(R), q)
         base_pos, base_rot = chains.bases(pos, R)
         feet = chains.forward(base_pos, base_rot, q)[0][:, -1]
         assert np.allclose(backend.read_state().foot_pos, feet, atol=1e-6)

@@ -79,6 +79,10 @@ class HybridController:
         self.max_stride = g.stride_length * s
         # Fastest a foot may travel under the body: the whole stride within one stance.
         self.max_speed = self.max_stride / (g.duty_factor * g.period)
+        # Turning in place, the outermost nominal foothold moves fastest.
+        self.max_yaw_rate = self.max_speed / float(
+            np.sqrt((self.footholds[:, :2] ** 2).sum(axis=1)).max()
+        )
         self.stride = np.zeros(L)  # per leg: the ellipse's long axis, from the command
         self.direction = np.tile([1.0, 0.0, 0.0], (L, 1))  # body frame, per leg
         self.swing_start = np.zeros(L)  # gait cycles at each leg's last lift-off
@@ -199,12 +203,13 @@ class HybridController:
         kin_feet = base_pos + (self.chain[0][:, -1, None] @ base_rot.transpose(0, 2, 1))[:, 0]
         self._drive_joints(state)
         force = self._follow_force(state)
-        anchors = np.where(self.planted[:, None], feet, np.nan)
+        planted = self.planted
+        anchors = np.where(planted[:, None], feet, np.nan)
         return Tick(
             self.posture.position,
             R,
             kin_feet,
-            self.planted.copy(),
+            planted,
             anchors,
             force,
             self.limiter.value.copy(),

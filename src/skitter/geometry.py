@@ -10,7 +10,6 @@ __all__ = [
     "axis_angle_matrices",
     "cross",
     "frame_from_forward_up",
-    "matrices_to_quats",
     "matrix_to_quat",
     "normalize",
     "quat_to_matrix",
@@ -89,63 +88,6 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     out = np.array(q)
     out /= np.sqrt((out * out).sum())
     return -out if out[0] < 0 else out
-
-
-def matrices_to_quats(R: np.ndarray) -> np.ndarray:
-    """Quaternions (..., 4), w-first, of rotation matrices (..., 3, 3)."""
-    m = R
-    tr = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
-    cand = np.stack(
-        [
-            1.0 + tr,
-            1.0 + m[..., 0, 0] - m[..., 1, 1] - m[..., 2, 2],
-            1.0 - m[..., 0, 0] + m[..., 1, 1] - m[..., 2, 2],
-            1.0 - m[..., 0, 0] - m[..., 1, 1] + m[..., 2, 2],
-        ],
-        axis=-1,
-    )
-    best = np.argmax(cand, axis=-1)
-    q = np.empty((*tr.shape, 4))
-    w = np.stack(
-        [
-            cand[..., 0],
-            m[..., 2, 1] - m[..., 1, 2],
-            m[..., 0, 2] - m[..., 2, 0],
-            m[..., 1, 0] - m[..., 0, 1],
-        ],
-        axis=-1,
-    )
-    xq = np.stack(
-        [
-            m[..., 2, 1] - m[..., 1, 2],
-            cand[..., 1],
-            m[..., 0, 1] + m[..., 1, 0],
-            m[..., 0, 2] + m[..., 2, 0],
-        ],
-        axis=-1,
-    )
-    yq = np.stack(
-        [
-            m[..., 0, 2] - m[..., 2, 0],
-            m[..., 0, 1] + m[..., 1, 0],
-            cand[..., 2],
-            m[..., 1, 2] + m[..., 2, 1],
-        ],
-        axis=-1,
-    )
-    zq = np.stack(
-        [
-            m[..., 1, 0] - m[..., 0, 1],
-            m[..., 0, 2] + m[..., 2, 0],
-            m[..., 1, 2] + m[..., 2, 1],
-            cand[..., 3],
-        ],
-        axis=-1,
-    )
-    options = np.stack([w, xq, yq, zq], axis=-2)
-    q = np.take_along_axis(options, best[..., None, None], axis=-2)[..., 0, :]
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    return q * np.where(q[..., :1] < 0, -1.0, 1.0)
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:

@@ -91,9 +91,8 @@ class Simulation:
             raise ConfigError(run.scene_source, "start.position", str(exc)) from None
         self.body_length = body_length(run)
         if scene.goal is not None:
-            reach = float(np.sqrt((c.footholds[:, :2] ** 2).sum(axis=1)).max())
             self.pursuit = PurePursuit(
-                scene.goal, c.posture.position, c.max_speed, 0.8 * c.max_speed / reach
+                scene.goal, c.posture.position, c.max_speed, 0.8 * c.max_yaw_rate
             )
         # The height the supports are pinned at: the reference their sag is measured from.
         if scene.bridge is not None:

@@ -102,8 +102,7 @@ class Viewer:
     def _step(self) -> None:
         """Step ticks until the simulation catches up with the wall clock, or the budget."""
         c = self.sim.controller
-        reach = float(np.sqrt((c.footholds[:, :2] ** 2).sum(axis=1)).max())
-        self.sim.manual_command = steering_from_keys(self.held, c.max_speed, c.max_speed / reach)
+        self.sim.manual_command = steering_from_keys(self.held, c.max_speed, c.max_yaw_rate)
         start = time.perf_counter()
         target = self.sim_origin + (start - self.wall_origin)
         while self.sim.backend.read_state().time < target:

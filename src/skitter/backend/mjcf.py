@@ -84,9 +84,9 @@ def _rot_y(angle: float) -> np.ndarray:
 
 
 def _frame_quat(R: np.ndarray) -> str:
-    from skitter.geometry import matrices_to_quats
+    from skitter.geometry import matrix_to_quat
 
-    return _f(matrices_to_quats(R))
+    return _f(matrix_to_quat(R))
 
 
 def _bridge_xml(b: Bridge, layout: BridgeLayout) -> tuple[str, str, list[str], list[str]]:

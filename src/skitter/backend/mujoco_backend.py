@@ -47,35 +47,19 @@ def draw_overlay(scene: mujoco.MjvScene, model: mujoco.MjModel, overlay: Overlay
                 g.rgba[3] = 0.45
                 g.rgba[:3] = (0.3, 0.85, 1.0)
     eye = np.eye(3).ravel()
-    for a, b, rgba in overlay.lines:
-        if scene.ngeom >= scene.maxgeom:
-            return
+
+    def add(kind: int, size: np.ndarray, pos: np.ndarray, rgba: tuple[float, ...]) -> object:
         g = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(
-            g,
-            mujoco.mjtGeom.mjGEOM_LINE,
-            np.zeros(3),
-            np.zeros(3),
-            eye,
-            np.asarray(rgba, np.float32),
-        )
-        mujoco.mjv_connector(
-            g, mujoco.mjtGeom.mjGEOM_LINE, 2.0, np.asarray(a, float), np.asarray(b, float)
-        )
+        mujoco.mjv_initGeom(g, kind, size, pos, eye, np.asarray(rgba, np.float32))
         scene.ngeom += 1
-    for pos, radius, rgba in overlay.dots:
-        if scene.ngeom >= scene.maxgeom:
-            return
-        g = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(
-            g,
-            mujoco.mjtGeom.mjGEOM_SPHERE,
-            np.full(3, radius),
-            np.asarray(pos, float),
-            eye,
-            np.asarray(rgba, np.float32),
-        )
-        scene.ngeom += 1
+        return g
+
+    line = mujoco.mjtGeom.mjGEOM_LINE
+    for a, b, rgba in overlay.lines[: scene.maxgeom - scene.ngeom]:
+        g = add(line, np.zeros(3), np.zeros(3), rgba)
+        mujoco.mjv_connector(g, line, 2.0, np.asarray(a, float), np.asarray(b, float))
+    for pos, radius, rgba in overlay.dots[: scene.maxgeom - scene.ngeom]:
+        add(mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, radius), np.asarray(pos, float), rgba)
 
 
 class MujocoBackend:
