@@ -9,7 +9,10 @@ Each control tick:
    follow the upper half of their ellipse relative to the body;
 4. posture follows the feet; CCD IK poses the kinematic legs from that posture;
 5. the dynamic joints are driven toward the kinematic angles, and a PID force in the plane
-   normal to up pulls the dynamic root after the kinematic one.
+   normal to up pulls the dynamic root after the kinematic one;
+6. on a line of footholds (a thread), the planted feet grip (`control.grip`): a torque tips
+   the dynamic root's up back onto the kinematic up, its reaction shared by the gripped
+   supports. On a footprint it is zero, as in the paper.
 
 Plain numpy, vectorised over legs; the engine is reached only through `Backend`.
 """
@@ -26,7 +29,7 @@ from skitter.config.scene import Command, Control
 from skitter.filters import PID
 from skitter.footholds import Footholds, find_footholds
 from skitter.gait import GaitClock, smoothstep, swing_arc
-from skitter.geometry import matrix_to_quat, normalize
+from skitter.geometry import cross, matrix_to_quat, normalize, quat_to_matrix
 from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_feet
 from skitter.steering import RateLimiter, clip_to_limit, leg_velocities
@@ -48,6 +51,7 @@ class Tick:
     planted: np.ndarray  # (L,) bool: on a foothold
     anchors: np.ndarray  # (L, 3) world anchor points, NaN where not planted
     root_force: np.ndarray  # (3,)
+    grip_torque: np.ndarray  # (3,) on the root; zero unless the scene grips
     command: np.ndarray  # (3,) forward, lateral, yaw rate being walked
 
 
@@ -94,6 +98,7 @@ class HybridController:
             g.period, g.duty_factor, np.array([g.phase_offsets[n] for n in chains.names])
         )
         self.world_up = normalize(world_up)
+        self.start_up = self.world_up  # the up the creature is placed with
         self.mode = np.full(L, STANCE)
         self.has_anchor = np.zeros(L, dtype=bool)
         self.anchor_body = np.zeros(L, dtype=int)
@@ -128,6 +133,9 @@ class HybridController:
         self.joint_integral = PID(0.0, 1.0, 0.0, jp.integral_limit, (L, J))
         self.prev_kin_pos = np.zeros(3)
         self.weight_feedforward = mass * gravity * self.world_up
+        tipping = mass * gravity * self.body_height  # N·m: the weight's lever about the feet
+        self.grip_gains = (tipping * creature.grip.kp, tipping * creature.grip.kd)
+        self.prev_kin_up = self.world_up
 
     # -- start ---------------------------------------------------------------------------
     def place(self, position: np.ndarray, direction: np.ndarray, up: np.ndarray) -> None:
@@ -159,11 +167,13 @@ class HybridController:
             raise ValueError(f"legs {', '.join(missing)} find nothing to stand on at the start")
         self.feet = holds.point
         self._plant(legs, holds.body, holds.point)
+        self.start_up = up
         self.posture = self.filter.reset(
             posture_from_feet(self.feet, self.layout, self.body_height, forward, up)
         )
         self.target = self.posture
         self.prev_kin_pos = self.posture.position.copy()
+        self.prev_kin_up = self.posture.up
         R = self.posture.rotation
         base_pos, base_rot = self.chains.bases(self.posture.position, R)
         ik = self.chains.solve(base_pos, base_rot, self.feet, self.chains.rest, max_iterations=100)
@@ -187,8 +197,15 @@ class HybridController:
             self._advance_gait()
         feet = self._foot_targets()
         self.feet = feet
+        # On a line of footholds the roll is kept from the start: upright on a thread's top,
+        # inverted beneath it. Elsewhere the feet's footprint decides.
         self.target = posture_from_feet(
-            feet, self.layout, self.body_height, self.target.forward, self.target.up
+            feet,
+            self.layout,
+            self.body_height,
+            self.target.forward,
+            self.start_up - self.start_up.dot(self.target.forward) * self.target.forward,
+            self.planted,
         )
         self.posture = self.filter.update(self.target)
         R = self.posture.rotation
@@ -204,6 +221,7 @@ class HybridController:
         self._drive_joints(state)
         force = self._follow_force(state)
         planted = self.planted
+        torque = self._grip_torque(state, planted) if self.control.grip else np.zeros(3)
         anchors = np.where(planted[:, None], feet, np.nan)
         return Tick(
             self.posture.position,
@@ -212,6 +230,7 @@ class HybridController:
             planted,
             anchors,
             force,
+            torque,
             self.limiter.value.copy(),
         )
 
@@ -467,3 +486,30 @@ class HybridController:
             force = self.body_pid.update(error, rate, self.dt)
         self.backend.apply_root_force(force)
         return force
+
+    def _grip_torque(self, state: DynamicState, planted: np.ndarray) -> np.ndarray:
+        """PD torque tipping the dynamic up onto the kinematic up (yaw is left to the legs),
+        scaled by how nearly the stance is a line.
+
+        Its reaction goes to the supports the planted feet hold, so the creature and its
+        supports together gain no angular momentum from it, and no force: the weight still
+        rests on the supports as before.
+        """
+        assert self.posture is not None
+        up = self.posture.up
+        kin_rate = cross(self.prev_kin_up, up) / self.dt
+        self.prev_kin_up = up
+        weight = self.target.line_weight if self.target is not None else 0.0
+        if weight <= 0.0 or not planted.any():
+            torque = np.zeros(3)
+        else:
+            dyn_up = quat_to_matrix(state.root_quat)[:, 2]
+            axis = cross(dyn_up, up)
+            sin = float(np.sqrt(axis.dot(axis)))
+            tilt = axis * (np.arctan2(sin, float(dyn_up.dot(up))) / max(sin, 1e-12))
+            spin = state.root_angvel - kin_rate
+            spin = spin - spin.dot(dyn_up) * dyn_up
+            kp, kd = self.grip_gains
+            torque = weight * (kp * tilt - kd * spin)
+        self.backend.apply_grip_torque(torque, self.anchor_body[planted])
+        return torque

@@ -8,6 +8,7 @@ from functools import cached_property
 import numpy as np
 
 from skitter.filters import EMA
+from skitter.gait import smoothstep
 from skitter.geometry import cross, frame_from_forward_up, unit
 
 __all__ = ["FootLayout", "Posture", "PostureFilter", "posture_from_feet", "ring_order"]
@@ -18,6 +19,8 @@ class Posture:
     position: np.ndarray  # (3,)
     forward: np.ndarray  # (3,) unit, orthogonal to up
     up: np.ndarray  # (3,) unit
+    # 1 where the standing feet lie on a line (a thread), 0 where they span a footprint.
+    line_weight: float = 0.0
 
     @cached_property
     def rotation(self) -> np.ndarray:
@@ -54,6 +57,7 @@ def posture_from_feet(
     body_height: float,
     fallback_forward: np.ndarray,
     fallback_up: np.ndarray | None = None,
+    standing: np.ndarray | None = None,
 ) -> Posture:
     """Target pose from foot positions (L, 3), unfiltered.
 
@@ -62,23 +66,59 @@ def posture_from_feet(
     rear pairs -1, linearly in between);
     up = mean unit normal of the triangles (centroid, foot i, foot i+1) around the footprint.
 
-    Feet nearly on one line (all on a thread) leave up undefined: then `fallback_up` (the
-    last up) is kept, if given.
+    Standing feet (the `standing` mask) nearly on one line, left and right feet together on a
+    thread, leave the roll about that line undefined; a sagging line would even tip those
+    normals onto its own vertical plane. Given `fallback_up` (the up to keep), such a
+    footprint keeps that up, turned only to stay normal to the line. It is blended in as the
+    standing feet's width falls from 15% to 5% of their spread (`_line_weight`).
     """
     centre = feet.mean(axis=0)
-    normals = cross(feet[layout.ring] - centre, feet[layout.ring_next] - centre)
-    area = np.sqrt((normals * normals).sum(axis=-1))
-    good = area > 1e-12 * max(1.0, float(area.max(initial=0.0)))
-    spread = float(((feet - centre) ** 2).sum(axis=1).mean())
-    if fallback_up is not None and 0.5 * area.sum() < 0.05 * spread:
-        up = fallback_up
-    else:
-        up = unit((normals[good] / area[good, None]).sum(axis=0))
     forward = layout.forward_weights @ feet
+    line_weight = 0.0
+    if fallback_up is not None:
+        line_weight = _line_weight(feet, fallback_up, fallback_forward, standing)
+    up = np.zeros(3)
+    if line_weight < 1.0:
+        ring = layout.ring
+        if standing is not None and standing.sum() >= 3:
+            ring = ring[standing[ring]]
+        around = feet[ring] - centre
+        normals = cross(around, np.roll(around, -1, axis=0))
+        area = np.sqrt((normals * normals).sum(axis=-1))
+        good = area > 1e-12 * max(1.0, float(area.max(initial=0.0)))
+        up = (1.0 - line_weight) * unit((normals[good] / area[good, None]).sum(axis=0))
+    if line_weight > 0.0:
+        assert fallback_up is not None
+        along = unit(forward)
+        up = up + line_weight * unit(fallback_up - fallback_up.dot(along) * along)
+    up = unit(up)
     forward = forward - forward.dot(up) * up
     if forward.dot(forward) < 1e-18:
         forward = fallback_forward - fallback_forward.dot(up) * up
-    return Posture(centre + body_height * up, unit(forward), up)
+    return Posture(centre + body_height * up, unit(forward), up, line_weight)
+
+
+def _line_weight(
+    feet: np.ndarray,
+    up: np.ndarray,
+    forward: np.ndarray,
+    standing: np.ndarray | None,
+) -> float:
+    """1 where the standing feet lie on a line, 0 where they span a footprint, smooth between.
+
+    The footprint's width is how far the standing feet stray sideways from the best straight
+    line through them (seen from above): a bent or swinging thread still counts as a line.
+    """
+    on = feet if standing is None else feet[standing]
+    if len(on) < 3:
+        return 0.0
+    rel = on - on.mean(axis=0)
+    along = rel @ forward
+    side = rel @ unit(cross(up, forward))
+    slope = float(along.dot(side)) / max(float(along.dot(along)), 1e-18)
+    size = float(np.sqrt((rel * rel).sum(axis=1).mean()))
+    width = float(np.sqrt(((side - slope * along) ** 2).mean())) / max(size, 1e-12)
+    return 1.0 - float(smoothstep(np.float64((width - 0.10) / 0.10)))
 
 
 class PostureFilter:

@@ -24,6 +24,7 @@ class Recorder:
         self.support_pos = np.zeros((ticks, supports, 3))
         self.momentum = np.zeros((ticks + 1, 3))
         self.root_force = np.zeros((ticks, 3))
+        self.grip_torque = np.zeros((ticks, 3))
         self.walking = np.zeros(ticks, dtype=bool)
         self.command = np.zeros((ticks, 3))
         self.kin_forward = np.zeros((ticks, 3))
@@ -41,6 +42,7 @@ class Recorder:
         self.support_pos[i] = state.support_pos
         self.momentum[i] = momentum
         self.root_force[i] = tick.root_force
+        self.grip_torque[i] = tick.grip_torque
         self.walking[i] = walking
         self.command[i] = tick.command
         self.kin_forward[i] = tick.kin_root_rot[:, 0]
@@ -66,6 +68,7 @@ class Recorder:
             "anchor_pos",
             "support_pos",
             "root_force",
+            "grip_torque",
             "walking",
             "command",
             "kin_forward",

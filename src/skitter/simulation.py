@@ -2,7 +2,8 @@
 
 Physics and control rates are separate: each control tick is followed by
 physics_hz / control_hz engine steps. A run ends 'ok' when its time is up, 'fell' when the
-dynamic body drops away from its footing, and 'diverged' on non-finite state, an engine
+dynamic body drops away from its footing or rolls over (its up turned more than 90° from
+the kinematic up), and 'diverged' on non-finite state, an engine
 instability warning, or a body far outside the scene. Whatever was recorded is kept.
 """
 
@@ -191,7 +192,7 @@ class Simulation:
         start = time.perf_counter()
         self.backend.step(self.substeps)
         self.physics_seconds += time.perf_counter() - start
-        status = self._status(tick.kin_root_pos)
+        status = self._status(tick.kin_root_pos, tick.kin_root_rot[:, 2])
         if status[0] == "ok" and self.pursuit is not None and self.pursuit.state.arrived:
             return "arrived", ""
         return status
@@ -231,7 +232,7 @@ class Simulation:
         feet = self.backend.read_state().foot_pos
         return build_overlay(names, self.controller, feet, path)
 
-    def _status(self, kin_root: np.ndarray) -> tuple[str, str]:
+    def _status(self, kin_root: np.ndarray, kin_up: np.ndarray) -> tuple[str, str]:
         problem = self.backend.instability()
         if problem:
             return "diverged", problem
@@ -241,4 +242,8 @@ class Simulation:
         gap = float(np.linalg.norm(root - kin_root))
         if gap > self.body_length:
             return "fell", f"the body dropped {gap:.2f} m away from its footing"
+        tilt = float(self.backend.root_up().dot(kin_up))
+        if tilt < 0.0:
+            angle = np.degrees(np.arccos(max(tilt, -1.0)))
+            return "fell", f"the body rolled over: its up is {angle:.0f} deg from the kinematic body's"
         return "ok", ""

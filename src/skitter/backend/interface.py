@@ -21,6 +21,7 @@ class DynamicState:
     root_pos: np.ndarray  # (3,)
     root_quat: np.ndarray  # (4,) w-first
     root_vel: np.ndarray  # (3,) linear velocity, world frame
+    root_angvel: np.ndarray  # (3,) angular velocity, world frame
     joint_q: np.ndarray  # (L, J)
     foot_pos: np.ndarray  # (L, 3) dynamic foot tips
     support_pos: np.ndarray  # (S, 3) reference point of each moving support body
@@ -64,6 +65,10 @@ class Backend(Protocol):
 
     def root_position(self) -> np.ndarray: ...
 
+    def root_up(self) -> np.ndarray:
+        """The dynamic root's up axis (its local z) in the world, as of the last step."""
+        ...
+
     def cast_rays(
         self, origins: np.ndarray, directions: np.ndarray, max_distance: float
     ) -> RayHits: ...
@@ -83,6 +88,11 @@ class Backend(Protocol):
     def release_feet(self, legs: np.ndarray) -> None: ...
 
     def apply_root_force(self, force: np.ndarray) -> None: ...
+
+    def apply_grip_torque(self, torque: np.ndarray, bodies: np.ndarray) -> None:
+        """Torque the root by `torque` and `bodies` (support bodies, 0 = the static world)
+        by equal shares of its reaction. It replaces the previous call's torques."""
+        ...
 
     def set_joint_targets(self, q: np.ndarray) -> None: ...
 

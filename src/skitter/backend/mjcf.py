@@ -296,7 +296,10 @@ def _rod_xml(r: Rod, dt: float) -> tuple[str, str, list[str], list[str]]:
             f'<body name="{r.name}_end_spring" pos="{_f(r.base)}" quat="{_frame_quat(frame)}">'
             '<inertial pos="0 0 0" mass="0.002" diaginertia="1e-8 1e-8 1e-8"/>'
             f'<joint name="{r.name}_stretch" type="slide" axis="1 0 0" '
-            f'stiffness="{r.stretch_stiffness}" damping="{max(r.damping, 0.05)}"/>'
+            f'stiffness="{r.stretch_stiffness}" damping="{max(r.damping, 0.05)}" '
+            # The spring's rest sits behind the base, so at the built length it pulls with
+            # the pretension.
+            f'springref="{-r.pretension / r.stretch_stiffness:.6g}"/>'
             + chain.replace(first, f'pos="0 0 0" quat="{_quat_y(slope[0])}"', 1)
             + "</body>"
         )

@@ -145,6 +145,7 @@ class MujocoBackend:
                 name = f"{mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, body)}#{j - first}"
             self._support_joints[name] = j
         self._warnings_seen = 0
+        self._gripped = np.zeros(0, dtype=int)  # support bodies holding a grip's reaction
         self._renderer: mujoco.Renderer | None = None
         mujoco.mj_forward(m, self.data)
 
@@ -164,6 +165,9 @@ class MujocoBackend:
             root_pos=d.qpos[r : r + 3].copy(),
             root_quat=d.qpos[r + 3 : r + 7].copy(),
             root_vel=d.qvel[self._root_dof : self._root_dof + 3].copy(),
+            # A free joint's angular velocity is in the body frame.
+            root_angvel=d.xmat[self._root_body].reshape(3, 3)
+            @ d.qvel[self._root_dof + 3 : self._root_dof + 6],
             joint_q=d.qpos[self._joint_qpos],
             foot_pos=d.site_xpos[self._foot_sites],
             support_pos=self.support_positions(),
@@ -172,6 +176,9 @@ class MujocoBackend:
     def root_position(self) -> np.ndarray:
         r = self._root_qpos
         return self.data.qpos[r : r + 3].copy()
+
+    def root_up(self) -> np.ndarray:
+        return self.data.xmat[self._root_body, 2::3].copy()
 
     def support_positions(self) -> np.ndarray:
         d = self.data
@@ -261,6 +268,15 @@ class MujocoBackend:
 
     def apply_root_force(self, force: np.ndarray) -> None:
         self.data.xfrc_applied[self._root_body, :3] = force
+
+    def apply_grip_torque(self, torque: np.ndarray, bodies: np.ndarray) -> None:
+        torques = self.data.xfrc_applied[:, 3:]
+        torques[self._gripped] = 0.0
+        torques[self._root_body] = torque
+        self._gripped = bodies[bodies > 0]
+        if len(self._gripped):
+            # np.add.at: two feet may grip the same body.
+            np.add.at(torques, self._gripped, -torque / len(bodies))
 
     def set_joint_targets(self, q: np.ndarray) -> None:
         self.data.ctrl[self._actuators] = q

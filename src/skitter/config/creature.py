@@ -11,6 +11,7 @@ __all__ = [
     "BodyPart",
     "CreatureConfig",
     "Gait",
+    "Grip",
     "JointPID",
     "LegPair",
     "Posture",
@@ -73,6 +74,20 @@ class BodyPID:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Grip:
+    """How hard the planted feet, as a group, resist the body tipping off its support.
+
+    Point constraints at the feet carry forces but no torque, so on a line of footholds (a
+    thread, a thin stem) nothing stops the body rolling about the line. Grasping claws do.
+    The torque is m·g·body_height·(kp·tilt + kd·tilt rate), scaled by how nearly the stance
+    is a line (0 on a footprint); its reaction goes into the gripped supports.
+    """
+
+    kp: float = spec(4.0, ge=0.0)  # per radian, in units of the tipping torque m·g·body_height
+    kd: float = spec(0.25, ge=0.0)  # seconds
+
+
+@dataclass(frozen=True, kw_only=True)
 class Gait:
     """Elliptical foot paths relative to the body, with a phase schedule."""
 
@@ -105,5 +120,6 @@ class CreatureConfig:
     legs: tuple[LegPair, ...] = spec(min_length=1)
     joint_pid: JointPID = spec()
     body_pid: BodyPID = spec()
+    grip: Grip = spec(Grip())
     gait: Gait = spec()
     posture: Posture = spec()

@@ -233,6 +233,12 @@ def _check_scene(s: SceneConfig, source: str) -> None:
     for i, r in enumerate(s.rods):
         if np.linalg.norm(r.direction) < 1e-9:
             raise ConfigError(source, f"rods[{i}].direction", "must be a non-zero vector")
+        if r.pretension > 0 and (r.anchored != "both" or r.stretch_stiffness <= 0):
+            raise ConfigError(
+                source,
+                f"rods[{i}].pretension",
+                "needs anchored = 'both' and a stretch_stiffness to hold it",
+            )
     if s.cloth is not None:
         _check_cloth(s.cloth, source)
     for i, t in enumerate(s.terrain):

@@ -40,6 +40,10 @@ class Sim:
 class Control:
     follow_vertical: bool = spec(False)  # ablation: keep the vertical part of the body force
     foot_constraints: bool = spec(True)  # ablation: False leaves friction only
+    # On a line of footholds (a thread) point constraints carry no roll, so the planted feet
+    # grip and resist the body tipping off it (creature.grip), in proportion to how nearly
+    # the stance is a line: zero on a footprint, as in the paper. False is the ablation.
+    grip: bool = spec(True)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -94,6 +98,8 @@ class Rod:
     # Pinned at both ends: the base end slides along the rod on this spring, so the rod can
     # stretch like silk (N/m); 0 keeps it inextensible.
     stretch_stiffness: float = spec(0.0, ge=0.0)
+    # Pinned at both ends and stretchy: the tension the rod is strung with (N), a tightrope.
+    pretension: float = spec(0.0, ge=0.0)
     tip_mass: float = spec(0.0, ge=0.0)  # kg hung at the free end (the static check)
     friction: float = spec(1.0, ge=0.0)
     rgba: tuple[float, ...] = spec([0.42, 0.3, 0.18, 1.0], ge=0.0, le=1.0, length=4)
