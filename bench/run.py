@@ -5,8 +5,9 @@ Run with `make bench` (pinned to one core). For each case, in one process:
 - raw: the same compiled model stepped with no controller from the same start (the
   creature stands; the engine's best case);
 - replay: the same model stepped with no controller but fed, tick by tick, the inputs
-  skitter gave it (joint targets, body force, foot attach/release), so the engine does
-  exactly the work of the walk. skitter / replay is the cost of the controller alone.
+  skitter gave it (joint targets, body force, grip torque, foot attach/release), so the
+  engine does exactly the work of the walk. skitter / replay is the cost of the
+  controller alone.
 Writes bench/results.json.
 """
 
@@ -35,6 +36,7 @@ CASES = [
     ("bridge_turn", []),
     ("hammock", []),
     ("branch", []),
+    ("thread", []),
     ("thread_under", []),
     ("grass", []),
 ]
@@ -42,7 +44,13 @@ REPEATS = 2
 SECONDS = 5.0
 
 
-_INPUTS = ("set_joint_targets", "apply_root_force", "attach_feet", "release_feet")
+_INPUTS = (
+    "set_joint_targets",
+    "apply_root_force",
+    "apply_grip_torque",
+    "attach_feet",
+    "release_feet",
+)
 
 
 def record_inputs(sim: Simulation, seconds: float) -> list[list[tuple[str, tuple]]]:
@@ -142,7 +150,16 @@ def main() -> int:
             "platform": platform.platform(),
             "cpus": os.cpu_count(),
         },
-        "targets": {"realtime_factor": 10.0, "ratio_to_raw": 0.6},
+        "targets": {
+            "realtime_factor": 10.0,
+            "ratio_to_raw": 0.6,
+            "realtime_factor_by_scene": {
+                "hammock": 1.0,
+                "branch": 5.0,
+                "thread": 5.0,
+                "grass": 2.0,
+            },
+        },
         "columns": {
             "raw": "engine alone, creature standing, no controller",
             "replay": "engine alone, fed the walk's recorded inputs, no controller",

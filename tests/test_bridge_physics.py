@@ -118,6 +118,8 @@ def test_metrics_agree_with_trajectory(bridge_run) -> None:
     assert abs((top - a["support_rest_pos"][:, 2].min()) - metrics["support_sag_m"]["rest"]) < 1e-9
     loaded = top - a["support_pos"][:, :, 2].min()
     assert abs(loaded - metrics["support_sag_m"]["loaded_max"]) < 1e-9
+    per_sample = top - a["support_pos"][:, :, 2].min(axis=1)
+    assert abs(np.percentile(per_sample, 95) - metrics["support_sag_m"]["loaded_p95"]) < 1e-9
     slip = []
     for t, leg in zip(*np.nonzero(a["foot_attached"]), strict=True):
         slip.append(np.linalg.norm(a["foot_pos"][t, leg] - a["anchor_pos"][t, leg]))

@@ -111,3 +111,41 @@ def test_pid_integral_is_clamped() -> None:
     for _ in range(100):
         out = pid.update(np.array([1.0, -1.0]), np.zeros(2), 0.1)
     assert np.allclose(out, [0.5, -0.5])
+
+
+def _on_a_sagging_line(tilt_up: np.ndarray) -> Posture:
+    """Feet in pairs on a thread that sags in its vertical plane (y = 0), L and R feet 2 mm
+    apart, with `tilt_up` as the up to keep."""
+    x = FEET[:, 0]
+    feet = np.stack([x, 0.002 * SIDE, 0.3 * x * x], axis=1)
+    return posture_from_feet(feet, LAYOUT, 0.05, np.array([1.0, 0, 0]), tilt_up, None)
+
+
+def test_on_a_line_the_kept_up_holds_its_roll() -> None:
+    """A sagging line's triangles all lie in its vertical plane, so their normals point
+    sideways; the kept up must win instead, turned only to stay normal to the line."""
+    p = _on_a_sagging_line(np.array([0, 0, 1.0]))
+    assert p.line_weight == 1.0
+    assert abs(p.up[1]) < 1e-9  # no roll toward the plane's normal (the y axis)
+    assert p.up[2] > 0.99
+    assert abs(p.up @ p.forward) < 1e-9
+    hanging = _on_a_sagging_line(np.array([0, 0, -1.0]))  # beneath the thread
+    assert hanging.up[2] < -0.99
+
+
+def test_a_footprint_is_not_a_line() -> None:
+    """A spider's ordinary footprint keeps the feet's own up whatever up is offered."""
+    p = posture_from_feet(FEET, LAYOUT, 0.05, np.array([1.0, 0, 0]), np.array([0, 0.6, 0.8]))
+    assert p.line_weight == 0.0
+    assert np.allclose(p.up, [0, 0, 1.0], atol=1e-9)
+
+
+def test_only_standing_feet_decide_the_up() -> None:
+    """A swinging foot raised high does not tip the body: up comes from the feet down."""
+    feet = FEET.copy()
+    standing = np.array([1, 0, 1, 0, 0, 1, 0, 1], dtype=bool)
+    feet[~standing, 2] = [0.03, 0.06, 0.02, 0.05]
+    p = posture_from_feet(
+        feet, LAYOUT, 0.05, np.array([1.0, 0, 0]), np.array([0, 0, 1.0]), standing
+    )
+    assert np.allclose(p.up, [0, 0, 1.0], atol=1e-9)

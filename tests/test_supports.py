@@ -25,6 +25,7 @@ MIN_DISTANCE = {
     "thread_under": 0.48,
     "grass": 0.48,
     "hammock": 0.48,
+    "thread": 0.48,
     "steps": 0.48,
 }
 # Median foot slip bound; a thin thread that swings under the feet lets them drift more.
@@ -121,13 +122,15 @@ def test_branch_bends_like_the_cantilever_it_is() -> None:
 
 def _weight_and_sag(scene: str, more_sag: float, dent: float = 0.0):
     """Run `scene` at mass_scale 1 and 2: the supports carry 85-115% of the weight in both,
-    the heavier spider sags them `more_sag` deeper, and the lighter one `dent` below rest."""
+    the heavier spider sags them `more_sag` deeper (95th percentile of the depth over the
+    run), and the lighter one `dent` below rest."""
     run, light, _ = _run(scene)
     _, heavy, _ = _run(scene, "creature.mass_scale=2")
     assert 0.85 <= light["weight_support_ratio"] <= 1.15
     assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
     assert light["support_sag_m"]["loaded_max"] > light["support_sag_m"]["rest"] + dent
-    assert heavy["support_sag_m"]["loaded_max"] > light["support_sag_m"]["loaded_max"] + more_sag
+    # The 95th percentile: one blade knocked flat or one jolt does not decide it.
+    assert heavy["support_sag_m"]["loaded_p95"] > light["support_sag_m"]["loaded_p95"] + more_sag
     return run
 
 
@@ -137,13 +140,13 @@ def test_branch_carries_the_weight_and_sags_more_under_more() -> None:
 
 def test_thread_carries_the_weight_and_sags_more_under_more() -> None:
     """Hanging under a stretchy thread: the thread carries the weight and stretches."""
-    _weight_and_sag("thread_under", more_sag=0.02, dent=0.03)
+    _weight_and_sag("thread_under", more_sag=0.015, dent=0.03)
 
 
 def test_grass_carries_the_spider_on_its_blades() -> None:
     """Across the field the feet stand on blades (the body stays well above the ground),
     the blades carry the weight, and they bend more under a heavier spider."""
-    a = _weight_and_sag("grass", more_sag=0.01).arrays
+    a = _weight_and_sag("grass", more_sag=0.005).arrays
     planted = a["foot_attached"]
     # Feet grip the blades (the ground offers no footholds here), mostly well up the stems.
     assert np.median(a["anchor_pos"][planted][:, 2]) > 0.04

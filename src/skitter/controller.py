@@ -8,8 +8,8 @@ Each control tick:
 3. foot targets: planted feet follow their anchor on the (moving) support, swinging feet
    follow the upper half of their ellipse relative to the body;
 4. posture follows the feet; CCD IK poses the kinematic legs from that posture;
-5. the dynamic joints are driven toward the kinematic angles, and a PID force in the plane
-   normal to up pulls the dynamic root after the kinematic one;
+5. the dynamic joints are driven toward the kinematic angles, and a horizontal PID force
+   (normal to gravity) pulls the dynamic root after the kinematic one;
 6. on a line of footholds (a thread), the planted feet grip (`control.grip`): a torque tips
    the dynamic root's up back onto the kinematic up, its reaction shared by the gripped
    supports. On a footprint it is zero, as in the paper.
@@ -19,6 +19,7 @@ Plain numpy, vectorised over legs; the engine is reached only through `Backend`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,7 +30,7 @@ from skitter.config.scene import Command, Control
 from skitter.filters import PID
 from skitter.footholds import Footholds, find_footholds
 from skitter.gait import GaitClock, smoothstep, swing_arc
-from skitter.geometry import cross, matrix_to_quat, normalize, quat_to_matrix
+from skitter.geometry import cross, matrix_to_quat, normalize
 from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_feet
 from skitter.steering import RateLimiter, clip_to_limit, leg_velocities
@@ -37,6 +38,9 @@ from skitter.steering import RateLimiter, clip_to_limit, leg_velocities
 __all__ = ["SEARCH", "STANCE", "SWING", "HybridController", "Tick"]
 
 STANCE, SWING, SEARCH = 0, 1, 2
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
+_NO_BODIES = np.zeros(0, dtype=int)
 _IK_SWEEPS = 2  # at most, per tick, from the extrapolated angles; it stops at tolerance
 _IK_TOLERANCE = 2e-4
 
@@ -92,6 +96,7 @@ class HybridController:
         self.swing_start = np.zeros(L)  # gait cycles at each leg's last lift-off
         self.limiter = RateLimiter(command.max_accel, command.max_yaw_accel, control_dt)
         self.command_target = np.zeros(3)
+        self._command_given: np.ndarray | None = None
         swing_seconds = (1.0 - g.duty_factor) * g.period
         self.search_step = 2.0 * self.step_height / swing_seconds * control_dt
         self.clock = GaitClock(
@@ -136,6 +141,7 @@ class HybridController:
         tipping = mass * gravity * self.body_height  # N·m: the weight's lever about the feet
         self.grip_gains = (tipping * creature.grip.kp, tipping * creature.grip.kd)
         self.prev_kin_up = self.world_up
+        self._gripping = False  # a grip torque is applied
 
     # -- start ---------------------------------------------------------------------------
     def place(self, position: np.ndarray, direction: np.ndarray, up: np.ndarray) -> None:
@@ -221,7 +227,7 @@ class HybridController:
         self._drive_joints(state)
         force = self._follow_force(state)
         planted = self.planted
-        torque = self._grip_torque(state, planted) if self.control.grip else np.zeros(3)
+        torque = self._grip_torque(state, planted) if self.control.grip else _ZERO3
         anchors = np.where(planted[:, None], feet, np.nan)
         return Tick(
             self.posture.position,
@@ -256,6 +262,9 @@ class HybridController:
 
     def set_command(self, target: np.ndarray) -> None:
         """Steer toward (forward m/s, lateral m/s, yaw rad/s), scaled into the feet's limit."""
+        if target is self._command_given:
+            return  # the same command as last tick (a schedule hands out the same array)
+        self._command_given = target
         self.command_target = clip_to_limit(
             np.asarray(target, float), self.footholds, self.max_speed
         )
@@ -408,6 +417,8 @@ class HybridController:
         w = smoothstep(u)[:, None]
         # The support under the end point moves; look again each tick in the swing's second
         # half, when the bend toward it carries most weight (the first look is at lift-off).
+        # (Looking only a few times and riding the foothold on its body in between was
+        # tried: it costs a quarter of the bridge's distance, as feet arrive off target.)
         late = u >= 0.5
         if late.any():
             self._update_touch_adjust(legs[late], self._swing_end(legs[late]))
@@ -479,7 +490,11 @@ class HybridController:
             # hold the body at the kinematic height. The support then feels little of it.
             force = self.body_pid.update(error, rate, self.dt) + self.weight_feedforward
         else:
-            up = self.posture.up
+            # Horizontal only (normal to gravity), as in the paper, so the supports carry
+            # all the weight. On a wall or ceiling too: there the feet's constraints hold it.
+            # (A plane normal to the body's up instead let a tilted body lean part of its
+            # weight on this force: 8% on the 45° slope, 16% on the wall, up to 45% in grass.)
+            up = self.world_up
             error = error - error.dot(up) * up
             rate = rate - rate.dot(up) * up
             self.body_pid.integral -= self.body_pid.integral.dot(up) * up
@@ -495,21 +510,25 @@ class HybridController:
         supports together gain no angular momentum from it, and no force: the weight still
         rests on the supports as before.
         """
-        assert self.posture is not None
-        up = self.posture.up
-        kin_rate = cross(self.prev_kin_up, up) / self.dt
+        assert self.posture is not None and self.target is not None
+        up, before = self.posture.up, self.prev_kin_up
         self.prev_kin_up = up
-        weight = self.target.line_weight if self.target is not None else 0.0
+        weight = self.target.line_weight
         if weight <= 0.0 or not planted.any():
-            torque = np.zeros(3)
-        else:
-            dyn_up = quat_to_matrix(state.root_quat)[:, 2]
-            axis = cross(dyn_up, up)
-            sin = float(np.sqrt(axis.dot(axis)))
-            tilt = axis * (np.arctan2(sin, float(dyn_up.dot(up))) / max(sin, 1e-12))
-            spin = state.root_angvel - kin_rate
-            spin = spin - spin.dot(dyn_up) * dyn_up
-            kp, kd = self.grip_gains
-            torque = weight * (kp * tilt - kd * spin)
+            if self._gripping:
+                self.backend.apply_grip_torque(_ZERO3, _NO_BODIES)
+                self._gripping = False
+            return _ZERO3
+        q = state.root_quat
+        w, x, y, z = float(q[0]), float(q[1]), float(q[2]), float(q[3])
+        dyn_up = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+        axis = cross(dyn_up, up)
+        sin = math.sqrt(float(axis @ axis))
+        tilt = axis * (math.atan2(sin, float(dyn_up @ up)) / max(sin, 1e-12))
+        spin = state.root_angvel - cross(before, up) / self.dt  # relative to the kinematic up
+        spin = spin - float(spin @ dyn_up) * dyn_up
+        kp, kd = self.grip_gains
+        torque = weight * (kp * tilt - kd * spin)
         self.backend.apply_grip_torque(torque, self.anchor_body[planted])
+        self._gripping = True
         return torque

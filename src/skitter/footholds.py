@@ -20,12 +20,12 @@ from skitter.backend.interface import Backend
 __all__ = ["FAN_DEGREES", "Footholds", "find_footholds"]
 
 FAN_DEGREES = (25.0, 45.0, 60.0, 72.0, 82.0)
-_FAN_COS_SIN = [(float(np.cos(np.radians(a))), float(np.sin(np.radians(a)))) for a in FAN_DEGREES]
+_FAN = np.stack([np.cos(np.radians(FAN_DEGREES)), np.sin(np.radians(FAN_DEGREES))], axis=1)
 
 
 def _within(points: np.ndarray, hips: np.ndarray, reach: np.ndarray) -> np.ndarray:
     d = points - hips
-    return (d * d).sum(axis=1) <= reach * reach
+    return (d * d).sum(axis=-1) <= reach * reach
 
 
 @dataclass(frozen=True)
@@ -51,26 +51,29 @@ def find_footholds(
     Rays start `span` above each point.
     """
     origin = nominal + up * span
-    down = np.broadcast_to(-up, origin.shape)
-    hits = backend.cast_rays(origin, down, 2.0 * span)
-    ok = np.isfinite(hits.distance) & _within(hits.point, hips, reach)
-    found, point, body = ok.copy(), hits.point.copy(), hits.body.copy()
-    # Scores: the fan's angle order, hits on preferred bodies before all others. A leg stops
-    # looking once it has a preferred hit: no later angle can beat it.
-    best = np.full(len(nominal), np.inf)
-    for rank, (c, s) in enumerate(_FAN_COS_SIN):
-        looking = np.nonzero(~ok & (best >= len(FAN_DEGREES)))[0]
-        if not len(looking):
-            break
-        dirs = toward_body[looking] * s - up * c
-        fan = backend.cast_rays(origin[looking], dirs, 4.0 * span)
-        close = np.isfinite(fan.distance) & _within(fan.point, hips[looking], reach[looking])
-        preferred = (fan.body[:, None] == preferred_bodies[None, :]).any(axis=1)
-        score = np.where(preferred, rank, rank + len(FAN_DEGREES))
-        better = close & (score < best[looking])
-        idx = looking[better]
-        best[idx] = score[better]
-        found[idx], point[idx], body[idx] = True, fan.point[better], fan.body[better]
+    hits = backend.cast_rays(origin, np.broadcast_to(-up, origin.shape), 2.0 * span)
+    found = np.isfinite(hits.distance) & _within(hits.point, hips, reach)
+    point, body = hits.point.copy(), hits.body.copy()
+    looking = np.nonzero(~found)[0]
+    if len(looking):
+        # Each such leg's whole fan in one query; the best ray hits a preferred body, then
+        # is the least tilted.
+        dirs = toward_body[looking, None] * _FAN[None, :, 1:2] - up * _FAN[None, :, 0:1]
+        fan = backend.cast_fans(origin[looking], dirs, 4.0 * span)
+        close = np.isfinite(fan.distance)
+        close &= _within(fan.point, hips[looking, None], reach[looking, None])
+        rank = np.arange(len(FAN_DEGREES))
+        preferred = (fan.body[..., None] == preferred_bodies).any(axis=-1)
+        score = np.where(close, np.where(preferred, rank, rank + len(FAN_DEGREES)), np.inf)
+        pick = np.argmin(score, axis=1)
+        rows = np.arange(len(looking))
+        hit = close[rows, pick]
+        idx = looking[hit]
+        found[idx], point[idx], body[idx] = (
+            True,
+            fan.point[rows, pick][hit],
+            fan.body[rows, pick][hit],
+        )
     missing = np.nonzero(~found)[0]
     if len(missing):
         near, where, which = backend.nearest_support_points(nominal[missing], float(reach.max()))

@@ -20,16 +20,24 @@ __all__ = [
 def support_sag(arrays: dict[str, np.ndarray]) -> dict[str, float]:
     """Depth of the lowest support reference point below the pinned ends, metres.
 
-    rest: with the supports settled and no creature; loaded_max: the deepest during the run.
+    rest: with the supports settled and no creature; loaded_max: the deepest during the
+    run; loaded_p95: the 95th percentile of that depth over the run's samples, which one
+    blade knocked flat or one jolt does not decide.
     """
     up = arrays["world_up"]
     top = float(arrays["support_anchor_height"])
     if arrays["support_rest_pos"].size == 0:
-        return {"rest": 0.0, "loaded_max": 0.0}
+        return {"rest": 0.0, "loaded_max": 0.0, "loaded_p95": 0.0}
     rest = top - float((arrays["support_rest_pos"] @ up).min())
     heights = arrays["support_pos"] @ up
-    loaded = top - float(heights.min()) if heights.size else rest
-    return {"rest": rest, "loaded_max": loaded}
+    if not heights.size:
+        return {"rest": rest, "loaded_max": rest, "loaded_p95": rest}
+    depth = top - heights.min(axis=1)
+    return {
+        "rest": rest,
+        "loaded_max": float(depth.max()),
+        "loaded_p95": float(np.percentile(depth, 95)),
+    }
 
 
 def foot_slip(arrays: dict[str, np.ndarray]) -> np.ndarray:

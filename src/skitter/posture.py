@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
 from skitter.filters import EMA
-from skitter.gait import smoothstep
 from skitter.geometry import cross, frame_from_forward_up, unit
 
 __all__ = ["FootLayout", "Posture", "PostureFilter", "posture_from_feet", "ring_order"]
@@ -64,7 +64,8 @@ def posture_from_feet(
     position = mean of the feet + body_height along up;
     forward = from the rear left/right midpoints to the front ones (front pairs weigh +1,
     rear pairs -1, linearly in between);
-    up = mean unit normal of the triangles (centroid, foot i, foot i+1) around the footprint.
+    up = mean unit normal of the triangles (centroid, foot i, foot i+1) around the footprint
+    of the standing feet (all feet if no mask, or fewer than three stand).
 
     Standing feet (the `standing` mask) nearly on one line, left and right feet together on a
     thread, leave the roll about that line undefined; a sagging line would even tip those
@@ -72,7 +73,7 @@ def posture_from_feet(
     footprint keeps that up, turned only to stay normal to the line. It is blended in as the
     standing feet's width falls from 15% to 5% of their spread (`_line_weight`).
     """
-    centre = feet.mean(axis=0)
+    centre = feet.sum(axis=0) * (1.0 / len(feet))  # cheaper than mean() on small arrays
     forward = layout.forward_weights @ feet
     line_weight = 0.0
     if fallback_up is not None:
@@ -82,7 +83,8 @@ def posture_from_feet(
         ring = layout.ring
         if standing is not None and standing.sum() >= 3:
             ring = ring[standing[ring]]
-        around = feet[ring] - centre
+        on = feet[ring]
+        around = on - on.sum(axis=0) * (1.0 / len(on))  # about the standing feet's centre
         normals = cross(around, np.roll(around, -1, axis=0))
         area = np.sqrt((normals * normals).sum(axis=-1))
         good = area > 1e-12 * max(1.0, float(area.max(initial=0.0)))
@@ -90,11 +92,11 @@ def posture_from_feet(
     if line_weight > 0.0:
         assert fallback_up is not None
         along = unit(forward)
-        up = up + line_weight * unit(fallback_up - fallback_up.dot(along) * along)
+        up = up + line_weight * unit(fallback_up - float(fallback_up @ along) * along)
     up = unit(up)
-    forward = forward - forward.dot(up) * up
-    if forward.dot(forward) < 1e-18:
-        forward = fallback_forward - fallback_forward.dot(up) * up
+    forward = forward - float(forward @ up) * up
+    if float(forward @ forward) < 1e-18:
+        forward = fallback_forward - float(fallback_forward @ up) * up
     return Posture(centre + body_height * up, unit(forward), up, line_weight)
 
 
@@ -112,13 +114,24 @@ def _line_weight(
     on = feet if standing is None else feet[standing]
     if len(on) < 3:
         return 0.0
-    rel = on - on.mean(axis=0)
-    along = rel @ forward
-    side = rel @ unit(cross(up, forward))
-    slope = float(along.dot(side)) / max(float(along.dot(along)), 1e-18)
-    size = float(np.sqrt((rel * rel).sum(axis=1).mean()))
-    width = float(np.sqrt(((side - slope * along) ** 2).mean())) / max(size, 1e-12)
-    return 1.0 - float(smoothstep(np.float64((width - 0.10) / 0.10)))
+    rel = on - on.sum(axis=0) * (1.0 / len(on))
+    # Coordinates along the line and to its side (left = up x forward), in one product.
+    axes = np.empty((3, 2))
+    axes[:, 0] = forward
+    axes[:, 1] = (
+        up[1] * forward[2] - up[2] * forward[1],
+        up[2] * forward[0] - up[0] * forward[2],
+        up[0] * forward[1] - up[1] * forward[0],
+    )
+    coords = rel @ axes
+    gram = coords.T @ coords
+    aa, a_s, ss = float(gram[0, 0]), float(gram[0, 1]), float(gram[1, 1])
+    left2 = float(axes[:, 1] @ axes[:, 1])
+    # Least squares: the sideways offsets left over after the best slope along the line.
+    residual = max(ss - a_s * a_s / max(aa, 1e-18), 0.0) / max(left2, 1e-18)
+    width = math.sqrt(residual / max(float((rel * rel).sum()), 1e-18))
+    u = min(max((width - 0.10) / 0.10, 0.0), 1.0)
+    return 1.0 - u * u * (3.0 - 2.0 * u)  # smoothstep
 
 
 class PostureFilter:

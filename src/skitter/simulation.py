@@ -9,6 +9,7 @@ instability warning, or a body far outside the scene. Whatever was recorded is k
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -237,13 +238,14 @@ class Simulation:
         if problem:
             return "diverged", problem
         root = self.backend.root_position()
-        if np.abs(root).max() > self.extent:
+        if float(np.abs(root).max()) > self.extent:
             return "diverged", f"the creature left the scene (root at {np.round(root, 2).tolist()})"
-        gap = float(np.linalg.norm(root - kin_root))
+        off = root - kin_root
+        gap = math.sqrt(float(off @ off))
         if gap > self.body_length:
             return "fell", f"the body dropped {gap:.2f} m away from its footing"
-        tilt = float(self.backend.root_up().dot(kin_up))
+        tilt = float(self.backend.root_up() @ kin_up)
         if tilt < 0.0:
-            angle = np.degrees(np.arccos(max(tilt, -1.0)))
-            return "fell", f"the body rolled over: its up is {angle:.0f} deg from the kinematic body's"
+            angle = math.degrees(math.acos(max(tilt, -1.0)))
+            return "fell", f"the body rolled over, its up {angle:.0f} deg from the kinematic up"
         return "ok", ""

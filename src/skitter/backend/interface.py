@@ -29,10 +29,11 @@ class DynamicState:
 
 @dataclass(frozen=True)
 class RayHits:
-    distance: np.ndarray  # (N,) metres along the ray; inf where nothing was hit
-    body: np.ndarray  # (N,) int, the touched support body (0 = the static world)
-    point: np.ndarray  # (N, 3) world hit points
-    normal: np.ndarray  # (N, 3) surface normals at the hits
+    # (N,) per ray, or (N, K) for fans of rays
+    distance: np.ndarray  # metres along the ray; inf where nothing was hit
+    body: np.ndarray  # int, the touched support body (0 = the static world)
+    point: np.ndarray  # (..., 3) world hit points
+    normal: np.ndarray  # (..., 3) surface normals at the hits
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,12 @@ class Backend(Protocol):
     def cast_rays(
         self, origins: np.ndarray, directions: np.ndarray, max_distance: float
     ) -> RayHits: ...
+
+    def cast_fans(
+        self, origins: np.ndarray, directions: np.ndarray, max_distance: float
+    ) -> RayHits:
+        """K rays from each of N origins, `directions` (N, K, 3): hits shaped (N, K)."""
+        ...
 
     def nearest_support_points(
         self, points: np.ndarray, max_distance: float

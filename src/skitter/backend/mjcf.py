@@ -241,6 +241,7 @@ def grass_blades(g: Grass | None) -> list[Rod]:
                     damping=g.damping,
                     density=g.density,
                     friction=g.friction,
+                    touch=g.touch,
                     rgba=(0.35, 0.6, 0.2, 1.0),
                 )
             )
@@ -266,6 +267,7 @@ def _rod_xml(r: Rod, dt: float) -> tuple[str, str, list[str], list[str]]:
     # Pinned at both ends, the rod is built hanging with its slack (its springs' rest shape).
     slope = hanging_angles(n, seg, r.slack) if r.anchored == "both" else np.zeros(n)
     coll = f'{SUPPORT_COLLISION} group="{GROUP_SUPPORT}" friction="{r.friction} 0.005 0.0001"'
+    untouched = f'{NO_COLLISION} group="{GROUP_SCENERY}"'
     chain = ""
     for i in reversed(range(n)):
         if i == 0:
@@ -286,7 +288,8 @@ def _rod_xml(r: Rod, dt: float) -> tuple[str, str, list[str], list[str]]:
             f'<joint name="{r.name}{i}_bend_z" type="hinge" axis="0 0 1" stiffness="{k:.6g}" '
             f'damping="{r.damping}" armature="{armature:.6g}"/>'
             f'<geom name="{r.name}{i}" type="capsule" fromto="0 0 0 {seg:.6g} 0 0" '
-            f'size="{r.radius:.6g}" mass="{mass:.6g}" rgba="{_f(r.rgba)}" {coll}/>'
+            f'size="{r.radius:.6g}" mass="{mass:.6g}" rgba="{_f(r.rgba)}" '
+            f"{coll if r.touch == 'all' or i == n - 1 else untouched}/>"
             f'<site name="{r.name}{i}_ref" pos="{seg / 2:.6g} 0 {r.radius:.6g}" size="0.003"/>'
             f"{tip}{chain}</body>"
         )
@@ -414,6 +417,9 @@ def compose(
     scene: SceneConfig, creature: CreatureConfig | None, chains: LegChains | None
 ) -> tuple[str, ModelNames]:
     """The MJCF text of `scene`, with `creature` in it unless it is None (empty supports)."""
+    # jacobian="sparse": these models (a few dozen dofs, most in separate leg chains) step
+    # 20-30% faster with sparse constraint Jacobians than with the dense ones MuJoCo's
+    # "auto" picks below 60 dofs (bench, same walking states stepped both ways).
     dt = 1.0 / scene.sim.physics_hz
     g = scene.ground
     world = [
@@ -466,7 +472,7 @@ def compose(
         parts = tuple(p.name for p in creature.body)
     xml = f"""<mujoco model="skitter_{scene.name}">
 <compiler angle="radian" autolimits="true" inertiafromgeom="true"/>
-<option timestep="{dt:.6g}" integrator="implicitfast" cone="elliptic"
+<option timestep="{dt:.6g}" integrator="implicitfast" cone="elliptic" jacobian="sparse"
   solver="{scene.sim.solver}" tolerance="{scene.sim.tolerance:.3g}"
   iterations="{scene.sim.iterations}"
   gravity="{_f(scene.sim.gravity)}"/>

@@ -146,6 +146,7 @@ class MujocoBackend:
             self._support_joints[name] = j
         self._warnings_seen = 0
         self._gripped = np.zeros(0, dtype=int)  # support bodies holding a grip's reaction
+        self._geom_body = m.geom_bodyid.copy()
         self._renderer: mujoco.Renderer | None = None
         mujoco.mj_forward(m, self.data)
 
@@ -189,34 +190,62 @@ class MujocoBackend:
         self, origins: np.ndarray, directions: np.ndarray, max_distance: float
     ) -> RayHits:
         """Rays that see supports only (groups 0 and 1), never the creature or its copy."""
-        n = len(origins)
-        dist = np.full(n, np.inf)
-        body = np.zeros(n, dtype=int)
-        normal = np.zeros((n, 3))
-        geom = np.zeros(1, dtype=np.int32)
-        nrm = np.zeros(3)
+        hits = self.cast_fans(origins, directions[:, None], max_distance)
+        return RayHits(hits.distance[:, 0], hits.body[:, 0], hits.point[:, 0], hits.normal[:, 0])
+
+    def cast_fans(
+        self, origins: np.ndarray, directions: np.ndarray, max_distance: float
+    ) -> RayHits:
+        """Fans of rays, K from each of N origins (`directions` (N, K, 3)): hits (N, K)."""
+        n, k = directions.shape[:2]
+        origins = np.ascontiguousarray(origins, dtype=float)
+        flat = np.ascontiguousarray(directions, dtype=float).reshape(n, 3 * k)
+        geom = np.empty((n, k), dtype=np.int32)
+        found = np.empty((n, k))
+        nrm = np.empty((n, 3 * k))
         m, d = self.model, self.data
-        # mj_ray takes one ray per call (mj_multiRay shares one origin), so this loops.
-        vert = np.zeros(1, dtype=np.int32)
         for i in range(n):
-            x = mujoco.mj_ray(m, d, origins[i], directions[i], _RAY_GROUPS, 1, -1, geom, nrm)
-            if 0.0 <= x <= max_distance:
-                dist[i] = x
-                body[i] = m.geom_bodyid[geom[0]]
-                normal[i] = nrm
-            # mj_ray does not see flexes (cloth); each needs its own ray. A hit belongs to
-            # the nearest node's body.
-            for f, vert_body in enumerate(self._flex_vert_body):
-                x = mujoco.mj_rayFlex(
-                    m, d, 0, True, True, True, False, f, origins[i], directions[i], vert, nrm
-                )
-                if 0.0 <= x <= max_distance and x < dist[i]:
-                    dist[i] = x
-                    body[i] = vert_body[vert[0]]
-                    normal[i] = nrm
-        hit = np.isfinite(dist)
-        point = origins + directions * np.where(hit, dist, 0.0)[:, None]
+            # One call per origin; the engine skips geoms beyond max_distance.
+            mujoco.mj_multiRay(
+                m, d, origins[i], flat[i], _RAY_GROUPS, 1, -1, geom[i], found[i], nrm[i], k,
+                max_distance,
+            )  # fmt: skip
+        hit = (found >= 0.0) & (found <= max_distance)
+        dist = np.where(hit, found, np.inf)
+        body = np.where(hit, self._geom_body[np.maximum(geom, 0)], 0)
+        normal = np.where(hit[..., None], nrm.reshape(n, k, 3), 0.0)
+        if self._flex_vert_body:
+            self._cast_at_flexes(origins, directions, max_distance, dist, body, normal)
+        reached = np.where(np.isfinite(dist), dist, 0.0)
+        point = origins[:, None] + directions * reached[..., None]
         return RayHits(dist, body, point, normal)
+
+    def _cast_at_flexes(
+        self,
+        origins: np.ndarray,
+        directions: np.ndarray,
+        max_distance: float,
+        dist: np.ndarray,
+        body: np.ndarray,
+        normal: np.ndarray,
+    ) -> None:
+        """Rays do not see flexes (cloth): each needs its own ray. A hit nearer than what
+        the rays found replaces it, and belongs to the nearest node's body."""
+        m, d = self.model, self.data
+        vert = np.zeros(1, dtype=np.int32)
+        one_normal = np.zeros(3)
+        n, k = dist.shape
+        for f, vert_body in enumerate(self._flex_vert_body):
+            for i in range(n):
+                for j in range(k):
+                    x = mujoco.mj_rayFlex(
+                        m, d, 0, True, True, True, False, f, origins[i], directions[i, j],
+                        vert, one_normal,
+                    )  # fmt: skip
+                    if 0.0 <= x <= max_distance and x < dist[i, j]:
+                        dist[i, j] = x
+                        body[i, j] = vert_body[vert[0]]
+                        normal[i, j] = one_normal
 
     def nearest_support_points(
         self, points: np.ndarray, max_distance: float

@@ -101,6 +101,9 @@ class Rod:
     # Pinned at both ends and stretchy: the tension the rod is strung with (N), a tightrope.
     pretension: float = spec(0.0, ge=0.0)
     tip_mass: float = spec(0.0, ge=0.0)  # kg hung at the free end (the static check)
+    # Which segments the creature touches and stands on: all, or only the one at the free end
+    # (grass: a fraction of the bodies for the engine's collision search).
+    touch: str = spec("all", choices=("all", "tip"))
     friction: float = spec(1.0, ge=0.0)
     rgba: tuple[float, ...] = spec([0.42, 0.3, 0.18, 1.0], ge=0.0, le=1.0, length=4)
 
@@ -148,6 +151,9 @@ class Grass:
     jitter: float = spec(0.3, ge=0.0, lt=0.5)  # random offset, fraction of the spacing
     seed: int = spec(0, ge=0)  # the offsets are seeded: the same field every run
     friction: float = spec(1.0, ge=0.0)
+    # Which part of a blade the creature touches and stands on: the tip segment alone (the
+    # engine then searches a fraction of the bodies for contacts) or every segment.
+    touch: str = spec("all", choices=("all", "tip"))
 
 
 @dataclass(frozen=True, kw_only=True)
