@@ -135,14 +135,16 @@ def measure(scene: str, overrides: list[str]) -> dict:
     }
 
 
-def main() -> int:
-    results = [measure(scene, over) for scene, over in CASES]
+def main(argv: list[str]) -> int:
+    # `bench/run.py branch thread` measures only those scenes (without writing the file).
+    cases = [c for c in CASES if not argv or c[0] in argv]
+    results = [measure(scene, over) for scene, over in cases]
     # Steering's cost: controller time per tick against straight walking on the same
     # support (square against flat ground, bridge_turn against the bridge).
     straight = {r["scene"]: r["controller_us_per_tick"] for r in results if not r["overrides"]}
     baseline = {"square": "flat", "bridge_turn": "bridge", "bridge_slalom": "bridge"}
     for r in results:
-        ref = straight[baseline.get(r["scene"], r["scene"])]
+        ref = straight.get(baseline.get(r["scene"], r["scene"]), r["controller_us_per_tick"])
         r["controller_time_vs_straight"] = r["controller_us_per_tick"] / ref
     payload = {
         "machine": {
@@ -167,7 +169,8 @@ def main() -> int:
         "results": results,
     }
     out = Path(__file__).with_name("results.json")
-    out.write_text(json.dumps(payload, indent=2) + "\n")
+    if not argv:
+        out.write_text(json.dumps(payload, indent=2) + "\n")
     print(
         f"{'case':44s} {'skitter/s':>10s} {'raw/s':>10s} {'ratio':>6s} {'rtf':>6s} "
         f"{'ctrl%':>6s} {'replay/s':>9s} {'ratio':>6s} {'us/tick':>8s} {'vs str':>6s}"
@@ -182,9 +185,10 @@ def main() -> int:
             f"{r['replay_engine_steps_per_s']:9.0f} {r['ratio_to_replay']:6.2f} "
             f"{r['controller_us_per_tick']:8.0f} {r['controller_time_vs_straight']:6.2f}"
         )
-    print(f"wrote {out}")
+    if not argv:
+        print(f"wrote {out}")
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(main(sys.argv[1:]))

@@ -207,6 +207,8 @@ def test_unknown_overlay_exits_2(tmp_path) -> None:
         ("branch", ["rods.0.bending_stiffness=-1"], ["rods[0].bending_stiffness", "than 0"]),
         ("thread_under", ["rods.0.length=0"], ["thread_under", "rods[0].length", "than 0"]),
         ("grass", ["grass.radius=0"], ["grass", "grass.radius", "greater than 0"]),
+        ("branch", ["rods.0.pretension=5"], ["branch", "rods[0].pretension", "anchored = 'both'"]),
+        ("grass", ['grass.touch="some"'], ["grass", "grass.touch", "tip"]),
     ],
 )
 def test_bad_supports_exit_2(

@@ -142,6 +142,8 @@ class HybridController:
         self.grip_gains = (tipping * creature.grip.kp, tipping * creature.grip.kd)
         self.prev_kin_up = self.world_up
         self._gripping = False  # a grip torque is applied
+        self._ticks = 0
+        self._walked: np.ndarray | None = None  # the command the ellipses were laid for
 
     # -- start ---------------------------------------------------------------------------
     def place(self, position: np.ndarray, direction: np.ndarray, up: np.ndarray) -> None:
@@ -198,6 +200,7 @@ class HybridController:
     # -- the tick ------------------------------------------------------------------------
     def tick(self, state: DynamicState, walking: bool) -> Tick:
         assert self.posture is not None and self.target is not None, "place() the creature first"
+        self._ticks += 1
         if walking:
             self._follow_command()
             self._advance_gait()
@@ -271,7 +274,11 @@ class HybridController:
 
     def _follow_command(self) -> None:
         """Lay each leg's ellipse along its foot's stance velocity, stride from its speed."""
-        velocity = leg_velocities(self.limiter.update(self.command_target), self.footholds)
+        command = self.limiter.update(self.command_target)
+        if self._walked is not None and (command == self._walked).all():
+            return  # a steady command: the ellipses stand as laid
+        self._walked = command
+        velocity = leg_velocities(command, self.footholds)
         speed = np.sqrt((velocity * velocity).sum(axis=1))
         moving = speed > 1e-9
         self.direction[moving] = velocity[moving] / speed[moving, None]
@@ -415,11 +422,13 @@ class HybridController:
             u, self.stride[legs], self.step_height, self.direction[legs], np.array([0.0, 0.0, 1.0])
         )
         w = smoothstep(u)[:, None]
-        # The support under the end point moves; look again each tick in the swing's second
-        # half, when the bend toward it carries most weight (the first look is at lift-off).
+        # The support under the end point moves; look again in the swing's second half, when
+        # the bend toward it carries most weight (the first look is at lift-off): every
+        # third tick, then every tick over the last 15%, so that the foot comes down on the
+        # surface and not above it, which would stall the gait while it reaches down.
         # (Looking only a few times and riding the foothold on its body in between was
         # tried: it costs a quarter of the bridge's distance, as feet arrive off target.)
-        late = u >= 0.5
+        late = (u >= 0.85) | ((u >= 0.5) & (self._ticks % 3 == 0))
         if late.any():
             self._update_touch_adjust(legs[late], self._swing_end(legs[late]))
         return (

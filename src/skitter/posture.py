@@ -71,23 +71,25 @@ def posture_from_feet(
     thread, leave the roll about that line undefined; a sagging line would even tip those
     normals onto its own vertical plane. Given `fallback_up` (the up to keep), such a
     footprint keeps that up, turned only to stay normal to the line. It is blended in as the
-    standing feet's width falls from 15% to 5% of their spread (`_line_weight`).
+    standing feet's width falls from 20% to 10% of their spread (`_line_weight`).
     """
     centre = feet.sum(axis=0) * (1.0 / len(feet))  # cheaper than mean() on small arrays
     forward = layout.forward_weights @ feet
+    ring = layout.ring
+    enough = standing is None or int(np.count_nonzero(standing)) >= 3
+    if standing is not None and enough:
+        ring = ring[standing[ring]]
+    on = feet[ring]
+    around = on - on.sum(axis=0) * (1.0 / len(on))  # about the standing feet's centre
     line_weight = 0.0
-    if fallback_up is not None:
-        line_weight = _line_weight(feet, fallback_up, fallback_forward, standing)
+    if fallback_up is not None and enough:
+        line_weight = _line_weight(around, fallback_up, fallback_forward)
     up = np.zeros(3)
     if line_weight < 1.0:
-        ring = layout.ring
-        if standing is not None and standing.sum() >= 3:
-            ring = ring[standing[ring]]
-        on = feet[ring]
-        around = on - on.sum(axis=0) * (1.0 / len(on))  # about the standing feet's centre
-        normals = cross(around, np.roll(around, -1, axis=0))
+        following = np.concatenate((around[1:], around[:1]))
+        normals = cross(around, following)
         area = np.sqrt((normals * normals).sum(axis=-1))
-        good = area > 1e-12 * max(1.0, float(area.max(initial=0.0)))
+        good = area > 1e-12 * max(1.0, float(area.max()))
         up = (1.0 - line_weight) * unit((normals[good] / area[good, None]).sum(axis=0))
     if line_weight > 0.0:
         assert fallback_up is not None
@@ -100,21 +102,14 @@ def posture_from_feet(
     return Posture(centre + body_height * up, unit(forward), up, line_weight)
 
 
-def _line_weight(
-    feet: np.ndarray,
-    up: np.ndarray,
-    forward: np.ndarray,
-    standing: np.ndarray | None,
-) -> float:
-    """1 where the standing feet lie on a line, 0 where they span a footprint, smooth between.
+def _line_weight(rel: np.ndarray, up: np.ndarray, forward: np.ndarray) -> float:
+    """1 where the standing feet (`rel`, about their centre) lie on a line, 0 where they span
+    a footprint, smooth between.
 
     The footprint's width is how far the standing feet stray sideways from the best straight
-    line through them (seen from above): a bent or swinging thread still counts as a line.
+    line through them (seen from above), over their spread: a bent or swinging thread still
+    counts as a line. Under 10% it is a line, over 20% a footprint.
     """
-    on = feet if standing is None else feet[standing]
-    if len(on) < 3:
-        return 0.0
-    rel = on - on.sum(axis=0) * (1.0 / len(on))
     # Coordinates along the line and to its side (left = up x forward), in one product.
     axes = np.empty((3, 2))
     axes[:, 0] = forward
