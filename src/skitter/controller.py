@@ -30,7 +30,7 @@ from skitter.config.scene import Command, Control
 from skitter.filters import PID
 from skitter.footholds import Footholds, find_footholds
 from skitter.gait import GaitClock, smoothstep, swing_arc
-from skitter.geometry import cross, matrix_to_quat, normalize
+from skitter.geometry import clamp, cross, matrix_to_quat, normalize
 from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_feet
 from skitter.steering import RateLimiter, clip_to_limit, leg_velocities
@@ -143,6 +143,9 @@ class HybridController:
         self.prev_kin_up = self.world_up
         self._gripping = False  # a grip torque is applied
         self._ticks = 0
+        # Per leg: its last foothold was found by distance (a thread, a blade), so the next
+        # search starts there rather than with rays that will miss.
+        self.held_by_distance = np.zeros(L, dtype=bool)
         self._walked: np.ndarray | None = None  # the command the ellipses were laid for
 
     # -- start ---------------------------------------------------------------------------
@@ -359,9 +362,9 @@ class HybridController:
         self.mode[legs] = SEARCH
         origin = self.feet[legs] + up * h
         reach = h + np.maximum(self.search_left[legs], 0.0)
-        hits = self.backend.cast_rays(
-            origin, np.broadcast_to(-up, origin.shape), float(reach.max())
-        )
+        down = np.empty_like(origin)
+        down[:] = -up
+        hits = self.backend.cast_rays(origin, down, float(reach.max()))
         found = np.isfinite(hits.distance) & (hits.distance <= reach)
         close = found & (hits.distance <= h + max(0.5 * self.search_step, 1e-3))
         if close.any():
@@ -417,7 +420,7 @@ class HybridController:
         p = self.target
         assert p is not None
         R = p.rotation
-        u = np.clip(u, 0.0, 1.0)
+        u = clamp(u, 0.0, 1.0)
         rel = self.footholds[legs] + swing_arc(
             u, self.stride[legs], self.step_height, self.direction[legs], np.array([0.0, 0.0, 1.0])
         )
@@ -449,7 +452,7 @@ class HybridController:
         hips = p.position + self.chains.attach[legs] @ p.rotation.T
         toward = -self.chains.side[legs, None] * p.rotation[:, 1]
         planted = self.planted
-        return find_footholds(
+        holds = find_footholds(
             self.backend,
             nominal,
             p.up,
@@ -457,8 +460,11 @@ class HybridController:
             hips,
             self.reach[legs],
             self.step_height + self.search_depth,
-            np.unique(self.anchor_body[planted]) if planted.any() else np.zeros(0, int),
+            self.anchor_body[planted],  # repeats are harmless: only membership is asked
+            self.held_by_distance[legs],
         )
+        self.held_by_distance[legs] = holds.by_distance
+        return holds
 
     def _update_touch_adjust(self, legs: np.ndarray, ends: np.ndarray) -> None:
         """Bend each swing's end onto the foothold found near its nominal end point."""

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from skitter.geometry import clamp
+
 __all__ = ["EMA", "PID"]
 
 
@@ -52,5 +54,5 @@ class PID:
         self.integral[...] = 0.0
 
     def update(self, error: np.ndarray, error_rate: np.ndarray, dt: float) -> np.ndarray:
-        self.integral = np.clip(self.integral + error * dt, -self.limit, self.limit)
+        self.integral = clamp(self.integral + error * dt, -self.limit, self.limit)
         return self.kp * error + self.ki * self.integral + self.kd * error_rate

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from skitter.geometry import clamp
+
 __all__ = ["GaitClock", "ellipse_point", "smoothstep", "swing_arc", "swing_progress"]
 
 
@@ -35,7 +37,7 @@ def swing_progress(phases: np.ndarray, duty: float) -> np.ndarray:
 
 
 def smoothstep(u: np.ndarray) -> np.ndarray:
-    u = np.clip(u, 0.0, 1.0)
+    u = clamp(u, 0.0, 1.0)
     return u * u * (3.0 - 2.0 * u)
 
 
@@ -43,7 +45,7 @@ def swing_arc(
     u: np.ndarray, stride: np.ndarray, step_height: float, direction: np.ndarray, up: np.ndarray
 ) -> np.ndarray:
     """Upper half-ellipse (L, 3): -stride/2 at u = 0, +stride/2 at u = 1, step_height at u = 1/2."""
-    u = np.clip(u, 0.0, 1.0)
+    u = clamp(u, 0.0, 1.0)
     along = -0.5 * np.cos(np.pi * u) * stride
     return along[:, None] * direction + (np.sin(np.pi * u) * step_height)[:, None] * up
 

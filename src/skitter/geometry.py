@@ -8,6 +8,7 @@ import numpy as np
 
 __all__ = [
     "axis_angle_matrices",
+    "clamp",
     "cross",
     "frame_from_forward_up",
     "matrix_to_quat",
@@ -19,6 +20,12 @@ __all__ = [
 
 _I1 = np.array([1, 2, 0])
 _I2 = np.array([2, 0, 1])
+
+
+def clamp(x: np.ndarray, lo: np.ndarray | float, hi: np.ndarray | float) -> np.ndarray:
+    """np.clip as two ufuncs: np.clip's Python-level wrappers cost more than its work on
+    the few numbers of a control tick."""
+    return np.minimum(np.maximum(x, lo), hi)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

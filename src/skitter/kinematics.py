@@ -13,7 +13,7 @@ from functools import cached_property
 import numpy as np
 
 from skitter.config.creature import CreatureConfig
-from skitter.geometry import axis_angle_matrices, cross, normalize
+from skitter.geometry import axis_angle_matrices, clamp, cross, normalize
 
 __all__ = ["IKResult", "LegChains"]
 
@@ -310,7 +310,7 @@ class LegChains:
         for a smooth motion that guess is already close, and CCD, which can crawl in some
         configurations, needs only a sweep or two to finish.
         """
-        guess = np.clip(2.0 * q - q_before, self.limits[..., 0], self.limits[..., 1])
+        guess = clamp(2.0 * q - q_before, self.limits[..., 0], self.limits[..., 1])
         return self.solve_local(targets, guess, None, max_iterations, tolerance)
 
     @cached_property

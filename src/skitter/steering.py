@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skitter.config.scene import Command, Goal
+from skitter.geometry import clamp
 
 __all__ = [
     "CommandSchedule",
@@ -70,7 +71,7 @@ class RateLimiter:
         self.value = np.zeros(3)
 
     def update(self, target: np.ndarray) -> np.ndarray:
-        self.value = self.value + np.clip(target - self.value, -self.step_limit, self.step_limit)
+        self.value = self.value + clamp(target - self.value, -self.step_limit, self.step_limit)
         return self.value
 
 

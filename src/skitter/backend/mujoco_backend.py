@@ -19,6 +19,7 @@ from skitter.backend.interface import Camera, DynamicState, RayHits, SupportStat
 from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC, GROUP_SCENERY, compose
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import SceneConfig
+from skitter.geometry import clamp
 from skitter.kinematics import LegChains
 from skitter.overlays import Overlay
 
@@ -263,7 +264,7 @@ class MujocoBackend:
         a = d.geom_xpos[g] - axis * half[:, None]
         ab = 2.0 * axis * half[:, None]
         rel = points[:, None, :] - a[None]  # (N, G, 3)
-        t = np.clip((rel * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
+        t = clamp((rel * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
         closest = a[None] + t[..., None] * ab[None]
         off = points[:, None, :] - closest
         dist = np.sqrt((off * off).sum(-1))
