@@ -40,7 +40,7 @@ CASES = [
     ("thread_under", []),
     ("grass", []),
 ]
-REPEATS = 2
+REPEATS = 3
 SECONDS = 5.0
 
 
@@ -88,57 +88,73 @@ def replay_rate(sim: Simulation, ticks: list[list[tuple[str, tuple]]]) -> tuple[
     return len(ticks) * sim.substeps / elapsed, backend.root_position()
 
 
-def measure(scene: str, overrides: list[str]) -> dict:
-    skitter_rates, raw_rates, shares, rtfs, physics_rates, replay_rates = [], [], [], [], [], []
-    controller_us: list[float] = []
-    for _ in range(REPEATS):
-        run = load_run(scene, overrides=parse_overrides(overrides))
-        raw_sim = Simulation(run)
-        steps = round(SECONDS * run.scene.sim.physics_hz)
-        raw_rates.append(raw_sim.backend.raw_step_rate(steps))
-        sim = Simulation(run)
-        start = time.perf_counter()
-        result = sim.execute(SECONDS)
-        wall = time.perf_counter() - start
-        done = len(result.arrays["t"]) * sim.substeps
-        skitter_rates.append(done / wall)
-        rtfs.append(done * sim.backend.timestep / wall)
-        shares.append(sim.controller_seconds / wall)
-        controller_us.append(1e6 * sim.controller_seconds / len(result.arrays["t"]))
-        physics_rates.append(done / sim.physics_seconds)
-        inputs = record_inputs(Simulation(run), SECONDS)
-        rate, replay_root = replay_rate(Simulation(run), inputs)
-        replay_rates.append(rate)
-        # Same start, same inputs, deterministic engine: the replay ends where skitter did.
-        assert np.allclose(replay_root, sim.backend.root_position(), atol=1e-9)
-    best = max(range(REPEATS), key=lambda i: skitter_rates[i])
+def measure_once(scene: str, overrides: list[str]) -> dict:
+    """One sample of every rate for a case: raw, skitter, replay, back to back."""
+    run = load_run(scene, overrides=parse_overrides(overrides))
+    raw_sim = Simulation(run)
+    raw = raw_sim.backend.raw_step_rate(round(SECONDS * run.scene.sim.physics_hz))
+    sim = Simulation(run)
+    start = time.perf_counter()
+    result = sim.execute(SECONDS)
+    wall = time.perf_counter() - start
+    ticks = len(result.arrays["t"])
+    done = ticks * sim.substeps
+    inputs = record_inputs(Simulation(run), SECONDS)
+    replay, replay_root = replay_rate(Simulation(run), inputs)
+    # Same start, same inputs, deterministic engine: the replay ends where skitter did.
+    assert np.allclose(replay_root, sim.backend.root_position(), atol=1e-9)
+    return {
+        "run": run,
+        "status": result.status,
+        "skitter": done / wall,
+        "raw": raw,
+        "replay": replay,
+        "rtf": done * sim.backend.timestep / wall,
+        "share": sim.controller_seconds / wall,
+        "controller_us": 1e6 * sim.controller_seconds / ticks,
+        "physics": done / sim.physics_seconds,
+    }
+
+
+def summarise(scene: str, overrides: list[str], samples: list[dict]) -> dict:
+    """The best sample (the machine at its least busy) and the medians."""
+    best = max(samples, key=lambda x: x["skitter"])
+    run = best["run"]
+    median = {k: statistics.median(x[k] for x in samples) for k in ("skitter", "raw", "rtf")}
     return {
         "scene": scene,
         "overrides": overrides,
         "physics_hz": run.scene.sim.physics_hz,
         "control_hz": run.scene.sim.control_hz,
         "sim_seconds": SECONDS,
-        "status": result.status,
-        "skitter_steps_per_s": skitter_rates[best],
-        "raw_engine_steps_per_s": max(raw_rates),
-        "ratio_to_raw": skitter_rates[best] / max(raw_rates),
-        "ratio_to_raw_median": statistics.median(skitter_rates) / statistics.median(raw_rates),
-        "replay_engine_steps_per_s": max(replay_rates),
-        "ratio_to_replay": skitter_rates[best] / max(replay_rates),
-        "realtime_factor": rtfs[best],
-        "controller_share_of_wall": shares[best],
-        "controller_us_per_tick": min(controller_us),
+        "status": best["status"],
+        "skitter_steps_per_s": best["skitter"],
+        "raw_engine_steps_per_s": max(x["raw"] for x in samples),
+        "ratio_to_raw": best["skitter"] / max(x["raw"] for x in samples),
+        "ratio_to_raw_median": median["skitter"] / median["raw"],
+        "replay_engine_steps_per_s": max(x["replay"] for x in samples),
+        "ratio_to_replay": best["skitter"] / max(x["replay"] for x in samples),
+        "realtime_factor": best["rtf"],
+        "realtime_factor_median": median["rtf"],
+        "controller_share_of_wall": best["share"],
+        "controller_us_per_tick": min(x["controller_us"] for x in samples),
         # The engine's own rate inside the walking run: contacts and constraints switching
         # under a walking creature cost more than the raw run's standing creature.
-        "physics_only_steps_per_s_in_run": physics_rates[best],
-        "repeats": REPEATS,
+        "physics_only_steps_per_s_in_run": best["physics"],
+        "repeats": len(samples),
     }
 
 
 def main(argv: list[str]) -> int:
     # `bench/run.py branch thread` measures only those scenes (without writing the file).
     cases = [c for c in CASES if not argv or c[0] in argv]
-    results = [measure(scene, over) for scene, over in cases]
+    # Rounds over all cases, rather than each case's repeats back to back: this machine's
+    # speed drifts over minutes, and every case should see its good and its bad moments.
+    samples: list[list[dict]] = [[] for _ in cases]
+    for _ in range(REPEATS):
+        for i, (scene, over) in enumerate(cases):
+            samples[i].append(measure_once(scene, over))
+    results = [summarise(s, o, x) for (s, o), x in zip(cases, samples, strict=True)]
     # Steering's cost: controller time per tick against straight walking on the same
     # support (square against flat ground, bridge_turn against the bridge).
     straight = {r["scene"]: r["controller_us_per_tick"] for r in results if not r["overrides"]}
