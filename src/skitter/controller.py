@@ -55,7 +55,7 @@ class Tick:
     planted: np.ndarray  # (L,) bool: on a foothold
     anchors: np.ndarray  # (L, 3) world anchor points, NaN where not planted
     root_force: np.ndarray  # (3,)
-    grip_torque: np.ndarray  # (3,) on the root; zero unless the scene grips
+    grip_torque: np.ndarray  # (3,) on the root; zero on a footprint or with control.grip off
     command: np.ndarray  # (3,) forward, lateral, yaw rate being walked
 
 
