@@ -54,86 +54,75 @@ def find_footholds(
     was a thread or a blade, which rays miss) first try the nearest-support query within
     `span` of their point, before any ray.
     """
+    q = _Query(nominal, up, toward_body, hips, reach, span, preferred_bodies)
     n = len(nominal)
-    found = np.zeros(n, dtype=bool)
-    point, body = nominal.copy(), np.zeros(n, dtype=int)
-    by_distance = np.zeros(n, dtype=bool)
+    out = Footholds(np.zeros(n, bool), nominal.copy(), np.zeros(n, int), np.zeros(n, bool))
     tried = np.zeros(n, dtype=bool)
     if distance_first is not None and distance_first.any():
         # Only what lies as close as the rays would look (within `span`): anything farther
         # is left to the rays first, then to the full-reach query as usual.
         first = np.nonzero(distance_first)[0]
-        _nearest(backend, nominal, hips, reach, first, found, point, body, by_distance, span)
-        tried[first] = found[first]
-    looking = np.nonzero(~found)[0]
+        _nearest(backend, q, first, out, span)
+        tried[first] = out.found[first]
+    looking = np.nonzero(~out.found)[0]
     if len(looking):
-        _by_rays(backend, nominal[looking], up, toward_body[looking], hips[looking],
-                 reach[looking], span, preferred_bodies, looking, found, point, body)  # fmt: skip
-    missing = np.nonzero(~found & ~tried)[0]
+        _by_rays(backend, q, looking, out)
+    missing = np.nonzero(~out.found & ~tried)[0]
     if len(missing):
-        _nearest(backend, nominal, hips, reach, missing, found, point, body, by_distance)
-    point[~found] = nominal[~found]
-    return Footholds(found, point, body, by_distance)
+        _nearest(backend, q, missing, out, None)
+    out.point[~out.found] = nominal[~out.found]
+    return out
 
 
-def _by_rays(
-    backend: Backend,
-    nominal: np.ndarray,
-    up: np.ndarray,
-    toward_body: np.ndarray,
-    hips: np.ndarray,
-    reach: np.ndarray,
-    span: float,
-    preferred_bodies: np.ndarray,
-    legs: np.ndarray,
-    found: np.ndarray,
-    point: np.ndarray,
-    body: np.ndarray,
-) -> None:
+@dataclass(frozen=True)
+class _Query:
+    nominal: np.ndarray
+    up: np.ndarray
+    toward_body: np.ndarray
+    hips: np.ndarray
+    reach: np.ndarray
+    span: float
+    preferred_bodies: np.ndarray
+
+
+def _by_rays(backend: Backend, q: _Query, legs: np.ndarray, out: Footholds) -> None:
     """Straight down, then each leg's whole fan in one query: the best ray hits a
-    preferred body, then is the least tilted. Fills rows `legs` of the outputs it finds."""
-    origin = nominal + up * span
+    preferred body, then is the least tilted. Fills rows `legs` of `out` it finds."""
+    origin = q.nominal[legs] + q.up * q.span
+    hips, reach = q.hips[legs], q.reach[legs]
     down = np.empty_like(origin)
-    down[:] = -up
-    hits = backend.cast_rays(origin, down, 2.0 * span)
-    down = np.isfinite(hits.distance) & _within(hits.point, hips, reach)
-    found[legs[down]] = True
-    point[legs[down]], body[legs[down]] = hits.point[down], hits.body[down]
-    looking = np.nonzero(~down)[0]
+    down[:] = -q.up
+    hits = backend.cast_rays(origin, down, 2.0 * q.span)
+    hit = np.isfinite(hits.distance) & _within(hits.point, hips, reach)
+    out.found[legs[hit]] = True
+    out.point[legs[hit]], out.body[legs[hit]] = hits.point[hit], hits.body[hit]
+    looking = np.nonzero(~hit)[0]
     if not len(looking):
         return
-    dirs = toward_body[looking, None] * _FAN[None, :, 1:2] - up * _FAN[None, :, 0:1]
-    fan = backend.cast_fans(origin[looking], dirs, 4.0 * span)
+    toward = q.toward_body[legs[looking]]
+    dirs = toward[:, None] * _FAN[None, :, 1:2] - q.up * _FAN[None, :, 0:1]
+    fan = backend.cast_fans(origin[looking], dirs, 4.0 * q.span)
     close = np.isfinite(fan.distance)
     close &= _within(fan.point, hips[looking, None], reach[looking, None])
     rank = np.arange(len(FAN_DEGREES))
-    preferred = (fan.body[..., None] == preferred_bodies).any(axis=-1)
+    preferred = (fan.body[..., None] == q.preferred_bodies).any(axis=-1)
     score = np.where(close, np.where(preferred, rank, rank + len(FAN_DEGREES)), np.inf)
     pick = np.argmin(score, axis=1)
     rows = np.arange(len(looking))
-    hit = close[rows, pick]
-    idx = legs[looking[hit]]
-    found[idx] = True
-    point[idx], body[idx] = fan.point[rows, pick][hit], fan.body[rows, pick][hit]
+    good = close[rows, pick]
+    idx = legs[looking[good]]
+    out.found[idx] = True
+    out.point[idx], out.body[idx] = fan.point[rows, pick][good], fan.body[rows, pick][good]
 
 
 def _nearest(
-    backend: Backend,
-    nominal: np.ndarray,
-    hips: np.ndarray,
-    reach: np.ndarray,
-    legs: np.ndarray,
-    found: np.ndarray,
-    point: np.ndarray,
-    body: np.ndarray,
-    by_distance: np.ndarray,
-    max_distance: float | None = None,
+    backend: Backend, q: _Query, legs: np.ndarray, out: Footholds, max_distance: float | None
 ) -> None:
     """The nearest narrow support point within reach (and `max_distance` of the nominal
-    point, if given), for rows `legs` of the outputs."""
-    limit = float(reach[legs].max()) if max_distance is None else max_distance
-    near, where, which = backend.nearest_support_points(nominal[legs], limit)
-    near &= _within(where, hips[legs], reach[legs])
+    point, if given), for rows `legs` of `out`."""
+    limit = float(q.reach[legs].max()) if max_distance is None else max_distance
+    near, where, which = backend.nearest_support_points(q.nominal[legs], limit)
+    near &= _within(where, q.hips[legs], q.reach[legs])
     idx = legs[near]
-    found[idx], by_distance[idx] = True, True
-    point[idx], body[idx] = where[near], which[near]
+    out.found[idx], out.by_distance[idx] = True, True
+    out.point[idx], out.body[idx] = where[near], which[near]
