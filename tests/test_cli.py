@@ -74,25 +74,20 @@ def test_malformed_file_and_earlier_outputs_survive(tmp_path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["broken.toml", "run"]
 
 
+def _bridge_run_that_fails(out, seconds: str, override: str):
+    """A bridge run that must end early: exit 1, and its metrics and trajectory kept."""
+    proc = skitter(
+        "run", "bridge", "--no-video", "--out", str(out), "--seconds", seconds, "--set", override
+    )
+    assert proc.returncode == 1, proc.stderr
+    return proc, json.loads((out / "metrics.json").read_text()), np.load(out / "trajectory.npz")
+
+
 def test_a_fall_ends_with_status_and_keeps_the_record(tmp_path) -> None:
     """Started at the far landing's edge, the spider walks off, falls, and exits 1 with
     status 'fell' and the trajectory up to the fall."""
-    out = tmp_path / "fall"
-    proc = skitter(
-        "run",
-        "bridge",
-        "--no-video",
-        "--out",
-        str(out),
-        "--seconds",
-        "6",
-        "--set",
-        "start.position=[1.35, 0.0]",
-    )
-    assert proc.returncode == 1, proc.stderr
-    metrics = json.loads((out / "metrics.json").read_text())
+    _, metrics, traj = _bridge_run_that_fails(tmp_path / "fall", "6", "start.position=[1.35, 0.0]")
     assert metrics["status"] == "fell"
-    traj = np.load(out / "trajectory.npz")
     assert 0 < len(traj["t"]) < 600
     assert abs(metrics["sim_seconds"] - (traj["t"][-1] + 0.01)) < 1e-6
 
@@ -127,24 +122,12 @@ def test_progress_and_summary_on_success(tmp_path) -> None:
 
 def test_a_blow_up_ends_diverged_and_keeps_the_record(tmp_path) -> None:
     """An absurd body gain blows the physics up: exit 1, status 'diverged', record kept."""
-    out = tmp_path / "boom"
-    proc = skitter(
-        "run",
-        "bridge",
-        "--no-video",
-        "--out",
-        str(out),
-        "--seconds",
-        "3",
-        "--set",
-        "creature.body_pid.kp=1000000",
+    proc, metrics, traj = _bridge_run_that_fails(
+        tmp_path / "boom", "3", "creature.body_pid.kp=1000000"
     )
-    assert proc.returncode == 1, proc.stderr
     assert "Traceback" not in proc.stderr
-    metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["status"] == "diverged"
     assert "instability" in metrics["reason"] or "non-finite" in metrics["reason"]
-    traj = np.load(out / "trajectory.npz")
     assert 0 < len(traj["t"]) < 300
     assert np.isfinite(traj["body_pos"][0]).all()
 

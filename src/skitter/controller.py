@@ -209,6 +209,7 @@ class HybridController:
             self._advance_gait()
         feet = self._foot_targets()
         self.feet = feet
+        planted = self.planted  # the touch-downs and lift-offs of this tick are done
         # On a line of footholds the roll is kept from the start: upright on a thread's top,
         # inverted beneath it. Elsewhere the feet's footprint decides.
         self.target = posture_from_feet(
@@ -217,7 +218,7 @@ class HybridController:
             self.body_height,
             self.target.forward,
             self.start_up - self.start_up.dot(self.target.forward) * self.target.forward,
-            self.planted,
+            planted,
         )
         self.posture = self.filter.update(self.target)
         R = self.posture.rotation
@@ -232,7 +233,6 @@ class HybridController:
         kin_feet = base_pos + (self.chain[0][:, -1, None] @ base_rot.transpose(0, 2, 1))[:, 0]
         self._drive_joints(state)
         force = self._follow_force(state)
-        planted = self.planted
         torque = self._grip_torque(state, planted) if self.control.grip else _ZERO3
         anchors = np.where(planted[:, None], feet, np.nan)
         return Tick(
@@ -534,9 +534,7 @@ class HybridController:
                 self.backend.apply_grip_torque(_ZERO3, _NO_BODIES)
                 self._gripping = False
             return _ZERO3
-        q = state.root_quat
-        w, x, y, z = float(q[0]), float(q[1]), float(q[2]), float(q[3])
-        dyn_up = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+        dyn_up = state.root_up
         axis = cross(dyn_up, up)
         sin = math.sqrt(float(axis @ axis))
         tilt = axis * (math.atan2(sin, float(dyn_up @ up)) / max(sin, 1e-12))

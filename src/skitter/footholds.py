@@ -57,17 +57,15 @@ def find_footholds(
     q = _Query(nominal, up, toward_body, hips, reach, span, preferred_bodies)
     n = len(nominal)
     out = Footholds(np.zeros(n, bool), nominal.copy(), np.zeros(n, int), np.zeros(n, bool))
-    tried = np.zeros(n, dtype=bool)
     if distance_first is not None and distance_first.any():
         # Only what lies as close as the rays would look (within `span`): anything farther
         # is left to the rays first, then to the full-reach query as usual.
         first = np.nonzero(distance_first)[0]
         _nearest(backend, q, first, out, span)
-        tried[first] = out.found[first]
     looking = np.nonzero(~out.found)[0]
     if len(looking):
         _by_rays(backend, q, looking, out)
-    missing = np.nonzero(~out.found & ~tried)[0]
+    missing = np.nonzero(~out.found)[0]
     if len(missing):
         _nearest(backend, q, missing, out, None)
     out.point[~out.found] = nominal[~out.found]

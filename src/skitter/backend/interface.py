@@ -22,6 +22,7 @@ class DynamicState:
     root_quat: np.ndarray  # (4,) w-first
     root_vel: np.ndarray  # (3,) linear velocity, world frame
     root_angvel: np.ndarray  # (3,) angular velocity, world frame
+    root_up: np.ndarray  # (3,) the root's local z axis in the world
     joint_q: np.ndarray  # (L, J)
     foot_pos: np.ndarray  # (L, 3) dynamic foot tips
     support_pos: np.ndarray  # (S, 3) reference point of each moving support body
@@ -67,7 +68,7 @@ class Backend(Protocol):
     def root_position(self) -> np.ndarray: ...
 
     def root_up(self) -> np.ndarray:
-        """The dynamic root's up axis (its local z) in the world, as of the last step."""
+        """The dynamic root's up axis (its local z) in the world, now."""
         ...
 
     def cast_rays(

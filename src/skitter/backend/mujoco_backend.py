@@ -35,6 +35,15 @@ _BAD_WARNINGS = np.array(
 )
 
 
+def aim_camera(cam: mujoco.MjvCamera, camera: Camera) -> None:
+    """Point a free MuJoCo camera as `camera` says."""
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = camera.lookat
+    cam.distance = camera.distance
+    cam.azimuth = camera.azimuth_deg
+    cam.elevation = camera.elevation_deg
+
+
 def draw_overlay(scene: mujoco.MjvScene, model: mujoco.MjModel, overlay: Overlay) -> None:
     """Append the overlay's lines and dots to a scene already updated from the data."""
     if overlay.ghost:
@@ -170,6 +179,7 @@ class MujocoBackend:
             # A free joint's angular velocity is in the body frame.
             root_angvel=d.xmat[self._root_body].reshape(3, 3)
             @ d.qvel[self._root_dof + 3 : self._root_dof + 6],
+            root_up=self.root_up(),
             joint_q=d.qpos[self._joint_qpos],
             foot_pos=d.site_xpos[self._foot_sites],
             support_pos=self.support_positions(),
@@ -180,7 +190,10 @@ class MujocoBackend:
         return self.data.qpos[r : r + 3].copy()
 
     def root_up(self) -> np.ndarray:
-        return self.data.xmat[self._root_body, 2::3].copy()
+        # From the free joint's quaternion: xmat is one step behind it after mj_step.
+        r = self._root_qpos + 3
+        w, x, y, z = (float(v) for v in self.data.qpos[r : r + 4])
+        return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
 
     def support_positions(self) -> np.ndarray:
         d = self.data
@@ -420,15 +433,10 @@ class MujocoBackend:
         ghost = overlay is not None and overlay.ghost
         self._opt.geomgroup[GROUP_KINEMATIC] = int(show_creature)
         self._opt.geomgroup[GROUP_DYNAMIC] = int(show_creature and ghost)
-        cam = self._cam
-        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-        cam.lookat[:] = camera.lookat
-        cam.distance = camera.distance
-        cam.azimuth = camera.azimuth_deg
-        cam.elevation = camera.elevation_deg
+        aim_camera(self._cam, camera)
         # Mocap poses written since the last step reach the body frames only here.
         mujoco.mj_kinematics(self.model, self.data)
-        self._renderer.update_scene(self.data, camera=cam, scene_option=self._opt)
+        self._renderer.update_scene(self.data, camera=self._cam, scene_option=self._opt)
         if overlay is not None:
             draw_overlay(self._renderer.scene, self.model, overlay)
         return self._renderer.render()

@@ -15,7 +15,7 @@ import numpy as np
 
 from skitter.backend.interface import Camera
 from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC, GROUP_SCENERY
-from skitter.backend.mujoco_backend import MujocoBackend, draw_overlay
+from skitter.backend.mujoco_backend import MujocoBackend, aim_camera, draw_overlay
 from skitter.overlays import Overlay
 
 __all__ = ["MujocoWindow", "WindowError"]
@@ -86,18 +86,14 @@ class MujocoWindow:
         ghost = overlay is not None and overlay.ghost
         self._option.geomgroup[GROUP_KINEMATIC] = 1
         self._option.geomgroup[GROUP_DYNAMIC] = int(ghost)
-        cam = self._camera
-        cam.lookat[:] = camera.lookat
-        cam.distance = camera.distance
-        cam.azimuth = camera.azimuth_deg
-        cam.elevation = camera.elevation_deg
+        aim_camera(self._camera, camera)
         mujoco.mj_kinematics(self.model, self.data)  # mocap poses reach the body frames
         mujoco.mjv_updateScene(
             self.model,
             self.data,
             self._option,
             self._perturb,
-            cam,
+            self._camera,
             mujoco.mjtCatBit.mjCAT_ALL,
             self._scene,
         )
