@@ -45,9 +45,12 @@ def _assert_bad_input(proc: subprocess.CompletedProcess[str], *needles: str) -> 
         (["run", "bridge", "--set", "creature.body.0.mass=-2"], ["spider", "body[0].mass"]),
         (["run", "bridge", "--set", "creature.legs=[]"], ["spider", "legs", "at least 1"]),
         (["run", "bridge", "--set", "creature.gait.stride_length=0.6"], ["stride_length", "reach"]),
-        (["run", "bridge", "--set", "sim.control_hz=5000"], ["sim.control_hz", "physics rate"]),
+        (
+            ["run", "bridge", "--set", "sim.physics_hz=500", "--set", "sim.control_hz=1000"],
+            ["sim.control_hz", "physics rate"],
+        ),
         (["run", "bridge", "--set", "novalue"], ["--set", "novalue"]),
-        (["run", "bridge", "--seconds", "-1"], ["--seconds", "positive"]),
+        (["run", "bridge", "--seconds", "-1"], ["--seconds", "(0, 3600]"]),
         (["run", "bridge", "--seconds", "abc"], ["--seconds"]),
         (["run", "bridge", "--bogus"], ["--bogus"]),
         (["fly"], ["fly"]),
@@ -178,7 +181,7 @@ def test_unknown_overlay_exits_2(tmp_path) -> None:
 @pytest.mark.parametrize(
     ("scene", "overrides", "needles"),
     [
-        ("hammock", ["cloth.count=[1, 20]"], ["hammock", "cloth.count", "at least 2 x 2"]),
+        ("hammock", ["cloth.count=[1, 20]"], ["hammock", "cloth.count", "at least 2"]),
         ("hammock", ["cloth.count=[40, 40]"], ["cloth.count", "1600 nodes", "limit of 900"]),
         ("hammock", ['cloth.pins="ids"'], ["cloth.pin_ids", "needs node ids"]),
         (

@@ -41,7 +41,7 @@ def test_overrides_reach_scene_and_creature() -> None:
         ("creature.body.0.mass=-1", "body[0].mass", "greater than 0"),
         ("creature.legs=[]", "legs", "at least 1"),
         ("creature.gait.stride_length=0.5", "gait.stride_length", "out of reach"),
-        ("sim.control_hz=2000", "sim.control_hz", "above the physics rate"),
+        ("sim.control_hz=2000", "sim.control_hz", "at most 1000"),
         ("sim.control_hz=300", "sim.control_hz", "whole multiple"),
         ("bridge.boards=2.5", "bridge.boards", "expected an integer"),
         ("control.follow_vertical=3", "control.follow_vertical", "true or false"),

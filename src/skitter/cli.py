@@ -4,12 +4,24 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import time
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NoReturn
 
-from skitter.errors import EXIT_BAD_INPUT, EXIT_FAILED_RUN, EXIT_OK, ConfigError
+from skitter.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED_RUN,
+    EXIT_INTERNAL,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_TERMINATED,
+    ConfigError,
+)
 
 __all__ = ["main", "run_scene"]
 
@@ -91,17 +103,23 @@ def run_scene(
 ) -> dict[str, Any]:
     """Run one scene and publish its outputs; returns the metrics. Raises ConfigError."""
     from skitter.config.load import load_run
+    from skitter.config.scene import MAX_SECONDS
     from skitter.metrics import compute_metrics
-    from skitter.outputs import staged_output, write_metrics, write_trajectory
+    from skitter.outputs import check_target, staged_output, write_metrics, write_trajectory
     from skitter.simulation import Simulation
 
+    if seconds is not None and not 0 < seconds <= MAX_SECONDS:
+        raise ConfigError(
+            "command line", "--seconds", f"must be in (0, {MAX_SECONDS:g}], got {seconds}"
+        )
     run = load_run(scene, creature, overrides)
-    if seconds is not None and not seconds > 0:
-        raise ConfigError("command line", "--seconds", f"must be positive, got {seconds}")
     duration = seconds if seconds is not None else run.scene.seconds
     target = out if out is not None else Path("out") / run.scene.name
+    check_target(target)
     sim = Simulation(run, overlays=overlays)
-    with staged_output(target) as stage:
+    sim.check_budget(duration)
+    with staged_output(target) as stage, warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         writer = None
         if video:
             from skitter.video import VideoWriter
@@ -127,6 +145,8 @@ def run_scene(
         metrics["render_seconds"] = result.info["render_seconds"]
         metrics["realtime_factor"] = metrics["sim_seconds"] / wall if wall > 0 else 0.0
         metrics.update(body)
+        # Numeric warnings during the run (an overflow, say) are kept here, not printed.
+        metrics["warnings"] = sorted({f"{w.category.__name__}: {w.message}" for w in caught})[:20]
         metrics["settings"] = {
             "physics_hz": run.scene.sim.physics_hz,
             "control_hz": run.scene.sim.control_hz,
@@ -170,7 +190,58 @@ def _view(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that staged outputs are cleaned up as on ^C."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
+@contextmanager
+def _terminate_like_interrupt() -> Iterator[None]:
+    try:
+        previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The `skitter` command; returns its exit code. Nothing is printed before an error line:
+    warnings raised while loading or running are held, not shown."""
+    with _terminate_like_interrupt(), warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        try:
+            return _main(argv)
+        except KeyboardInterrupt:
+            sys.stderr.write("skitter: interrupted; earlier outputs are untouched\n")
+            return EXIT_INTERRUPTED
+        except _Terminated:
+            sys.stderr.write("skitter: terminated; earlier outputs are untouched\n")
+            return EXIT_TERMINATED
+        except MemoryError:
+            sys.stderr.write("skitter: error: out of memory; earlier outputs are untouched\n")
+            return EXIT_INTERNAL
+        except Exception as exc:
+            if os.environ.get("SKITTER_DEBUG"):
+                raise
+            sys.stderr.write(
+                f"skitter: internal error: {type(exc).__name__}: {_one_line(exc)} "
+                "(a bug; SKITTER_DEBUG=1 shows where)\n"
+            )
+            return EXIT_INTERNAL
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())[:300]
+
+
+def _main(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "list":
@@ -197,11 +268,8 @@ def main(argv: list[str] | None = None) -> int:
             overlays,
         )
     except ConfigError as exc:
-        sys.stderr.write(f"skitter: error: {exc}\n")
+        sys.stderr.write(f"skitter: error: {_one_line(exc)}\n")
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        sys.stderr.write("skitter: interrupted; earlier outputs are untouched\n")
-        return 130
     out = args.out if args.out is not None else Path("out") / metrics["scene"]
     print(
         f"{metrics['status']}: {metrics['distance_m']:.3f} m in {metrics['sim_seconds']:.2f} s "

@@ -33,6 +33,7 @@ from skitter.gait import GaitClock, smoothstep, swing_arc
 from skitter.geometry import clamp, cross, matrix_to_quat, normalize
 from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_feet
+from skitter.similarity import similarity
 from skitter.steering import RateLimiter, clip_to_limit, leg_velocities
 
 __all__ = ["SEARCH", "STANCE", "SWING", "HybridController", "Tick"]
@@ -73,6 +74,10 @@ class HybridController:
     ) -> None:
         s = creature.scale
         g = creature.gait
+        # Dynamic similarity (skitter/similarity.py): lengths × s, times × √s.
+        law = similarity(creature)
+        period = g.period * law.time
+        self.ik_tolerance = _IK_TOLERANCE * s
         self.backend = backend
         self.chains = chains
         self.control = control
@@ -80,13 +85,13 @@ class HybridController:
         L, J = chains.n_legs, chains.n_joints
         self.step_height = g.step_height * s
         self.search_depth = g.search_depth * s
-        self.search_seconds = g.search_seconds
+        self.search_seconds = g.search_seconds * law.time
         self.body_height = creature.posture.body_height * s
         self.footholds = chains.nominal_footholds(self.body_height)
         self.reach = 0.97 * chains.lengths.sum(axis=1)  # how far a foot may be from its hip
         self.max_stride = g.stride_length * s
         # Fastest a foot may travel under the body: the whole stride within one stance.
-        self.max_speed = self.max_stride / (g.duty_factor * g.period)
+        self.max_speed = self.max_stride / (g.duty_factor * period)
         # Turning in place, the outermost nominal foothold moves fastest.
         self.max_yaw_rate = self.max_speed / float(
             np.sqrt((self.footholds[:, :2] ** 2).sum(axis=1)).max()
@@ -97,10 +102,11 @@ class HybridController:
         self.limiter = RateLimiter(command.max_accel, command.max_yaw_accel, control_dt)
         self.command_target = np.zeros(3)
         self._command_given: np.ndarray | None = None
-        swing_seconds = (1.0 - g.duty_factor) * g.period
+        swing_seconds = (1.0 - g.duty_factor) * period
         self.search_step = 2.0 * self.step_height / swing_seconds * control_dt
+        self.touch_slack = 1e-3 * s  # a surface this near below a landing foot is touched
         self.clock = GaitClock(
-            g.period, g.duty_factor, np.array([g.phase_offsets[n] for n in chains.names])
+            period, g.duty_factor, np.array([g.phase_offsets[n] for n in chains.names])
         )
         self.world_up = normalize(world_up)
         self.start_up = self.world_up  # the up the creature is placed with
@@ -116,7 +122,7 @@ class HybridController:
         self.stalled = 0.0
         self.feet = np.zeros((L, 3))
         self.layout = FootLayout(chains.side, chains.pair)
-        self.filter = PostureFilter(creature.posture.ema_factor)
+        self.filter = PostureFilter(law.per_tick(creature.posture.ema_factor))
         self.posture: Posture | None = None  # filtered: the kinematic body
         # Unfiltered pose from the feet, the frame foot paths are laid in: planning swings
         # from the lagging filtered body would shorten every step by the filter's lag.
@@ -129,17 +135,24 @@ class HybridController:
         self._display_stale = False
         mass = backend.creature_mass
         bp = creature.body_pid
-        self.body_pid = PID(mass * bp.kp, mass * bp.ki, mass * bp.kd, bp.integral_limit, (3,))
+        T = law.time  # per kg: kp × 1/T², ki × 1/T³, kd × 1/T; the limit (m·s) × s·T
+        self.body_pid = PID(
+            mass * bp.kp / T**2,
+            mass * bp.ki / T**3,
+            mass * bp.kd / T,
+            bp.integral_limit * s * T,
+            (3,),
+        )
         jp = creature.joint_pid
         kp = np.array(jp.kp)
         self.joint_i_ratio = np.broadcast_to(
-            np.divide(jp.ki, kp, out=np.zeros(J), where=kp > 0), (L, J)
+            np.divide(jp.ki, kp, out=np.zeros(J), where=kp > 0) / T, (L, J)
         )
-        self.joint_integral = PID(0.0, 1.0, 0.0, jp.integral_limit, (L, J))
+        self.joint_integral = PID(0.0, 1.0, 0.0, jp.integral_limit * T, (L, J))
         self.prev_kin_pos = np.zeros(3)
         self.weight_feedforward = mass * gravity * self.world_up
         tipping = mass * gravity * self.body_height  # N·m: the weight's lever about the feet
-        self.grip_gains = (tipping * creature.grip.kp, tipping * creature.grip.kd)
+        self.grip_gains = (tipping * creature.grip.kp, tipping * creature.grip.kd * T)
         self.prev_kin_up = self.world_up
         self._gripping = False  # a grip torque is applied
         self._ticks = 0
@@ -187,7 +200,14 @@ class HybridController:
         self.prev_kin_up = self.posture.up
         R = self.posture.rotation
         base_pos, base_rot = self.chains.bases(self.posture.position, R)
-        ik = self.chains.solve(base_pos, base_rot, self.feet, self.chains.rest, max_iterations=100)
+        ik = self.chains.solve(
+            base_pos,
+            base_rot,
+            self.feet,
+            self.chains.rest,
+            max_iterations=100,
+            tolerance=self.ik_tolerance,
+        )
         self.q = self.q_before = ik.angles
         self.chain = self.chains.local_chain(self.q)
         self.clock.cycles = -1e-9  # legs whose phase starts at the duty factor lift at once
@@ -225,7 +245,7 @@ class HybridController:
         base_pos, base_rot = self.chains.bases(self.posture.position, R)
         local = ((feet - base_pos)[:, None] @ base_rot)[:, 0]
         q, self.chain, _, _ = self.chains.track(
-            local, self.q, self.q_before, _IK_SWEEPS, _IK_TOLERANCE
+            local, self.q, self.q_before, _IK_SWEEPS, self.ik_tolerance
         )
         self.q_before, self.q = self.q, q
         self._bases = (base_pos, base_rot)
@@ -366,7 +386,7 @@ class HybridController:
         down[:] = -up
         hits = self.backend.cast_rays(origin, down, float(reach.max()))
         found = np.isfinite(hits.distance) & (hits.distance <= reach)
-        close = found & (hits.distance <= h + max(0.5 * self.search_step, 1e-3))
+        close = found & (hits.distance <= h + max(0.5 * self.search_step, self.touch_slack))
         if close.any():
             self._plant(legs[close], hits.body[close], hits.point[close])
         deeper = legs[~close]

@@ -1,4 +1,4 @@
-"""Preallocated per-tick recording of a run; trimmed to what was recorded when it ends."""
+"""Per-tick recording of a run, grown in chunks; trimmed to what was recorded when it ends."""
 
 from __future__ import annotations
 
@@ -10,27 +10,59 @@ from skitter.controller import Tick
 __all__ = ["Recorder"]
 
 
+# Field name -> (shape per tick, given legs L and supports S; dtype).
+def _fields(legs: int, supports: int) -> dict[str, tuple[tuple[int, ...], type]]:
+    return {
+        "t": ((), float),
+        "body_pos": ((3,), float),
+        "body_quat": ((4,), float),
+        "kin_body_pos": ((3,), float),
+        "foot_pos": ((legs, 3), float),
+        "kin_foot_pos": ((legs, 3), float),
+        "foot_attached": ((legs,), bool),
+        "anchor_pos": ((legs, 3), float),
+        "support_pos": ((supports, 3), float),
+        "momentum": ((3,), float),
+        "root_force": ((3,), float),
+        "grip_torque": ((3,), float),
+        "walking": ((), bool),
+        "command": ((3,), float),
+        "kin_forward": ((3,), float),
+    }
+
+
+_FIRST_CHUNK = 1024  # ticks; the record doubles when full, so long runs cost what they use
+
+
 class Recorder:
+    """Per-tick arrays that grow as the run goes (doubling), so a run's memory is what it
+    has recorded, not what it might."""
+
     def __init__(self, ticks: int, legs: int, supports: int) -> None:
         self.n = 0
-        self.t = np.zeros(ticks)
-        self.body_pos = np.zeros((ticks, 3))
-        self.body_quat = np.zeros((ticks, 4))
-        self.kin_body_pos = np.zeros((ticks, 3))
-        self.foot_pos = np.zeros((ticks, legs, 3))
-        self.kin_foot_pos = np.zeros((ticks, legs, 3))
-        self.foot_attached = np.zeros((ticks, legs), dtype=bool)
-        self.anchor_pos = np.zeros((ticks, legs, 3))
-        self.support_pos = np.zeros((ticks, supports, 3))
-        self.momentum = np.zeros((ticks + 1, 3))
-        self.root_force = np.zeros((ticks, 3))
-        self.grip_torque = np.zeros((ticks, 3))
-        self.walking = np.zeros(ticks, dtype=bool)
-        self.command = np.zeros((ticks, 3))
-        self.kin_forward = np.zeros((ticks, 3))
+        self._fields = _fields(legs, supports)
+        self._allocate(min(max(ticks, 1), _FIRST_CHUNK) + 1)
+
+    @staticmethod
+    def bytes_per_tick(legs: int, supports: int) -> int:
+        """Memory one recorded tick takes, for budgeting a run up front."""
+        return sum(
+            int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
+            for shape, dtype in _fields(legs, supports).values()
+        )
+
+    def _allocate(self, capacity: int) -> None:
+        for name, (shape, dtype) in self._fields.items():
+            grown = np.zeros((capacity, *shape), dtype=dtype)
+            if self.n:
+                grown[: self.n + 1] = getattr(self, name)[: self.n + 1]
+            setattr(self, name, grown)
+        self.capacity = capacity
 
     def add(self, state: DynamicState, tick: Tick, momentum: np.ndarray, walking: bool) -> None:
         i = self.n
+        if i + 1 >= self.capacity:  # momentum keeps one row more than the ticks
+            self._allocate(2 * self.capacity)
         self.t[i] = state.time
         self.body_pos[i] = state.root_pos
         self.body_quat[i] = state.root_quat

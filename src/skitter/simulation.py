@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -20,11 +20,13 @@ import numpy as np
 from skitter.backend import Backend, Camera, make_backend
 from skitter.backend.interface import DynamicState
 from skitter.config.load import LoadedRun
+from skitter.config.names import field_of
 from skitter.controller import HybridController, Tick
-from skitter.errors import ConfigError
+from skitter.errors import ConfigError, EngineError
 from skitter.kinematics import LegChains
 from skitter.overlays import Overlay, build_overlay
 from skitter.recorder import Recorder
+from skitter.similarity import similarity
 from skitter.steering import CommandSchedule, PurePursuit
 
 __all__ = ["RunResult", "Simulation", "body_length"]
@@ -38,6 +40,26 @@ class RunResult:
     reason: str
     arrays: dict[str, np.ndarray]
     info: dict[str, Any] = field(default_factory=dict)
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available now (Linux), or None where that cannot be read."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def _support_field(scene: Any) -> str:
+    """The scene section holding its moving supports, for error messages."""
+    for key in ("bridge", "cloth", "grass"):
+        if getattr(scene, key) is not None:
+            return key
+    return "rods" if scene.rods else ""
 
 
 def body_length(run: LoadedRun) -> float:
@@ -56,18 +78,33 @@ class Simulation:
     ) -> None:
         self.run = run
         self.overlays = overlays
-        scene = run.scene
         self.chains = LegChains.from_config(run.creature)
+        # Below scale 1 the physics and control rates both follow the creature's time scale
+        # √s (skitter/similarity.py): multiplied by the whole number nearest 1/√s.
+        k = similarity(run.creature).rate_factor
+        sim = run.scene.sim
+        if k > 1:
+            sim = replace(sim, physics_hz=sim.physics_hz * k, control_hz=sim.control_hz * k)
+        scene = self.scene = replace(run.scene, sim=sim) if k > 1 else run.scene
+        self.physics_hz, self.control_hz = scene.sim.physics_hz, scene.sim.control_hz
         self.substeps = round(scene.sim.physics_hz / scene.sim.control_hz)
         self.control_dt = 1.0 / scene.sim.control_hz
         self.world_up = -np.asarray(scene.sim.gravity, float) / max(
             np.linalg.norm(scene.sim.gravity), 1e-12
         )
-        empty = make_backend(engine, scene)
+        empty = self._build(engine)
         empty.step(round(scene.sim.settle_seconds * scene.sim.physics_hz))
+        problem = empty.instability()
+        if problem:
+            raise ConfigError(
+                run.scene_source,
+                _support_field(scene),
+                f"the empty supports blew up while settling ({problem}); "
+                "check their sizes, masses, stiffnesses and the physics rate",
+            )
         self.rest_state = empty.support_state()
         empty.close()
-        self.backend: Backend = make_backend(engine, scene, run.creature, self.chains)
+        self.backend: Backend = self._build(engine, with_creature=True)
         self.backend.load_support_state(self.rest_state)
         self.controller = HybridController(
             run.creature,
@@ -113,6 +150,36 @@ class Simulation:
         self.render_seconds = 0.0
         self.manual_command: np.ndarray | None = None
 
+    def _build(self, engine: str, with_creature: bool = False) -> Backend:
+        """The engine model of the scene (with the creature, or the supports alone). An
+        engine refusal is bad input: reported against the field it came from."""
+        run = self.run
+        try:
+            if with_creature:
+                return make_backend(engine, self.scene, run.creature, self.chains)
+            return make_backend(engine, self.scene)
+        except EngineError as exc:
+            owner = field_of(run, exc.element) if exc.element else None
+            source, key = owner if owner else (run.scene_source, "")
+            if not owner and with_creature:
+                source, key = run.creature_source, "scale" if run.creature.scale < 1 else ""
+            raise ConfigError(source, key, f"the physics engine refused the model: {exc}") from None
+
+    def check_budget(self, seconds: float) -> None:
+        """Refuse, as bad input, a run whose record would not fit in the memory free now."""
+        ticks = round(seconds * self.control_hz)
+        need = ticks * Recorder.bytes_per_tick(self.chains.n_legs, len(self.backend.support_names))
+        # The record, its trimmed copy and the compressed write's buffers.
+        need *= 3
+        free = available_memory()
+        if free is not None and need > 0.8 * free:
+            raise ConfigError(
+                "command line",
+                "--seconds",
+                f"{seconds:g} s would record about {need / 2**30:.1f} GiB, more than the "
+                f"{free / 2**30:.1f} GiB of memory free; run shorter or at a lower control_hz",
+            )
+
     def camera(self, lookat: np.ndarray) -> Camera:
         v = self.run.scene.video
         heading = np.degrees(np.arctan2(self.walk_dir[1], self.walk_dir[0]))
@@ -124,7 +191,7 @@ class Simulation:
         frame_sink: FrameSink | None = None,
         progress: Callable[[float], None] | None = None,
     ) -> RunResult:
-        scene = self.run.scene
+        scene = self.scene
         ticks = round(seconds * scene.sim.control_hz)
         rec = Recorder(ticks, self.chains.n_legs, len(self.backend.support_names))
         status, reason = "ok", ""

@@ -12,7 +12,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-__all__ = ["Backend", "Camera", "DynamicState", "RayHits", "SupportState"]
+__all__ = ["Backend", "Camera", "DynamicState", "Penetration", "RayHits", "SupportState"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,22 @@ class RayHits:
     body: np.ndarray  # int, the touched support body (0 = the static world)
     point: np.ndarray  # (..., 3) world hit points
     normal: np.ndarray  # (..., 3) surface normals at the hits
+
+
+@dataclass(frozen=True)
+class Penetration:
+    """A part of the dynamic creature found inside a support, deeper than it may be."""
+
+    part: str  # e.g. "the abdomen", "the foot of L1"
+    support: str  # e.g. "terrain ramp", "the ground", "board3"
+    depth: float  # metres
+    threshold: float  # metres: the depth allowed for that part
+
+    def reason(self, time: float) -> str:
+        return (
+            f"{self.part} is {100 * self.depth:.1f} cm inside {self.support} at t={time:.2f} s "
+            f"(allowed {100 * self.threshold:.1f} cm)"
+        )
 
 
 @dataclass(frozen=True)
@@ -121,6 +137,11 @@ class Backend(Protocol):
     def creature_momentum(self) -> np.ndarray: ...
 
     def instability(self) -> str | None: ...
+
+    def penetration(self) -> Penetration | None:
+        """The creature part sunk deepest into a support, relative to what its size
+        allows, if any is sunk deeper than that (from the current contacts); else None."""
+        ...
 
     def support_state(self) -> SupportState: ...
 

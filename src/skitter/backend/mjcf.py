@@ -16,11 +16,17 @@ import numpy as np
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import Bridge, Cloth, Grass, Rod, SceneConfig
 from skitter.kinematics import LegChains
+from skitter.similarity import similarity
 
 __all__ = ["BridgeLayout", "ModelNames", "bridge_layout", "compose"]
 
 GROUP_SUPPORT, GROUP_DECOR, GROUP_KINEMATIC, GROUP_DYNAMIC = 0, 1, 2, 3
 GROUP_SCENERY = 5  # drawn, collides, but rays for footholds ignore it
+# The engine refuses moving bodies with an inertia below 1e-15 kg·m². Below scale ~0.06 a
+# leg segment's inertia about its own long axis falls under that (it goes with s⁵); it is
+# raised to this floor, which is under 2% of the joint armature at scale 0.03 and touches
+# nothing at scale 1 (whose smallest inertia is about 1e-8).
+MIN_INERTIA = 1e-14
 SUPPORT_COLLISION = 'contype="1" conaffinity="2"'
 CREATURE_COLLISION = 'contype="2" conaffinity="1"'
 NO_COLLISION = 'contype="0" conaffinity="0"'
@@ -321,9 +327,14 @@ def _rod_xml(r: Rod, dt: float) -> tuple[str, str, list[str], list[str]]:
 
 def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str]:
     """Dynamic creature, kinematic (mocap) copy, foot equalities and joint actuators."""
-    s, ms = c.scale, c.mass_scale
-    mass_k = ms * s**3
-    gain_k = ms * s**4
+    # Dynamic similarity (skitter/similarity.py): masses × mass_scale·s³, torques (kp) ×
+    # mass_scale·s⁴, kd and damping × mass_scale·s⁴·√s, inertias (armature) × mass_scale·s⁵,
+    # constraint time constants × √s and impedance widths × s.
+    law = similarity(c)
+    s = c.scale
+    mass_k = law.mass
+    gain_k = law.torque
+    damp_k = law.torque * law.time
     dyn = f'{CREATURE_COLLISION} group="{GROUP_DYNAMIC}" friction="{c.friction} 0.005 0.0001"'
     kin = f'{NO_COLLISION} group="{GROUP_KINEMATIC}"'
     seg = dyn if c.leg_collision == "all" else f'{NO_COLLISION} group="{GROUP_DYNAMIC}"'
@@ -339,7 +350,7 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str]:
     legs_xml, kin_legs, equalities, actuators = [], [], [], []
     J = chains.n_joints
     leg_of = {f"L{leg.name}": leg for leg in c.legs} | {f"R{leg.name}": leg for leg in c.legs}
-    armature = 2e-5 * ms * s**5
+    armature = 2e-5 * law.inertia
     for i, name in enumerate(chains.names):
         cfg = leg_of[name]
         inner = ""
@@ -363,7 +374,7 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str]:
                 f'<body name="{name}_seg{k}" pos="{_f(pos)}" quat="{quat}">'
                 f'<joint name="{name}_j{k}" type="hinge" axis="{_f(chains.axes[i, k])}" '
                 f'range="{lo:.6g} {hi:.6g}" armature="{armature:.6g}" '
-                f'damping="{0.002 * gain_k:.6g}"/>'
+                f'damping="{0.002 * damp_k:.6g}"/>'
                 f'<geom name="{name}_seg{k}" type="capsule" fromto="0 0 0 {length:.6g} 0 0" '
                 f'size="{radius:.6g}" mass="{mass:.6g}" {seg} rgba="0.25 0.15 0.08 1"/>'
                 f"{foot}{inner}</body>"
@@ -374,7 +385,7 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str]:
                 f'{kin} material="leg"/></body>'
             )
             kp = c.joint_pid.kp[k] * gain_k
-            kd = c.joint_pid.kd[k] * gain_k
+            kd = c.joint_pid.kd[k] * damp_k
             actuators.append(
                 f'<general name="{name}_j{k}" joint="{name}_j{k}" biastype="affine" '
                 f'gainprm="{kp:.6g}" '
@@ -384,7 +395,8 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str]:
         tip = _f([chains.lengths[i, -1], 0, 0])
         equalities.append(
             f'<connect name="attach_{name}" body1="{name}_seg{J - 1}" body2="world" '
-            f'anchor="{tip}" active="false" solref="0.01 1" solimp="0.99 0.99 0.001"/>'
+            f'anchor="{tip}" active="false" solref="{0.01 * law.time:.6g} 1" '
+            f'solimp="0.99 0.99 {0.001 * s:.6g}"/>'
         )
     dynamic = (
         '<body name="creature" pos="0 0 1"><freejoint name="creature_root"/>'
@@ -471,7 +483,7 @@ def compose(
         leg_names, n_joints = chains.names, chains.n_joints
         parts = tuple(p.name for p in creature.body)
     xml = f"""<mujoco model="skitter_{scene.name}">
-<compiler angle="radian" autolimits="true" inertiafromgeom="true"/>
+<compiler angle="radian" autolimits="true" inertiafromgeom="true" boundinertia="{MIN_INERTIA:g}"/>
 <option timestep="{dt:.6g}" integrator="implicitfast" cone="elliptic" jacobian="sparse"
   solver="{scene.sim.solver}" tolerance="{scene.sim.tolerance:.3g}"
   iterations="{scene.sim.iterations}"

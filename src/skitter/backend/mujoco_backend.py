@@ -7,6 +7,7 @@ are index lookups and array writes.
 from __future__ import annotations
 
 import os
+import re
 import time
 
 # The GL backend is read when mujoco is imported; headless machines need EGL or OSMesa.
@@ -15,10 +16,17 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 
-from skitter.backend.interface import Camera, DynamicState, RayHits, SupportState
+from skitter.backend.interface import (
+    Camera,
+    DynamicState,
+    Penetration,
+    RayHits,
+    SupportState,
+)
 from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC, GROUP_SCENERY, compose
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import SceneConfig
+from skitter.errors import EngineError
 from skitter.geometry import clamp
 from skitter.kinematics import LegChains
 from skitter.overlays import Overlay
@@ -26,13 +34,34 @@ from skitter.overlays import Overlay
 __all__ = ["MujocoBackend"]
 
 _RAY_GROUPS = np.array([1, 1, 0, 0, 0, 0], dtype=np.uint8)
-_BAD_WARNINGS = np.array(
-    [
-        int(mujoco.mjtWarning.mjWARN_BADQACC),
-        int(mujoco.mjtWarning.mjWARN_BADQPOS),
-        int(mujoco.mjtWarning.mjWARN_BADQVEL),
-    ]
-)
+# Every warning the engine raises while stepping means the simulation is no longer to be
+# trusted: a non-finite or huge state, control or acceleration, or full constraint buffers.
+_BAD_WARNINGS = [
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
+    mujoco.mjtWarning.mjWARN_CONTACTFULL,
+    mujoco.mjtWarning.mjWARN_CNSTRFULL,
+]
+_BAD_WARNING_IDS = np.array([int(w) for w in _BAD_WARNINGS])
+
+
+def _hold_engine_warning(message: str) -> None:
+    """MuJoCo's default prints each warning and appends it to MUJOCO_LOG.TXT in the working
+    folder. skitter reads the warning counters of each simulation's own data instead
+    (MujocoBackend.instability) and reports them in the run's status, so the text is
+    dropped here: nothing is printed before an error line, nothing written outside --out."""
+
+
+mujoco.set_mju_user_warning(_hold_engine_warning)
+
+
+def _is_dof_warning(warning: mujoco.mjtWarning) -> bool:
+    return warning in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL)
+
+
+_ELEMENT = re.compile(r"Element name '([^']*)'")
 
 
 def aim_camera(cam: mujoco.MjvCamera, camera: Camera) -> None:
@@ -72,6 +101,42 @@ def draw_overlay(scene: mujoco.MjvScene, model: mujoco.MjModel, overlay: Overlay
         add(mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, radius), np.asarray(pos, float), rgba)
 
 
+# How deep a part of the dynamic creature may sink into a support before the run ends
+# `penetrated`, as a fraction of the part's own size. Soft contacts let a loaded part sink
+# a little (under a millimetre for the packaged spider walking every packaged scene); a
+# part pushed or dragged into a support goes far deeper on its way through.
+TRUNK_DEPTH = 0.5  # of a trunk part's smallest half-extent
+FOOT_DEPTH = 2.0  # of the foot's radius: a planted foot's centre is held on the surface
+SEGMENT_DEPTH = 1.0  # of a leg segment's radius (when the legs collide)
+
+
+def _allowed_depths(m: mujoco.MjModel, creature_geom: np.ndarray) -> np.ndarray:
+    """Per geom: the depth (m) a creature geom may sink into a support; inf elsewhere."""
+    allowed = np.full(m.ngeom, np.inf)
+    for g in np.nonzero(creature_geom & (m.geom_contype > 0))[0]:
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g)) or ""
+        size = m.geom_size[g]
+        kind = m.geom_type[g]
+        if kind == mujoco.mjtGeom.mjGEOM_SPHERE and name.endswith("_foot"):
+            allowed[g] = FOOT_DEPTH * size[0]
+        elif kind in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE):
+            fraction = SEGMENT_DEPTH if "_seg" in name else TRUNK_DEPTH
+            allowed[g] = fraction * size[0]
+        else:
+            allowed[g] = TRUNK_DEPTH * float(size.min())
+    return allowed
+
+
+def _part_name(name: str) -> str:
+    """A creature geom's name as a reason reads it: the abdomen, the foot of L1."""
+    leg, _, rest = name.partition("_")
+    if rest == "foot":
+        return f"the foot of {leg}"
+    if rest.startswith("seg"):
+        return f"segment {rest[3:]} of leg {leg}"
+    return f"the {name}"
+
+
 class MujocoBackend:
     engine = "mujoco"
     engine_version = mujoco.__version__
@@ -84,7 +149,12 @@ class MujocoBackend:
     ) -> None:
         xml, names = compose(scene, creature, chains)
         self.xml = xml
-        self.model = mujoco.MjModel.from_xml_string(xml)
+        try:
+            self.model = mujoco.MjModel.from_xml_string(xml)
+        except ValueError as exc:
+            message = " ".join(str(exc).replace("Error:", "").split())
+            element = _ELEMENT.search(message)
+            raise EngineError(message, element.group(1) if element else "") from None
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.timestep = float(m.opt.timestep)
@@ -133,6 +203,8 @@ class MujocoBackend:
             self.creature_mass = float(m.body_mass[in_creature].sum())
             self._is_foot_eq = np.zeros(m.neq, dtype=bool)
             self._is_foot_eq[self._foot_eqs] = True
+            self._allowed_depth = _allowed_depths(m, self._creature_geom)
+            self._least_allowed = float(self._allowed_depth.min())
         # Narrow supports (capsules, cylinders) for nearest-point foothold queries.
         narrow = np.isin(
             m.geom_type, [mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER]
@@ -154,7 +226,7 @@ class MujocoBackend:
                 first = int(np.nonzero(m.jnt_bodyid == body)[0][0])
                 name = f"{mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, body)}#{j - first}"
             self._support_joints[name] = j
-        self._warnings_seen = 0
+        self._warnings_seen = np.zeros(len(_BAD_WARNINGS), dtype=int)
         self._gripped = np.zeros(0, dtype=int)  # support bodies holding a grip's reaction
         self._geom_body = m.geom_bodyid.copy()
         self._renderer: mujoco.Renderer | None = None
@@ -378,17 +450,86 @@ class MujocoBackend:
         return self.creature_mass * self.data.subtree_linvel[self._root_body].copy()
 
     def instability(self) -> str | None:
+        """The engine's newest instability warning since the last call, or a non-finite
+        state, as a sentence; None while the simulation holds."""
         d = self.data
-        count = int(d.warning.number[_BAD_WARNINGS].sum())
-        if count > self._warnings_seen:
-            self._warnings_seen = count
-            return "engine instability warning (bad qacc/qpos/qvel)"
+        counts = d.warning.number[_BAD_WARNING_IDS].copy()
+        grew = np.nonzero(counts > self._warnings_seen)[0]
+        self._warnings_seen = counts
+        if grew.size:
+            w = _BAD_WARNINGS[int(grew[0])]
+            return self._warning_text(w, int(d.warning.lastinfo[int(w)]))
         # MuJoCo flags (and resets) a non-finite or exploding state itself; this catches
         # what slips between its checks.
-        r = self._root_qpos
-        if not np.isfinite(d.qpos[r : r + 7]).all():
+        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
             return "non-finite state"
         return None
+
+    def _warning_text(self, warning: mujoco.mjtWarning, info: int) -> str:
+        """The engine's warning, with the actuator or joint it names spelled out."""
+        m = self.model
+        text = mujoco.mju_warningText(warning, info).split(". The simulation")[0]
+        where = ""
+        if warning == mujoco.mjtWarning.mjWARN_BADCTRL and 0 <= info < m.nu:
+            where = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, info) or ""
+        elif _is_dof_warning(warning) and 0 <= info < m.nv:
+            joint = int(m.dof_jntid[info])
+            where = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, joint) or ""
+        name = f" ({where})" if where else ""
+        return f"engine instability: {text}{name} at t = {self.data.time:.3f} s"
+
+    def penetration(self) -> Penetration | None:
+        """The creature part sunk deepest into a support relative to its allowed depth
+        (`_allowed_depths`), if that is exceeded; from this step's contacts, so cheap."""
+        worst = self.deepest_contact()
+        if worst is None or worst.depth <= worst.threshold:
+            return None
+        return worst
+
+    def deepest_contact(self, floor: float | None = None) -> Penetration | None:
+        """The contact between a creature part and a support sunk deepest relative to its
+        part's allowed depth, among those deeper than `floor` (default: the least allowed
+        depth of any part); None if there is none."""
+        d = self.data
+        nc = d.ncon
+        if not nc or not self.has_creature:
+            return None
+        dist = d.contact.dist[:nc]
+        least = self._least_allowed if floor is None else floor
+        deep = np.nonzero(dist < -least)[0]
+        if not len(deep):
+            return None
+        geom = d.contact.geom[:nc][deep]
+        mine = (geom >= 0) & self._creature_geom[np.maximum(geom, 0)]
+        own = mine[:, 0] ^ mine[:, 1]  # the creature on one side, a support on the other
+        if not own.any():
+            return None
+        side = np.where(mine[:, 0], 0, 1)
+        rows = np.arange(len(deep))
+        part = geom[rows, side]
+        depth = -dist[deep]
+        ratio = np.where(own, depth / self._allowed_depth[part], -np.inf)
+        k = int(np.argmax(ratio))
+        other = 1 - int(side[k])
+        return Penetration(
+            self._geom_label(int(part[k])),
+            self._support_label(int(geom[k, other]), int(d.contact.flex[deep[k], other])),
+            float(depth[k]),
+            float(self._allowed_depth[part[k]]),
+        )
+
+    def _geom_label(self, g: int) -> str:
+        return _part_name(mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"#{g}")
+
+    def _support_label(self, g: int, flex: int) -> str:
+        m = self.model
+        if g < 0:
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_FLEX, flex) or f"#{flex}"
+            return f"cloth {name}"
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
+        if m.geom_bodyid[g] == 0:
+            return "the ground" if name == "ground" else f"terrain {name or f'#{g}'}"
+        return name or mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g]))
 
     def support_state(self) -> SupportState:
         m, d = self.model, self.data

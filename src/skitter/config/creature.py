@@ -19,16 +19,24 @@ __all__ = [
 
 Vec3 = tuple[float, ...]
 
+# Upper bounds (the README's Limits table).
+MAX_BODY_PARTS = 64
+MAX_LEG_PAIRS = 32  # 64 legs: room for a centipede
+MAX_JOINTS = 8  # per leg
+MIN_SCALE, MAX_SCALE = 0.03, 10.0
+
 
 @dataclass(frozen=True, kw_only=True)
 class BodyPart:
     """A rigid part of the trunk. The first part listed is the root (cephalothorax)."""
 
-    name: str = spec()
+    name: str = spec(name=True)
     shape: str = spec(choices=("ellipsoid", "sphere", "capsule", "box"))
-    size: tuple[float, ...] = spec(gt=0.0, length=3)  # half-extents/radii, metres at scale 1
-    mass: float = spec(gt=0.0)  # kg at scale 1, mass_scale 1
-    pos: tuple[float, ...] = spec([0.0, 0.0, 0.0], length=3)  # in the root frame
+    size: tuple[float, ...] = spec(
+        gt=0.0, le=10.0, length=3
+    )  # half-extents/radii, metres at scale 1
+    mass: float = spec(gt=0.0, le=1000.0)  # kg at scale 1, mass_scale 1
+    pos: tuple[float, ...] = spec([0.0, 0.0, 0.0], ge=-10.0, le=10.0, length=3)  # in the root frame
     rgba: tuple[float, ...] = spec([0.35, 0.22, 0.12, 1.0], ge=0.0, le=1.0, length=4)
 
 
@@ -42,35 +50,39 @@ class LegPair:
     of segment k-1 (the leg frame for k = 0). Segment k runs along its own x axis.
     """
 
-    name: str = spec()  # "1" gives legs L1 and R1
-    attach: tuple[float, ...] = spec(length=3)  # left leg, root frame, metres at scale 1
+    name: str = spec(name=True)  # "1" gives legs L1 and R1
+    attach: tuple[float, ...] = spec(
+        ge=-10.0, le=10.0, length=3
+    )  # left leg, root frame, metres at scale 1
     rest_yaw_deg: float = spec(ge=0.0, le=180.0)
-    segment_lengths: tuple[float, ...] = spec(gt=0.0, min_length=2)
-    segment_radii: tuple[float, ...] = spec(gt=0.0, min_length=2)
-    segment_masses: tuple[float, ...] = spec(gt=0.0, min_length=2)
-    joint_axes: tuple[tuple[float, ...], ...] = spec(min_length=2)
-    joint_limits_deg: tuple[tuple[float, ...], ...] = spec(min_length=2)
-    rest_angles_deg: tuple[float, ...] = spec(min_length=2)
+    segment_lengths: tuple[float, ...] = spec(gt=0.0, le=10.0, min_length=2, max_length=MAX_JOINTS)
+    segment_radii: tuple[float, ...] = spec(gt=0.0, le=1.0, min_length=2, max_length=MAX_JOINTS)
+    segment_masses: tuple[float, ...] = spec(gt=0.0, le=100.0, min_length=2, max_length=MAX_JOINTS)
+    joint_axes: tuple[tuple[float, ...], ...] = spec(min_length=2, max_length=MAX_JOINTS)
+    joint_limits_deg: tuple[tuple[float, ...], ...] = spec(min_length=2, max_length=MAX_JOINTS)
+    rest_angles_deg: tuple[float, ...] = spec(
+        ge=-360.0, le=360.0, min_length=2, max_length=MAX_JOINTS
+    )
 
 
 @dataclass(frozen=True, kw_only=True)
 class JointPID:
     """Per-joint-index gains, the same for every leg, for scale 1 and mass_scale 1."""
 
-    kp: tuple[float, ...] = spec(ge=0.0, min_length=1)  # N·m/rad
-    ki: tuple[float, ...] = spec(ge=0.0, min_length=1)  # N·m/(rad·s)
-    kd: tuple[float, ...] = spec(ge=0.0, min_length=1)  # N·m·s/rad
-    integral_limit: float = spec(0.2, ge=0.0)  # rad·s, anti-windup
+    kp: tuple[float, ...] = spec(ge=0.0, le=1e6, min_length=1)  # N·m/rad
+    ki: tuple[float, ...] = spec(ge=0.0, le=1e6, min_length=1)  # N·m/(rad·s)
+    kd: tuple[float, ...] = spec(ge=0.0, le=1e6, min_length=1)  # N·m·s/rad
+    integral_limit: float = spec(0.2, ge=0.0, le=100.0)  # rad·s, anti-windup
 
 
 @dataclass(frozen=True, kw_only=True)
 class BodyPID:
     """Gains of the force that pulls the dynamic root after the kinematic one, per kg."""
 
-    kp: float = spec(ge=0.0)  # (N/m)/kg
-    ki: float = spec(ge=0.0)  # (N/(m·s))/kg
-    kd: float = spec(ge=0.0)  # (N·s/m)/kg
-    integral_limit: float = spec(0.05, ge=0.0)  # m·s, anti-windup
+    kp: float = spec(ge=0.0, le=1e6)  # (N/m)/kg
+    ki: float = spec(ge=0.0, le=1e6)  # (N/(m·s))/kg
+    kd: float = spec(ge=0.0, le=1e6)  # (N·s/m)/kg
+    integral_limit: float = spec(0.05, ge=0.0, le=100.0)  # m·s, anti-windup
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -83,41 +95,50 @@ class Grip:
     is a line (0 on a footprint); its reaction goes into the gripped supports.
     """
 
-    kp: float = spec(4.0, ge=0.0)  # per radian, in units of the tipping torque m·g·body_height
-    kd: float = spec(0.25, ge=0.0)  # seconds
+    kp: float = spec(
+        4.0, ge=0.0, le=1000.0
+    )  # per radian, in units of the tipping torque m·g·body_height
+    kd: float = spec(0.25, ge=0.0, le=100.0)  # seconds
 
 
 @dataclass(frozen=True, kw_only=True)
 class Gait:
     """Elliptical foot paths relative to the body, with a phase schedule."""
 
-    stride_length: float = spec(gt=0.0)  # metres at scale 1: the ellipse's long axis
-    step_height: float = spec(gt=0.0)  # metres at scale 1: the ellipse's half minor axis
-    period: float = spec(gt=0.0)  # seconds per cycle
+    stride_length: float = spec(gt=0.0, le=10.0)  # metres at scale 1: the ellipse's long axis
+    step_height: float = spec(gt=0.0, le=10.0)  # metres at scale 1: the ellipse's half minor axis
+    period: float = spec(gt=0.0, le=60.0)  # seconds per cycle
     duty_factor: float = spec(gt=0.0, lt=1.0)  # fraction of the cycle in stance
-    phase_offsets: dict[str, float] = spec(ge=0.0, lt=1.0)  # by leg name, in cycles
-    search_depth: float = spec(0.03, ge=0.0)  # metres at scale 1 a foot reaches down past its path
-    search_seconds: float = spec(0.3, ge=0.0)  # how long the gait waits for a searching foot
+    phase_offsets: dict[str, float] = spec(
+        ge=0.0, lt=1.0, max_length=2 * MAX_LEG_PAIRS
+    )  # by leg name, in cycles
+    search_depth: float = spec(
+        0.03, ge=0.0, le=10.0
+    )  # metres at scale 1 a foot reaches down past its path
+    search_seconds: float = spec(
+        0.3, ge=0.0, le=60.0
+    )  # how long the gait waits for a searching foot
 
 
 @dataclass(frozen=True, kw_only=True)
 class Posture:
-    body_height: float = spec(gt=0.0)  # metres at scale 1, root above the mean of the feet
+    body_height: float = spec(gt=0.0, le=10.0)  # metres at scale 1, root above the mean of the feet
     ema_factor: float = spec(gt=0.0, le=1.0)  # weight of the newest sample, per control step
 
 
 @dataclass(frozen=True, kw_only=True)
 class CreatureConfig:
-    name: str = spec()
+    name: str = spec(name=True)
     description: str = spec("")
-    scale: float = spec(1.0, gt=0.0)  # uniform geometric scale
-    mass_scale: float = spec(1.0, gt=0.0)  # multiplies every mass
-    foot_radius: float = spec(0.004, gt=0.0)  # metres at scale 1
+    # uniform geometric scale; the tested range, from ant to dog size (README: Limits)
+    scale: float = spec(1.0, ge=MIN_SCALE, le=MAX_SCALE)
+    mass_scale: float = spec(1.0, ge=0.01, le=100.0)  # multiplies every mass
+    foot_radius: float = spec(0.004, gt=0.0, le=1.0)  # metres at scale 1
     friction: float = spec(1.0, ge=0.0)
     # Which leg parts collide with supports: "feet" (tips only, far fewer contacts) or "all".
     leg_collision: str = spec("feet", choices=("feet", "all"))
-    body: tuple[BodyPart, ...] = spec(min_length=1)
-    legs: tuple[LegPair, ...] = spec(min_length=1)
+    body: tuple[BodyPart, ...] = spec(min_length=1, max_length=MAX_BODY_PARTS)
+    legs: tuple[LegPair, ...] = spec(min_length=1, max_length=MAX_LEG_PAIRS)
     joint_pid: JointPID = spec()
     body_pid: BodyPID = spec()
     grip: Grip = spec(Grip())

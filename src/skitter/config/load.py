@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -11,9 +12,17 @@ from typing import Any
 import numpy as np
 
 from skitter.config.creature import CreatureConfig
-from skitter.config.scene import SceneConfig
+from skitter.config.names import check_model_names
+from skitter.config.scene import (
+    MAX_CLOTH_NODES,
+    MAX_GRASS_BLADES,
+    MAX_PHYSICS_STEPS,
+    MIN_GRAVITY,
+    SceneConfig,
+)
 from skitter.config.schema import from_dict
 from skitter.errors import ConfigError
+from skitter.similarity import similarity
 
 __all__ = [
     "LoadedRun",
@@ -44,10 +53,19 @@ def packaged_names(kind: str) -> list[str]:
 
 def find_file(name_or_path: str, kind: str) -> Path:
     """A packaged name ('bridge') or a path to a .toml file."""
+    if not name_or_path.strip():
+        raise ConfigError("command line", kind[:-1], f"an empty {kind[:-1]} name or path")
+    if "\x00" in name_or_path:
+        raise ConfigError("command line", kind[:-1], "a NUL character in a name or path")
     path = Path(name_or_path)
     if path.suffix == ".toml" or "/" in name_or_path:
-        if not path.is_file():
-            raise ConfigError(name_or_path, "", "file not found")
+        try:
+            if path.is_dir():
+                raise ConfigError(name_or_path, "", "is a folder, not a file")
+            if not path.is_file():
+                raise ConfigError(name_or_path, "", "file not found")
+        except OSError as exc:
+            raise ConfigError(name_or_path, "", f"cannot open: {exc.strerror or exc}") from None
         return path
     packaged = resources.files("skitter") / "assets" / kind / f"{name_or_path}.toml"
     if not packaged.is_file():
@@ -59,13 +77,26 @@ def find_file(name_or_path: str, kind: str) -> Path:
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
+    """Parse a TOML file, read as bytes and decoded as UTF-8 so a bad byte is named."""
     try:
-        with path.open("rb") as fh:
-            return tomllib.load(fh)
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(str(path), "", f"cannot read: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ConfigError(
+            str(path),
+            "",
+            f"not UTF-8 text: byte 0x{raw[exc.start]:02x} on line {line} (save the file as UTF-8)",
+        ) from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(str(path), "", f"malformed TOML: {exc}") from None
-    except OSError as exc:
-        raise ConfigError(str(path), "", f"cannot read: {exc.strerror}") from None
+    except RecursionError:
+        raise ConfigError(str(path), "", "malformed TOML: nested too deeply") from None
 
 
 def parse_overrides(items: list[str]) -> dict[str, Any]:
@@ -146,13 +177,30 @@ def load_run(
         k.removeprefix("creature."): v for k, v in overrides.items() if k.startswith("creature.")
     }
     scene, scene_source = load_scene(scene_name, scene_over)
-    creature, creature_source = load_creature(creature_name or scene.creature, creature_over)
+    creature_ref = scene.creature if creature_name is None else creature_name
+    creature, creature_source = load_creature(creature_ref, creature_over)
     _check_pair(scene, creature, creature_source, scene_source)
-    return LoadedRun(scene, creature, scene_source, creature_source)
+    run = LoadedRun(scene, creature, scene_source, creature_source)
+    check_model_names(run)
+    return run
+
+
+def _check_unique(names: list[str], source: str, list_key: str) -> None:
+    """Raise ConfigError at the second entry of `list_key` that repeats an earlier name."""
+    first: dict[str, int] = {}
+    for i, name in enumerate(names):
+        if name in first:
+            raise ConfigError(
+                source, f"{list_key}[{i}].name", f"{name!r} is already {list_key}[{first[name]}]"
+            )
+        first[name] = i
 
 
 def _check_creature(c: CreatureConfig, source: str) -> None:
     from skitter.kinematics import LegChains
+
+    _check_unique([p.name for p in c.body], source, "body")
+    _check_unique([leg.name for leg in c.legs], source, "legs")
 
     joints = len(c.legs[0].segment_lengths)
     for i, leg in enumerate(c.legs):
@@ -185,8 +233,6 @@ def _check_creature(c: CreatureConfig, source: str) -> None:
                     source, f"{where}.rest_angles_deg[{k}]", f"{rest} is outside the joint limits"
                 )
     names = {f"{side}{leg.name}" for leg in c.legs for side in "LR"}
-    if len(names) != 2 * len(c.legs):
-        raise ConfigError(source, "legs", "leg names must be unique")
     for joints_key in ("kp", "ki", "kd"):
         values = getattr(c.joint_pid, joints_key)
         if len(values) != joints:
@@ -227,9 +273,39 @@ def _check_scene(s: SceneConfig, source: str) -> None:
             raise ConfigError(source, f"start.{key}", "expected 2 or 3 values")
     if s.start.up is not None and np.linalg.norm(s.start.up) < 1e-9:
         raise ConfigError(source, "start.up", "must be a non-zero vector")
-    names = [r.name for r in s.rods]
-    if len(set(names)) != len(names):
-        raise ConfigError(source, "rods", "rod names must be unique")
+    _check_unique([r.name for r in s.rods], source, "rods")
+    _check_unique([t.name for t in s.terrain], source, "terrain")
+    g = float(np.linalg.norm(s.sim.gravity))
+    if g < MIN_GRAVITY:
+        raise ConfigError(
+            source,
+            "sim.gravity",
+            f"|g| = {g:.3g} m/s² is below {MIN_GRAVITY} m/s²: a creature stands and loads its "
+            "supports by its weight, so it needs gravity",
+        )
+    up = -np.asarray(s.sim.gravity) / g if s.start.up is None else np.asarray(s.start.up)
+    direction = np.zeros(3)
+    direction[: len(s.start.direction)] = s.start.direction
+    norm = float(np.linalg.norm(direction))
+    if norm > 1e-9 and np.linalg.norm(np.cross(direction / norm, up / np.linalg.norm(up))) < 0.1:
+        raise ConfigError(
+            source,
+            "start.direction",
+            "is (nearly) parallel to the up direction; it must lie along the surface walked on",
+        )
+    if s.grass is not None and s.grass.count[0] * s.grass.count[1] > MAX_GRASS_BLADES:
+        n = s.grass.count[0] * s.grass.count[1]
+        raise ConfigError(
+            source, "grass.count", f"{n} blades is over the limit of {MAX_GRASS_BLADES}"
+        )
+    steps = (s.sim.settle_seconds + s.seconds) * s.sim.physics_hz
+    if steps > MAX_PHYSICS_STEPS:
+        raise ConfigError(
+            source,
+            "sim.physics_hz",
+            f"{steps:.3g} physics steps (settle_seconds + seconds, times physics_hz) is over "
+            f"the limit of {MAX_PHYSICS_STEPS:.3g}",
+        )
     for i, r in enumerate(s.rods):
         if np.linalg.norm(r.direction) < 1e-9:
             raise ConfigError(source, f"rods[{i}].direction", "must be a non-zero vector")
@@ -250,8 +326,6 @@ def _check_scene(s: SceneConfig, source: str) -> None:
 
 
 def _check_cloth(c: Any, source: str) -> None:
-    from skitter.config.scene import MAX_CLOTH_NODES
-
     nx, ny = c.count
     if nx < 2 or ny < 2:
         raise ConfigError(source, "cloth.count", f"needs at least 2 x 2 nodes, got {nx} x {ny}")
@@ -279,7 +353,9 @@ def _check_pair(s: SceneConfig, c: CreatureConfig, creature_source: str, scene_s
 
     chains = LegChains.from_config(c)
     holds = chains.nominal_footholds(c.posture.body_height * c.scale)
-    v_max = c.gait.stride_length * c.scale / (c.gait.duty_factor * c.gait.period)
+    law = similarity(c)
+    period = c.gait.period * law.time  # times follow √scale (skitter/similarity.py)
+    v_max = c.gait.stride_length * c.scale / (c.gait.duty_factor * period)
     cmd = s.command
     checks = [("command", cmd.forward, cmd.lateral, cmd.yaw_rate)]
     state = [cmd.forward, cmd.lateral, cmd.yaw_rate]
@@ -308,10 +384,39 @@ def _check_pair(s: SceneConfig, c: CreatureConfig, creature_source: str, scene_s
     times = [step.t for step in cmd.schedule]
     if times != sorted(times):
         raise ConfigError(scene_source, "command.schedule", "steps must be sorted by t")
-    dt = 1.0 / s.sim.control_hz
-    if c.gait.period < 4 * dt:
+    dt = 1.0 / (s.sim.control_hz * law.rate_factor)
+    if period < 4 * dt:
+        at = "" if c.scale == 1 else f" ({period:.3g} s at scale {c.scale:g})"
         raise ConfigError(
             creature_source,
             "gait.period",
-            f"{c.gait.period} s is shorter than four control steps ({4 * dt} s)",
+            f"{c.gait.period} s{at} is shorter than four control steps ({4 * dt:.3g} s)",
+        )
+    _check_scale_fits(s, c, holds, creature_source, scene_source)
+
+
+def _check_scale_fits(
+    s: SceneConfig, c: CreatureConfig, holds: Any, creature_source: str, scene_source: str
+) -> None:
+    """Refuse a scale whose footprint the scene cannot hold: on a bridge, the feet at their
+    nominal footholds (across the walking direction, foot radius included) must fit on the
+    boards' width, or the outer feet would stand on air beside them."""
+    if s.bridge is None:
+        return
+    d = np.zeros(3)
+    d[: len(s.start.direction)] = s.start.direction
+    heading = float(np.arctan2(d[1], d[0]))
+    # The footholds' extent across the span (world y, the boards' width), walking `heading`.
+    across = np.sin(heading) * holds[:, 0] + np.cos(heading) * holds[:, 1]
+    foot = c.foot_radius * c.scale
+    width = float(across.max() - across.min()) + 2.0 * foot
+    board = s.bridge.board_size[1]
+    if width > board * (1.0 + 1e-9):
+        largest = math.floor(100.0 * c.scale * board / width) / 100.0
+        raise ConfigError(
+            creature_source,
+            "scale",
+            f"at scale {c.scale:g} the {c.name}'s feet stand {width:.3g} m apart across its "
+            f"walking direction, wider than the bridge's {board:g} m boards "
+            f"({scene_source}: bridge.board_size[1]); the largest scale that fits is {largest:g}",
         )

@@ -24,16 +24,35 @@ __all__ = [
 ]
 
 
+# Upper bounds on counts, rates and sizes (the README's Limits table): beyond them a run
+# would not fit this class of machine's memory or time, or the engine would not hold it.
+MAX_SECONDS = 3600.0  # simulated seconds of one run
+MAX_SETTLE_SECONDS = 60.0
+MAX_PHYSICS_HZ = 20000.0
+MAX_PHYSICS_STEPS = 50_000_000  # settling and the run together
+MIN_GRAVITY = 0.1  # m/s²: the creature stands by its weight
+MAX_EXTENT = 100.0  # metres from the origin, and the largest size of anything
+MAX_BOARDS = 200
+MAX_RODS = 64
+MAX_GRASS_BLADES = 2500  # in all (count x times count y)
+MAX_CLOTH_NODES = 900
+MAX_LIST = 1000  # terrain pieces, waypoints, schedule steps
+
+
 @dataclass(frozen=True, kw_only=True)
 class Sim:
-    physics_hz: float = spec(1000.0, gt=0.0)
+    physics_hz: float = spec(1000.0, ge=10.0, le=MAX_PHYSICS_HZ)
     solver: str = spec("Newton", choices=("Newton", "CG", "PGS"))  # CG is far faster for cloth
     tolerance: float = spec(1e-8, gt=0.0)
-    iterations: int = spec(100, ge=1)  # solver iterations per step, at most
-    control_hz: float = spec(100.0, gt=0.0)
-    settle_seconds: float = spec(2.0, ge=0.0)  # empty supports settle this long first
-    stand_seconds: float = spec(0.5, ge=0.0)  # the creature stands before it walks
-    gravity: tuple[float, ...] = spec([0.0, 0.0, -9.81], length=3)
+    iterations: int = spec(100, ge=1, le=1000)  # solver iterations per step, at most
+    control_hz: float = spec(100.0, ge=10.0, le=1000.0)
+    settle_seconds: float = spec(
+        2.0, ge=0.0, le=MAX_SETTLE_SECONDS
+    )  # empty supports settle this long first
+    stand_seconds: float = spec(
+        0.5, ge=0.0, le=MAX_SETTLE_SECONDS
+    )  # the creature stands before it walks
+    gravity: tuple[float, ...] = spec([0.0, 0.0, -9.81], ge=-100.0, le=100.0, length=3)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -48,10 +67,10 @@ class Control:
 
 @dataclass(frozen=True, kw_only=True)
 class Ground:
-    height: float = spec(0.0)
+    height: float = spec(0.0, ge=-MAX_EXTENT, le=MAX_EXTENT)
     # false: feet never seek footholds on the ground (rays ignore it); it still collides.
     footholds: bool = spec(True)
-    size: float = spec(5.0, gt=0.0)  # half-extent, metres
+    size: float = spec(5.0, gt=0.0, le=MAX_EXTENT)  # half-extent, metres
     friction: float = spec(1.0, ge=0.0)
 
 
@@ -63,18 +82,22 @@ class Bridge:
     that hanging shape, which is also the hinges' spring rest. A landing sits on each post.
     """
 
-    boards: int = spec(ge=1)
-    board_size: tuple[float, ...] = spec(gt=0.0, length=3)  # along span, width, thickness
-    board_mass: float = spec(gt=0.0)
+    boards: int = spec(ge=1, le=MAX_BOARDS)
+    board_size: tuple[float, ...] = spec(gt=0.0, le=5.0, length=3)  # along span, width, thickness
+    board_mass: float = spec(gt=0.0, le=1000.0)
     hinge_stiffness: float = spec(ge=0.0)  # N·m/rad
     hinge_damping: float = spec(ge=0.0)  # N·m·s/rad
     slack: float = spec(0.02, ge=0.0, lt=0.5)  # chain length / post gap - 1
     # The chain hangs from the first post by a stretchy rope: a spring along the span.
     rope_stiffness: float = spec(0.0, ge=0.0)  # N/m; 0 pins the chain rigidly
     rope_damping: float = spec(1.0, ge=0.0)  # N·s/m
-    height: float = spec(gt=0.0)  # post tops above the ground
-    start: tuple[float, ...] = spec([0.0, 0.0], length=2)  # x, y of the first post's edge
-    landing_length: float = spec(0.5, gt=0.0)  # the flat top of each post, along the span
+    height: float = spec(gt=0.0, le=MAX_EXTENT)  # post tops above the ground
+    start: tuple[float, ...] = spec(
+        [0.0, 0.0], ge=-MAX_EXTENT, le=MAX_EXTENT, length=2
+    )  # x, y of the first post's edge
+    landing_length: float = spec(
+        0.5, gt=0.0, le=MAX_EXTENT
+    )  # the flat top of each post, along the span
     friction: float = spec(1.0, ge=0.0)
 
 
@@ -84,11 +107,13 @@ class Rod:
     a branch cantilevered from its base, or pinned at both ends. Each hinge's stiffness is
     bending_stiffness / segment length, the discrete form of a beam of stiffness EI."""
 
-    name: str = spec("branch")
-    base: tuple[float, ...] = spec(length=3)  # the anchored end, metres
+    name: str = spec("branch", name=True)
+    base: tuple[float, ...] = spec(
+        ge=-MAX_EXTENT, le=MAX_EXTENT, length=3
+    )  # the anchored end, metres
     direction: tuple[float, ...] = spec([1.0, 0.0, 0.0], length=3)  # from the base along it
-    length: float = spec(gt=0.0)
-    radius: float = spec(gt=0.0)
+    length: float = spec(gt=0.0, le=MAX_EXTENT)
+    radius: float = spec(gt=0.0, le=1.0)
     segments: int = spec(8, ge=2, le=64)
     bending_stiffness: float = spec(gt=0.0)  # EI, N·m²
     damping: float = spec(0.05, ge=0.0)  # N·m·s/rad per hinge
@@ -108,9 +133,6 @@ class Rod:
     rgba: tuple[float, ...] = spec([0.42, 0.3, 0.18, 1.0], ge=0.0, le=1.0, length=4)
 
 
-MAX_CLOTH_NODES = 900
-
-
 @dataclass(frozen=True, kw_only=True)
 class Cloth:
     """A sheet (MuJoCo flex) hung between two pinned edges, or pinned at chosen nodes.
@@ -119,18 +141,24 @@ class Cloth:
     sheet is built hanging: `length` of cloth over a `span` between the pinned ends.
     """
 
-    name: str = spec("cloth")
-    center: tuple[float, ...] = spec(length=3)  # middle of the pinned ends, metres
-    length: float = spec(gt=0.0)  # along x
-    width: float = spec(gt=0.0)  # along y
+    name: str = spec("cloth", name=True)
+    center: tuple[float, ...] = spec(
+        ge=-MAX_EXTENT, le=MAX_EXTENT, length=3
+    )  # middle of the pinned ends, metres
+    length: float = spec(gt=0.0, le=MAX_EXTENT)  # along x
+    width: float = spec(gt=0.0, le=MAX_EXTENT)  # along y
     span: float = spec(gt=0.0)  # gap between the pinned short edges, at most `length`
-    count: tuple[int, ...] = spec(length=2)  # nodes along x and y; at least 2 x 2
-    mass: float = spec(gt=0.0)  # kg of the moving part
+    count: tuple[int, ...] = spec(
+        ge=2, le=MAX_CLOTH_NODES, length=2
+    )  # nodes along x and y; at least 2 x 2
+    mass: float = spec(gt=0.0, le=1000.0)  # kg of the moving part
     pins: str = spec("edges", choices=("edges", "corners", "ids"))
-    pin_ids: tuple[int, ...] = spec([])  # with pins = "ids"
-    radius: float = spec(0.005, gt=0.0)  # node collision radius
-    edge_solref: tuple[float, ...] = spec([0.01, 1.0], length=2)  # stretch softness
-    contact_solref: tuple[float, ...] = spec([0.005, 1.0], length=2)
+    pin_ids: tuple[int, ...] = spec([], max_length=MAX_CLOTH_NODES)  # with pins = "ids"
+    radius: float = spec(0.005, gt=0.0, le=1.0)  # node collision radius
+    edge_solref: tuple[float, ...] = spec(
+        [0.01, 1.0], gt=0.0, le=10.0, length=2
+    )  # stretch softness
+    contact_solref: tuple[float, ...] = spec([0.005, 1.0], gt=0.0, le=10.0, length=2)
     friction: float = spec(1.0, ge=0.0)
     rgba: tuple[float, ...] = spec([0.85, 0.45, 0.25, 1.0], ge=0.0, le=1.0, length=4)
 
@@ -139,11 +167,13 @@ class Cloth:
 class Grass:
     """A field of blades, each a short elastic rod rooted in the ground, in a grid."""
 
-    origin: tuple[float, ...] = spec(length=2)  # x, y of the first blade
-    count: tuple[int, ...] = spec(length=2)  # blades along x and along y
-    spacing: tuple[float, ...] = spec(gt=0.0, length=2)  # metres between blades, x and y
-    height: float = spec(gt=0.0)
-    radius: float = spec(gt=0.0)
+    origin: tuple[float, ...] = spec(
+        ge=-MAX_EXTENT, le=MAX_EXTENT, length=2
+    )  # x, y of the first blade
+    count: tuple[int, ...] = spec(ge=1, le=MAX_GRASS_BLADES, length=2)  # blades along x and along y
+    spacing: tuple[float, ...] = spec(gt=0.0, le=1.0, length=2)  # metres between blades, x and y
+    height: float = spec(gt=0.0, le=2.0)
+    radius: float = spec(gt=0.0, le=0.1)
     segments: int = spec(3, ge=2, le=16)
     bending_stiffness: float = spec(gt=0.0)  # EI, N·m²
     damping: float = spec(0.002, ge=0.0)
@@ -159,8 +189,8 @@ class Grass:
 @dataclass(frozen=True, kw_only=True)
 class Start:
     # (x, y): stand on whatever is below; (x, y, z): on what lies along -up from there.
-    position: tuple[float, ...] = spec(min_length=2)
-    direction: tuple[float, ...] = spec([1.0, 0.0], min_length=2)  # walking direction
+    position: tuple[float, ...] = spec(ge=-MAX_EXTENT, le=MAX_EXTENT, min_length=2, max_length=3)
+    direction: tuple[float, ...] = spec([1.0, 0.0], min_length=2, max_length=3)  # walking direction
     up: tuple[float, ...] | None = spec(None, length=3)  # default: against gravity
 
 
@@ -168,11 +198,11 @@ class Start:
 class Terrain:
     """A static support: a box (slopes, steps, walls, ceilings) or a cylinder (poles)."""
 
-    name: str = spec()
+    name: str = spec(name=True)
     shape: str = spec("box", choices=("box", "cylinder"))
-    pos: tuple[float, ...] = spec(length=3)
+    pos: tuple[float, ...] = spec(ge=-MAX_EXTENT, le=MAX_EXTENT, length=3)
     # box: half-extents (x, y, z); cylinder: (radius, half-length), its axis along local z
-    size: tuple[float, ...] = spec(gt=0.0, min_length=2)
+    size: tuple[float, ...] = spec(gt=0.0, le=MAX_EXTENT, min_length=2, max_length=3)
     euler_deg: tuple[float, ...] = spec([0.0, 0.0, 0.0], length=3)  # x-y-z rotations
     friction: float = spec(1.0, ge=0.0)
     rgba: tuple[float, ...] = spec([0.55, 0.57, 0.6, 1.0], ge=0.0, le=1.0, length=4)
@@ -182,7 +212,7 @@ class Terrain:
 class CommandStep:
     """From time `t` on, steer toward these body-frame speeds (unset keys carry over)."""
 
-    t: float = spec(ge=0.0)
+    t: float = spec(ge=0.0, le=MAX_SECONDS)
     forward: float | None = spec(None)  # m/s
     lateral: float | None = spec(None)  # m/s, toward the left
     yaw_rate: float | None = spec(None)  # rad/s, counter-clockwise seen from above
@@ -196,7 +226,9 @@ class Command:
     forward: float | None = spec(None)
     lateral: float = spec(0.0)
     yaw_rate: float = spec(0.0)
-    schedule: tuple[CommandStep, ...] = spec([])  # a time table; steps sorted by t
+    schedule: tuple[CommandStep, ...] = spec(
+        [], max_length=MAX_LIST
+    )  # a time table; steps sorted by t
     max_accel: float = spec(0.5, gt=0.0)  # m/s², how fast the speeds may change
     max_yaw_accel: float = spec(2.0, gt=0.0)  # rad/s²
 
@@ -205,7 +237,9 @@ class Command:
 class Goal:
     """Waypoints to follow (pure pursuit); the run ends 'arrived' at the last one."""
 
-    waypoints: tuple[tuple[float, ...], ...] = spec(min_length=1)  # [[x, y, z], ...]
+    waypoints: tuple[tuple[float, ...], ...] = spec(
+        min_length=1, max_length=MAX_LIST
+    )  # [[x, y, z], ...]
     speed: float | None = spec(None, gt=0.0)  # m/s; unset: 80% of the nominal speed
     lookahead: float = spec(0.25, gt=0.0)  # m
     arrive_radius: float = spec(0.06, gt=0.0)  # m
@@ -213,26 +247,26 @@ class Goal:
 
 @dataclass(frozen=True, kw_only=True)
 class Video:
-    width: int = spec(640, ge=16)
-    height: int = spec(480, ge=16)
-    fps: float = spec(30.0, gt=0.0)
-    distance: float = spec(1.0, gt=0.0)  # camera distance, metres
+    width: int = spec(640, ge=16, le=1920)  # the offscreen buffer is 1920 x 1080
+    height: int = spec(480, ge=16, le=1080)
+    fps: float = spec(30.0, ge=1.0, le=120.0)
+    distance: float = spec(1.0, gt=0.0, le=100.0)  # camera distance, metres
     azimuth_deg: float = spec(115.0)  # relative to the walking direction
     elevation_deg: float = spec(-22.0, ge=-89.0, le=89.0)
 
 
 @dataclass(frozen=True, kw_only=True)
 class SceneConfig:
-    name: str = spec()
+    name: str = spec(name=True)
     description: str = spec("")
     creature: str = spec("spider")  # packaged name or path
-    seconds: float = spec(10.0, gt=0.0)
+    seconds: float = spec(10.0, gt=0.0, le=MAX_SECONDS)
     sim: Sim = spec(Sim())
     control: Control = spec(Control())
     ground: Ground = spec(Ground())
     bridge: Bridge | None = spec(None)
-    terrain: tuple[Terrain, ...] = spec([])
-    rods: tuple[Rod, ...] = spec([])
+    terrain: tuple[Terrain, ...] = spec([], max_length=MAX_LIST)
+    rods: tuple[Rod, ...] = spec([], max_length=MAX_RODS)
     grass: Grass | None = spec(None)
     cloth: Cloth | None = spec(None)
     start: Start = spec()

@@ -8,15 +8,28 @@ types and out-of-range values raise `ConfigError` naming the dotted field path.
 from __future__ import annotations
 
 import dataclasses
+import re
 import types
 import typing
 from typing import Any, TypeVar
 
 from skitter.errors import ConfigError
 
-__all__ = ["bound", "from_dict", "spec"]
+__all__ = ["MAX_NAME_LENGTH", "NAME_RULE", "bound", "check_name", "from_dict", "spec"]
 
 T = TypeVar("T")
+
+MAX_NAME_LENGTH = 64
+# Names become output folders and engine element names: nothing that could walk a path,
+# escape into XML or need quoting.
+_NAME = re.compile(rf"[A-Za-z0-9_-]{{1,{MAX_NAME_LENGTH}}}")
+NAME_RULE = f"1 to {MAX_NAME_LENGTH} letters, digits, '_' or '-'"
+
+
+def check_name(value: str, source: str, path: str) -> None:
+    """Raise ConfigError unless `value` follows NAME_RULE."""
+    if not _NAME.fullmatch(value):
+        raise ConfigError(source, path, f"a name must be {NAME_RULE}, got {value!r}")
 
 
 def bound(
@@ -28,8 +41,11 @@ def bound(
     choices: tuple[str, ...] | None = None,
     length: int | None = None,
     min_length: int | None = None,
+    max_length: int | None = None,
+    name: bool = False,
 ) -> dict[str, Any]:
-    """Field metadata: numeric bounds (applied to every element of a list) and list lengths."""
+    """Field metadata: numeric bounds (applied to every element of a list or table), list
+    lengths, and `name`: the string is a name (see NAME_RULE)."""
     return {
         "gt": gt,
         "ge": ge,
@@ -38,6 +54,8 @@ def bound(
         "choices": choices,
         "length": length,
         "min_length": min_length,
+        "max_length": max_length,
+        "name": name,
     }
 
 
@@ -110,6 +128,15 @@ def _convert(value: Any, tp: Any, path: str, source: str) -> Any:
 def _check_bounds(value: Any, meta: Any, path: str, source: str) -> None:
     if not meta:
         return
+    if isinstance(value, dict):
+        if meta.get("max_length") is not None and len(value) > meta["max_length"]:
+            raise ConfigError(
+                source, path, f"expected at most {meta['max_length']} entries, got {len(value)}"
+            )
+        for k, v in value.items():
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                _check_number(v, meta, f"{path}.{k}", source)
+        return
     if isinstance(value, tuple):
         if meta.get("length") is not None and len(value) != meta["length"]:
             raise ConfigError(source, path, f"expected {meta['length']} values, got {len(value)}")
@@ -117,10 +144,16 @@ def _check_bounds(value: Any, meta: Any, path: str, source: str) -> None:
             raise ConfigError(
                 source, path, f"expected at least {meta['min_length']} entries, got {len(value)}"
             )
+        if meta.get("max_length") is not None and len(value) > meta["max_length"]:
+            raise ConfigError(
+                source, path, f"expected at most {meta['max_length']} entries, got {len(value)}"
+            )
         for i, v in enumerate(value):
             if isinstance(v, (int, float)) and not isinstance(v, bool):
                 _check_number(v, meta, f"{path}[{i}]", source)
         return
+    if meta.get("name") and isinstance(value, str):
+        check_name(value, source, path)
     if meta.get("choices") is not None and value not in meta["choices"]:
         raise ConfigError(
             source, path, f"{value!r} is not one of {', '.join(map(repr, meta['choices']))}"

@@ -1,0 +1,90 @@
+"""Which field of which file owns an engine element's name, and a clash check before building.
+
+Users name terrain, rods, the cloth, trunk parts and legs; skitter derives element names
+from them (`L1_seg0`, `kin_abdomen`, `branch3_ref`) and has its own (`ground`, `creature`,
+`board0`). Two elements of one kind with one name would stop the engine compiling the
+model, so clashes are found here and reported against the user's field.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections import Counter
+from typing import TYPE_CHECKING
+
+from skitter.errors import ConfigError
+
+if TYPE_CHECKING:
+    from skitter.config.load import LoadedRun
+
+__all__ = ["check_model_names", "field_of"]
+
+# MJCF tags by the namespace their names share in the compiled model.
+_KIND = {
+    "body": "body",
+    "joint": "joint",
+    "freejoint": "joint",
+    "geom": "geom",
+    "site": "site",
+    "connect": "equality",
+    "weld": "equality",
+    "general": "actuator",
+    "motor": "actuator",
+    "position": "actuator",
+    "flexcomp": "flex",
+    "light": "light",
+    "camera": "camera",
+}
+_DERIVED_PREFIXES = ("kin_", "attach_", "")
+
+
+def _owners(run: LoadedRun) -> list[tuple[str, str, str]]:
+    """(name, source, field) for every name the user chose."""
+    s, c = run.scene, run.creature
+    owned = [(t.name, run.scene_source, f"terrain[{i}].name") for i, t in enumerate(s.terrain)]
+    owned += [(r.name, run.scene_source, f"rods[{i}].name") for i, r in enumerate(s.rods)]
+    if s.cloth is not None:
+        owned.append((s.cloth.name, run.scene_source, "cloth.name"))
+    owned += [(p.name, run.creature_source, f"body[{i}].name") for i, p in enumerate(c.body)]
+    for i, leg in enumerate(c.legs):
+        owned += [(f"{side}{leg.name}", run.creature_source, f"legs[{i}].name") for side in "LR"]
+    return owned
+
+
+def field_of(run: LoadedRun, element: str) -> tuple[str, str] | None:
+    """(source, field) of the user name that `element` was derived from, if any. Scene names
+    come first: a terrain called like a part of the creature is the one to rename."""
+    best: tuple[int, str, str] | None = None
+    for name, source, field in _owners(run):
+        for prefix in _DERIVED_PREFIXES:
+            stem = element.removeprefix(prefix) if prefix else element
+            if prefix and stem == element:
+                continue
+            if stem.startswith(name) and (best is None or len(name) > best[0]):
+                best = (len(name), source, field)
+    return None if best is None else (best[1], best[2])
+
+
+def check_model_names(run: LoadedRun) -> None:
+    """Raise ConfigError naming the user's field if two engine elements would share a name."""
+    from skitter.backend.mjcf import compose
+    from skitter.kinematics import LegChains
+
+    xml, _ = compose(run.scene, run.creature, LegChains.from_config(run.creature))
+    seen: Counter[tuple[str, str]] = Counter()
+    for element in ET.fromstring(xml).iter():
+        kind = _KIND.get(element.tag)
+        name = element.get("name")
+        if kind is None or not name:
+            continue
+        seen[(kind, name)] += 1
+        if seen[(kind, name)] == 2:
+            owner = field_of(run, name)
+            source, field = owner if owner else (run.scene_source, "")
+            raise ConfigError(
+                source,
+                field,
+                f"two engine elements would both be the {kind} {name!r}: the name clashes "
+                "with another of the scene or creature, or with one skitter uses itself "
+                "(ground, creature, board<i>, post_*, landing_*); choose another",
+            )
