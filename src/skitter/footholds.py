@@ -7,6 +7,13 @@ within reach it tries rays tilted ever more toward the body's midline, which fin
 of a narrow support. Hits on a body the other feet already stand on are preferred. A thread
 is too thin for rays to find, so last comes a distance query: the nearest point of any
 narrow support (capsule, cylinder) within the leg's reach.
+
+Never through a support: the rays start on the creature's side of every surface (each
+origin is pulled back toward its hip in front of the first face the hip sees on the way
+to it), a hit counts only on a face that faces its ray (not the inside of a solid the ray
+started in), and a nearest point reached only through another support is replaced by the
+face met on the way to it. So no foothold lies inside a support or on the far side of the
+surface the foot steps from — a 4 cm plate cannot be stepped through to the ground below.
 """
 
 from __future__ import annotations
@@ -17,7 +24,7 @@ import numpy as np
 
 from skitter.backend.interface import Backend
 
-__all__ = ["FAN_DEGREES", "Footholds", "find_footholds"]
+__all__ = ["FAN_DEGREES", "Footholds", "Path", "find_footholds", "first_entry"]
 
 FAN_DEGREES = (25.0, 45.0, 60.0, 72.0, 82.0)
 _FAN = np.stack([np.cos(np.radians(FAN_DEGREES)), np.sin(np.radians(FAN_DEGREES))], axis=1)
@@ -36,6 +43,47 @@ class Footholds:
     by_distance: np.ndarray  # (N,) bool: found by the nearest-support query, not a ray
 
 
+@dataclass(frozen=True)
+class Path:
+    """Where straight segments first enter a support."""
+
+    blocked: np.ndarray  # (N,) bool: a face is entered before the segment's end
+    distance: np.ndarray  # (N,) along the segment to that face (its length where free)
+    point: np.ndarray  # (N, 3) the face's point (the segment's end where free)
+    body: np.ndarray  # (N,) int: the entered support body (0 where free)
+    direction: np.ndarray  # (N, 3) unit, start to end
+    length: np.ndarray  # (N,)
+
+
+def first_entry(
+    backend: Backend,
+    starts: np.ndarray,
+    ends: np.ndarray,
+    tolerance: float,
+    back: float = 0.0,
+) -> Path:
+    """Where each segment `starts` → `ends` (N, 3) first enters a support through a face
+    that faces it, in one engine query. A face within `tolerance` of the end is the end's
+    own surface, not a block. `back` starts each ray that far behind its start, so that a
+    start lying on a surface (a foot just lifting off it) still sees that surface if the
+    segment goes into it. A ray whose first face is one it leaves (it starts inside a
+    solid) is not blocked."""
+    v = ends - starts
+    length = np.sqrt((v * v).sum(axis=-1))
+    moving = length > 1e-12
+    direction = np.zeros_like(v)
+    direction[:, 2] = 1.0
+    direction[moving] = v[moving] / length[moving, None]
+    origin = starts - back * direction
+    hits = backend.cast_rays(origin, direction, float(length.max()) + back)
+    entering = (hits.normal * direction).sum(axis=-1) < 0.0
+    along = hits.distance - back
+    blocked = moving & entering & (along < length - tolerance)
+    distance = np.where(blocked, np.maximum(along, 0.0), length)
+    point = np.where(blocked[:, None], starts + direction * distance[:, None], ends)
+    return Path(blocked, distance, point, np.where(blocked, hits.body, 0), direction, length)
+
+
 def find_footholds(
     backend: Backend,
     nominal: np.ndarray,
@@ -46,15 +94,22 @@ def find_footholds(
     span: float,
     preferred_bodies: np.ndarray,
     distance_first: np.ndarray | None = None,
+    clearance: float = 0.0,
 ) -> Footholds:
     """Footholds near `nominal` (N, 3) for legs whose hips are at `hips`, reaching `reach`.
 
     `toward_body` (N, 3) are unit vectors, normal to up, from each point to the midline.
-    Rays start `span` above each point. Legs flagged in `distance_first` (their last hold
-    was a thread or a blade, which rays miss) first try the nearest-support query within
-    `span` of their point, before any ray.
+    Rays start `span` above each point, or short of it by `clearance` (a foot's radius) in
+    front of the first face between the hip and there. Legs flagged in `distance_first`
+    (their last hold was a thread or a blade, which rays miss) first try the
+    nearest-support query within `span` of their point, before any ray.
     """
-    q = _Query(nominal, up, toward_body, hips, reach, span, preferred_bodies)
+    # The rays' origins, on the hips' side of every surface: one query for all legs.
+    wanted = nominal + up * span
+    path = first_entry(backend, hips, wanted, clearance)
+    pulled = np.maximum(path.distance - clearance, 0.5 * path.distance)
+    origin = np.where(path.blocked[:, None], hips + path.direction * pulled[:, None], wanted)
+    q = _Query(nominal, origin, up, toward_body, hips, reach, span, preferred_bodies, clearance)
     n = len(nominal)
     out = Footholds(np.zeros(n, bool), nominal.copy(), np.zeros(n, int), np.zeros(n, bool))
     if distance_first is not None and distance_first.any():
@@ -75,23 +130,31 @@ def find_footholds(
 @dataclass(frozen=True)
 class _Query:
     nominal: np.ndarray
+    origin: np.ndarray  # (N, 3) where the rays start: on the creature's side of any surface
     up: np.ndarray
     toward_body: np.ndarray
     hips: np.ndarray
     reach: np.ndarray
     span: float
     preferred_bodies: np.ndarray
+    clearance: float
+
+
+def _facing(normal: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Hits on faces that face their ray (not the far wall of a solid it started in)."""
+    return (normal * direction).sum(axis=-1) < 0.0
 
 
 def _by_rays(backend: Backend, q: _Query, legs: np.ndarray, out: Footholds) -> None:
     """Straight down, then each leg's whole fan in one query: the best ray hits a
     preferred body, then is the least tilted. Fills rows `legs` of `out` it finds."""
-    origin = q.nominal[legs] + q.up * q.span
+    origin = q.origin[legs]
     hips, reach = q.hips[legs], q.reach[legs]
     down = np.empty_like(origin)
     down[:] = -q.up
     hits = backend.cast_rays(origin, down, 2.0 * q.span)
     hit = np.isfinite(hits.distance) & _within(hits.point, hips, reach)
+    hit &= _facing(hits.normal, down)
     out.found[legs[hit]] = True
     out.point[legs[hit]], out.body[legs[hit]] = hits.point[hit], hits.body[hit]
     looking = np.nonzero(~hit)[0]
@@ -100,7 +163,7 @@ def _by_rays(backend: Backend, q: _Query, legs: np.ndarray, out: Footholds) -> N
     toward = q.toward_body[legs[looking]]
     dirs = toward[:, None] * _FAN[None, :, 1:2] - q.up * _FAN[None, :, 0:1]
     fan = backend.cast_fans(origin[looking], dirs, 4.0 * q.span)
-    close = np.isfinite(fan.distance)
+    close = np.isfinite(fan.distance) & _facing(fan.normal, dirs)
     close &= _within(fan.point, hips[looking, None], reach[looking, None])
     rank = np.arange(len(FAN_DEGREES))
     preferred = (fan.body[..., None] == q.preferred_bodies).any(axis=-1)
@@ -117,10 +180,19 @@ def _nearest(
     backend: Backend, q: _Query, legs: np.ndarray, out: Footholds, max_distance: float | None
 ) -> None:
     """The nearest narrow support point within reach (and `max_distance` of the nominal
-    point, if given), for rows `legs` of `out`."""
+    point, if given), for rows `legs` of `out`. A point seen from its ray origin only
+    through another face (the far side of a pole, a blade behind a blade) gives way to that
+    face, if it is within reach."""
     limit = float(q.reach[legs].max()) if max_distance is None else max_distance
     near, where, which = backend.nearest_support_points(q.nominal[legs], limit)
     near &= _within(where, q.hips[legs], q.reach[legs])
+    if near.any():
+        rows = np.nonzero(near)[0]
+        path = first_entry(backend, q.origin[legs[rows]], where[rows], q.clearance)
+        if path.blocked.any():
+            swap = rows[path.blocked]
+            where[swap], which[swap] = path.point[path.blocked], path.body[path.blocked]
+            near[swap] = _within(where[swap], q.hips[legs[swap]], q.reach[legs[swap]])
     idx = legs[near]
     out.found[idx], out.by_distance[idx] = True, True
     out.point[idx], out.body[idx] = where[near], which[near]

@@ -21,6 +21,7 @@ from skitter.backend import Backend, Camera, make_backend
 from skitter.backend.interface import DynamicState
 from skitter.config.load import LoadedRun
 from skitter.config.names import field_of
+from skitter.config.scene import MAX_PHYSICS_STEPS
 from skitter.controller import HybridController, Tick
 from skitter.errors import ConfigError, EngineError
 from skitter.kinematics import LegChains
@@ -166,7 +167,17 @@ class Simulation:
             raise ConfigError(source, key, f"the physics engine refused the model: {exc}") from None
 
     def check_budget(self, seconds: float) -> None:
-        """Refuse, as bad input, a run whose record would not fit in the memory free now."""
+        """Refuse, as bad input, a run of more physics steps than the limit, or whose record
+        would not fit in the memory free now."""
+        settle = self.run.scene.sim.settle_seconds
+        steps = (settle + seconds) * self.physics_hz
+        if steps > MAX_PHYSICS_STEPS:
+            raise ConfigError(
+                "command line",
+                "--seconds",
+                f"{seconds:g} s at {self.physics_hz:g} Hz (after {settle:g} s of settling) is "
+                f"{steps:.3g} physics steps, over the limit of {MAX_PHYSICS_STEPS:.3g}",
+            )
         ticks = round(seconds * self.control_hz)
         need = ticks * Recorder.bytes_per_tick(self.chains.n_legs, len(self.backend.support_names))
         # The record, its trimmed copy and the compressed write's buffers.

@@ -195,7 +195,9 @@ def cloth_layout(c: Cloth) -> tuple[np.ndarray, list[int], list[int]]:
     return points, elements, pins
 
 
-def _cloth_xml(c: Cloth) -> tuple[str, list[str]]:
+def _cloth_xml(
+    c: Cloth, contact_time: float = 1.0, contact_length: float = 1.0
+) -> tuple[str, list[str]]:
     """The flexcomp of a cloth, and the bodies of the (unpinned) nodes used as its reference
     points: every other node along each side, so a 20 x 20 sheet reports 100."""
     points, elements, pins = cloth_layout(c)
@@ -207,6 +209,8 @@ def _cloth_xml(c: Cloth) -> tuple[str, list[str]]:
         for j in range(0, ny, 2)
         if i * ny + j not in pinned
     ]
+    # Contact softness follows the creature's scale (see `compose`).
+    solimp = f'solimp="0.9 0.95 {0.001 * contact_length:.6g} 0.5 2" ' if contact_length != 1 else ""
     xml = (
         f'<flexcomp name="{c.name}" type="direct" dim="2" '
         # Pinned nodes drop their share of the mass: ask for more so `mass` moves.
@@ -214,7 +218,8 @@ def _cloth_xml(c: Cloth) -> tuple[str, list[str]]:
         f'radius="{c.radius}" rgba="{_f(c.rgba)}" '
         f'point="{_f(points.ravel())}" element="{" ".join(map(str, elements))}">'
         f'<contact selfcollide="none" {SUPPORT_COLLISION} condim="3" '
-        f'solref="{_f(c.contact_solref)}" friction="{c.friction} 0.005 0.0001"/>'
+        f'solref="{_f(np.array(c.contact_solref) * [contact_time, 1.0])}" {solimp}'
+        f'friction="{c.friction} 0.005 0.0001"/>'
         f'<edge equality="true" solref="{_f(c.edge_solref)}"/>'
         f'<pin id="{" ".join(map(str, pins))}"/>'
         "</flexcomp>"
@@ -434,6 +439,20 @@ def compose(
     # "auto" picks below 60 dofs (bench, same walking states stepped both ways).
     dt = 1.0 / scene.sim.physics_hz
     g = scene.ground
+    # Every contact in these models is between the creature and a support, so contact
+    # softness can follow the creature's scale (skitter/similarity.py): time constants × √s,
+    # impedance widths × s, for both geoms of every pair (a default for the geoms that name
+    # none, and the cloth's own). A foot then sinks by the same fraction of the creature at
+    # every scale. At scale 1 nothing is written and the engine's defaults stand.
+    contact_time, contact_length = 1.0, 1.0
+    defaults = ""
+    if creature is not None and creature.scale != 1.0:
+        law = similarity(creature)
+        contact_time, contact_length = law.time, law.length
+        defaults = (
+            f'<default><geom solref="{0.02 * contact_time:.6g} 1" '
+            f'solimp="0.9 0.95 {0.001 * contact_length:.6g} 0.5 2"/></default>'
+        )
     world = [
         # A spotlight rather than a directional light: its shadow map covers only the
         # scene, so the software renderer draws shadows without acne.
@@ -470,7 +489,7 @@ def compose(
         support_joints += rjoints
     point_bodies: list[str] = []
     if scene.cloth is not None:
-        cxml, point_bodies = _cloth_xml(scene.cloth)
+        cxml, point_bodies = _cloth_xml(scene.cloth, contact_time, contact_length)
         world.append(cxml)
     leg_names: tuple[str, ...] = ()
     n_joints = 0
@@ -493,6 +512,7 @@ def compose(
   <quality shadowsize="4096"/>
   <headlight ambient="0.35 0.35 0.35" diffuse="0.4 0.4 0.4"/>
 </visual>
+{defaults}
 {ASSETS}
 <worldbody>
 {chr(10).join(world)}

@@ -331,7 +331,9 @@ class MujocoBackend:
                     if 0.0 <= x <= max_distance and x < dist[i, j]:
                         dist[i, j] = x
                         body[i, j] = vert_body[vert[0]]
-                        normal[i, j] = one_normal
+                        # A cloth has two faces: the one the ray meets faces it.
+                        flip = -1.0 if one_normal @ directions[i, j] > 0.0 else 1.0
+                        normal[i, j] = flip * one_normal
 
     def nearest_support_points(
         self, points: np.ndarray, max_distance: float

@@ -250,6 +250,19 @@ def _check_creature(c: CreatureConfig, source: str) -> None:
         c.gait.stride_length * c.scale, c.posture.body_height * c.scale
     )
     if reach is not None:
+        # The posture rule stands the root part over the centre of the feet. A root far from
+        # that centre (a head listed first) shifts every foot, whatever the stride.
+        centre = chains.rest_feet()[:, :2].mean(axis=0)
+        offset = float(np.linalg.norm(centre))
+        if offset > 0.1 * float(chains.lengths.sum(axis=1).mean()):
+            raise ConfigError(
+                source,
+                "body[0]",
+                f"the legs' rest footprint is centred {offset:.3f} m from the root part "
+                f"{c.body[0].name!r}, and skitter stands the root over the centre of the feet: "
+                "list first the trunk part the legs surround, with attach points and body "
+                f"parts' pos around it ({reach})",
+            )
         raise ConfigError(source, "gait.stride_length", reach)
 
 
