@@ -28,7 +28,7 @@ from skitter.backend.interface import Backend, DynamicState
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import Command, Control
 from skitter.filters import PID
-from skitter.footholds import Footholds, find_footholds
+from skitter.footholds import Footholds, find_footholds, first_entry
 from skitter.gait import GaitClock, smoothstep, swing_arc
 from skitter.geometry import clamp, cross, matrix_to_quat, normalize
 from skitter.kinematics import LegChains
@@ -105,6 +105,9 @@ class HybridController:
         swing_seconds = (1.0 - g.duty_factor) * period
         self.search_step = 2.0 * self.step_height / swing_seconds * control_dt
         self.touch_slack = 1e-3 * s  # a surface this near below a landing foot is touched
+        # A foot's radius: how far in front of a face a look starts, and how far behind its
+        # last target a foot in the air checks its next move from (footholds.first_entry).
+        self.clearance = creature.foot_radius * s
         self.clock = GaitClock(
             period, g.duty_factor, np.array([g.phase_offsets[n] for n in chains.names])
         )
@@ -378,22 +381,33 @@ class HybridController:
         h = self.step_height
         ending = legs[self.mode[legs] == SWING]
         if len(ending):
-            self.feet[ending] = self._swing_targets(ending, np.ones(len(ending)))
+            self.feet[ending] = self._clear_moves(
+                ending, self._swing_targets(ending, np.ones(len(ending)))
+            )
         self.mode[legs] = SEARCH
-        origin = self.feet[legs] + up * h
-        reach = h + np.maximum(self.search_left[legs], 0.0)
+        feet = self.feet[legs]
+        # The look starts h above the foot, or below the first face above it (an overhang,
+        # a plate's underside): never from behind a support.
+        above = first_entry(self.backend, feet, feet + up * h, 0.0)
+        lift = np.where(
+            above.blocked, np.maximum(above.distance - self.clearance, 0.5 * above.distance), h
+        )
+        origin = feet + up * lift[:, None]
+        reach = lift + np.maximum(self.search_left[legs], 0.0)
         down = np.empty_like(origin)
         down[:] = -up
         hits = self.backend.cast_rays(origin, down, float(reach.max()))
         found = np.isfinite(hits.distance) & (hits.distance <= reach)
-        close = found & (hits.distance <= h + max(0.5 * self.search_step, self.touch_slack))
+        found &= hits.normal @ up > 0.0  # a face toward the foot, not a solid's far wall
+        slack = max(0.5 * self.search_step, self.touch_slack)
+        close = found & (hits.distance <= lift + slack)
         if close.any():
             self._plant(legs[close], hits.body[close], hits.point[close])
         deeper = legs[~close]
         if len(deeper):
             # Keep reaching down: toward the surface if one is in reach, else by one step.
             far = ~close
-            gap = np.where(found[far], hits.distance[far] - h, self.search_step)
+            gap = np.where(found[far], hits.distance[far] - lift[far], self.search_step)
             step = np.minimum(gap, self.search_step)
             self.feet[deeper] -= up * step[:, None]
             self.search_left[deeper] -= step
@@ -433,7 +447,21 @@ class HybridController:
         if len(swing):
             feet[swing] = self._swing_targets(swing, self._swing_progress(self.clock.cycles, swing))
             self.search_left[swing] = self.search_depth
+        moving = np.nonzero((self.mode == SWING) | hanging)[0]
+        if len(moving):
+            feet[moving] = self._clear_moves(moving, feet[moving])
         return feet
+
+    def _clear_moves(self, legs: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """`targets` for feet `legs` in the air, each stopped in front of the first face its
+        straight move from the foot's last target enters: a swing path never passes through a
+        support (the ground under a tilted body, a step's riser, a ramp's edge). One query."""
+        start = self.feet[legs]
+        path = first_entry(self.backend, start, targets, self.touch_slack, self.clearance)
+        if not path.blocked.any():
+            return targets
+        stop = np.maximum(path.distance - self.touch_slack, 0.0)
+        return np.where(path.blocked[:, None], start + path.direction * stop[:, None], targets)
 
     def _swing_targets(self, legs: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Points on the upper half-ellipse, bent from the lift-off point to the foothold."""
@@ -482,6 +510,7 @@ class HybridController:
             self.step_height + self.search_depth,
             self.anchor_body[planted],  # repeats are harmless: only membership is asked
             self.held_by_distance[legs],
+            self.clearance,
         )
         self.held_by_distance[legs] = holds.by_distance
         return holds

@@ -3,8 +3,10 @@
 Physics and control rates are separate: each control tick is followed by
 physics_hz / control_hz engine steps. A run ends 'ok' when its time is up, 'fell' when the
 dynamic body drops away from its footing or rolls over (its up turned more than 90° from
-the kinematic up), and 'diverged' on non-finite state, an engine
-instability warning, or a body far outside the scene. Whatever was recorded is kept.
+the kinematic up), 'penetrated' when a part of the dynamic creature sinks into a support
+deeper than its size allows (it is being pushed or dragged through it), and 'diverged' on
+non-finite state, an engine instability warning, or a body far outside the scene. Whatever
+was recorded is kept.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ FrameSink = Callable[[np.ndarray], None]
 
 @dataclass
 class RunResult:
-    status: str  # ok | fell | diverged
+    status: str  # ok | arrived | fell | penetrated | diverged
     reason: str
     arrays: dict[str, np.ndarray]
     info: dict[str, Any] = field(default_factory=dict)
@@ -318,6 +320,9 @@ class Simulation:
         root = self.backend.root_position()
         if float(np.abs(root).max()) > self.extent:
             return "diverged", f"the creature left the scene (root at {np.round(root, 2).tolist()})"
+        sunk = self.backend.penetration()
+        if sunk is not None:
+            return "penetrated", sunk.reason
         off = root - kin_root
         gap = math.sqrt(float(off @ off))
         if gap > self.body_length:

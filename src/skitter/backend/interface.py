@@ -45,11 +45,13 @@ class Penetration:
     support: str  # e.g. "terrain ramp", "the ground", "board3"
     depth: float  # metres
     threshold: float  # metres: the depth allowed for that part
+    time: float  # simulated seconds
 
-    def reason(self, time: float) -> str:
+    @property
+    def reason(self) -> str:
         return (
-            f"{self.part} is {100 * self.depth:.1f} cm inside {self.support} at t={time:.2f} s "
-            f"(allowed {100 * self.threshold:.1f} cm)"
+            f"{self.part} is {100 * self.depth:.1f} cm inside {self.support} "
+            f"at t={self.time:.2f} s (allowed {100 * self.threshold:.1f} cm)"
         )
 
 

@@ -518,6 +518,7 @@ class MujocoBackend:
             self._support_label(int(geom[k, other]), int(d.contact.flex[deep[k], other])),
             float(depth[k]),
             float(self._allowed_depth[part[k]]),
+            float(d.time),
         )
 
     def _geom_label(self, g: int) -> str:
