@@ -106,6 +106,7 @@ def run_scene(
     from skitter.config.scene import MAX_SECONDS
     from skitter.metrics import compute_metrics
     from skitter.outputs import check_target, staged_output, write_metrics, write_trajectory
+    from skitter.similarity import similarity
     from skitter.simulation import Simulation
 
     if seconds is not None and not 0 < seconds <= MAX_SECONDS:
@@ -114,6 +115,17 @@ def run_scene(
         )
     run = load_run(scene, creature, overrides)
     duration = seconds if seconds is not None else run.scene.seconds
+    # A run records one sample per control step: it must last at least one.
+    control_hz = run.scene.sim.control_hz * similarity(run.creature).rate_factor
+    if duration * control_hz < 1.0 - 1e-9:
+        given = seconds is not None
+        source, field = ("command line", "--seconds") if given else (run.scene_source, "seconds")
+        raise ConfigError(
+            source,
+            field,
+            f"{duration:g} s is shorter than one control step ({1.0 / control_hz:.3g} s at "
+            f"{control_hz:g} Hz): the run would record nothing",
+        )
     target = out if out is not None else Path("out") / run.scene.name
     check_target(target)
     sim = Simulation(run, overlays=overlays)
@@ -148,8 +160,9 @@ def run_scene(
         # Numeric warnings during the run (an overflow, say) are kept here, not printed.
         metrics["warnings"] = sorted({f"{w.category.__name__}: {w.message}" for w in caught})[:20]
         metrics["settings"] = {
-            "physics_hz": run.scene.sim.physics_hz,
-            "control_hz": run.scene.sim.control_hz,
+            # the rates run, after the creature's scale (similarity.rate_factor)
+            "physics_hz": sim.physics_hz,
+            "control_hz": sim.control_hz,
             "follow_vertical": run.scene.control.follow_vertical,
             "foot_constraints": run.scene.control.foot_constraints,
             "scale": run.creature.scale,
@@ -242,7 +255,10 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _main(argv: list[str] | None) -> int:
-    args = _parser().parse_args(argv)
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:  # --help (0), or a usage error already reported in one line
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     try:
         if args.command == "list":
             from skitter.config.load import packaged_names

@@ -20,7 +20,7 @@ Plain numpy, vectorised over legs; the engine is reached only through `Backend`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -28,7 +28,7 @@ from skitter.backend.interface import Backend, DynamicState
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import Command, Control
 from skitter.filters import PID
-from skitter.footholds import Footholds, find_footholds, first_entry
+from skitter.footholds import Footholds, Path, find_footholds, first_entry
 from skitter.gait import GaitClock, smoothstep, swing_arc
 from skitter.geometry import clamp, cross, matrix_to_quat, normalize
 from skitter.kinematics import LegChains
@@ -44,6 +44,10 @@ _ZERO3.flags.writeable = False
 _NO_BODIES = np.zeros(0, dtype=int)
 _IK_SWEEPS = 2  # at most, per tick, from the extrapolated angles; it stops at tolerance
 _IK_TOLERANCE = 2e-4
+# Where a swing's end finds no foothold: shifts along the stride tried in turn, in units of
+# half the leg's length, nearest first, ahead before behind (behind first, a creature can
+# stall at a gap's edge, stepping back onto the side it stands on).
+_GAP_SHIFTS = np.array([1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6, -6, 7, -7, 8, -8]) / 8.0
 
 
 @dataclass(frozen=True)
@@ -58,6 +62,11 @@ class Tick:
     root_force: np.ndarray  # (3,)
     grip_torque: np.ndarray  # (3,) on the root; zero on a footprint or with control.grip off
     command: np.ndarray  # (3,) forward, lateral, yaw rate being walked
+
+
+def _rows(path: Path, keep: np.ndarray) -> Path:
+    """The rows `keep` of a `Path`."""
+    return Path(*(getattr(path, f.name)[keep] for f in fields(Path)))
 
 
 class HybridController:
@@ -120,10 +129,16 @@ class HybridController:
         self.hold_rel = np.zeros((L, 3))  # body-frame foot of a leg that found no foothold
         self.liftoff_offset = np.zeros((L, 3))
         self.touch_adjust = np.zeros((L, 3))
+        # Each leg's last foothold search (world point, body): a foot that ends its swing
+        # on it touches down there, on the face the search saw from the creature's side.
+        self.hold_found = np.zeros(L, dtype=bool)
+        self.hold_point = np.zeros((L, 3))
+        self.hold_body = np.zeros(L, dtype=int)
         self.search_left = np.zeros(L)
         self.missed = np.zeros(L, dtype=int)
         self.stalled = 0.0
         self.feet = np.zeros((L, 3))
+        self.free_feet = np.zeros((L, 3))  # per foot: its last point outside every support
         self.layout = FootLayout(chains.side, chains.pair)
         self.filter = PostureFilter(law.per_tick(creature.posture.ema_factor))
         self.posture: Posture | None = None  # filtered: the kinematic body
@@ -376,19 +391,38 @@ class HybridController:
             self.backend.release_feet(legs)
 
     def _touch_down(self, legs: np.ndarray) -> None:
-        """Feet at the end of their swing (or searching) look along -up for the support."""
+        """Feet at the end of their swing touch down on the foothold their search found
+        there; the others (and searching feet) look along -up for the support."""
         up = self.posture.up if self.posture is not None else self.world_up
         h = self.step_height
+        slack = max(0.5 * self.search_step, self.touch_slack)
         ending = legs[self.mode[legs] == SWING]
         if len(ending):
-            self.feet[ending] = self._clear_moves(
-                ending, self._swing_targets(ending, np.ones(len(ending)))
-            )
+            # A swing that ends on the foothold found there (this tick: the search runs
+            # every tick of a swing's last 15%) plants on it: that face was seen from the
+            # creature's side. The others end where a free path takes them.
+            ends = self._swing_targets(ending, np.ones(len(ending)))
+            off = ends - self.hold_point[ending]
+            on = self.hold_found[ending] & ((off * off).sum(axis=1) <= slack * slack)
+            if on.any():
+                self._plant(ending[on], self.hold_body[ending[on]], self.hold_point[ending[on]])
+                legs = legs[~np.isin(legs, ending[on])]
+                if not len(legs):
+                    return
+            if not on.all():
+                self.feet[ending[~on]] = self._clear_moves(ending[~on], ends[~on])
         self.mode[legs] = SEARCH
         feet = self.feet[legs]
         # The look starts h above the foot, or below the first face above it (an overhang,
-        # a plate's underside): never from behind a support.
+        # a plate's underside): never from behind a support. A face right at the foot is
+        # touched.
         above = first_entry(self.backend, feet, feet + up * h, 0.0)
+        touching = above.blocked & (above.distance <= slack)
+        if touching.any():
+            self._plant(legs[touching], above.body[touching], above.point[touching])
+            legs, feet, above = legs[~touching], feet[~touching], _rows(above, ~touching)
+            if not len(legs):
+                return
         lift = np.where(
             above.blocked, np.maximum(above.distance - self.clearance, 0.5 * above.distance), h
         )
@@ -399,7 +433,6 @@ class HybridController:
         hits = self.backend.cast_rays(origin, down, float(reach.max()))
         found = np.isfinite(hits.distance) & (hits.distance <= reach)
         found &= hits.normal @ up > 0.0  # a face toward the foot, not a solid's far wall
-        slack = max(0.5 * self.search_step, self.touch_slack)
         close = found & (hits.distance <= lift + slack)
         if close.any():
             self._plant(legs[close], hits.body[close], hits.point[close])
@@ -426,6 +459,7 @@ class HybridController:
         self.anchor_body[legs] = bodies
         self.anchor_local[legs] = self.backend.to_local(bodies, points)
         self.feet[legs] = points
+        self.free_feet[legs] = points
         if self.control.foot_constraints and self.posture is not None:
             self.backend.attach_feet(legs, bodies, self.anchor_local[legs])
 
@@ -447,21 +481,46 @@ class HybridController:
         if len(swing):
             feet[swing] = self._swing_targets(swing, self._swing_progress(self.clock.cycles, swing))
             self.search_left[swing] = self.search_depth
-        moving = np.nonzero((self.mode == SWING) | hanging)[0]
+        in_air = (self.mode == SWING) | hanging
+        self.free_feet[~in_air] = feet[~in_air]  # on a foothold, or reaching down to one
+        moving = np.nonzero(in_air)[0]
         if len(moving):
             feet[moving] = self._clear_moves(moving, feet[moving])
         return feet
 
     def _clear_moves(self, legs: np.ndarray, targets: np.ndarray) -> np.ndarray:
-        """`targets` for feet `legs` in the air, each stopped in front of the first face its
-        straight move from the foot's last target enters: a swing path never passes through a
-        support (the ground under a tilted body, a step's riser, a ramp's edge). One query."""
-        start = self.feet[legs]
+        """`targets` for feet `legs` in the air, such that a swing path never passes through
+        a support (the ground under a tilted body, a step's riser, a ramp's edge, a plate).
+
+        Each foot keeps the last point known to lie outside every support (`free_feet`: its
+        lift-off point, then each target its straight move from there reaches freely). A
+        target that move reaches only through a face, more than a foot's radius behind it,
+        is put back onto the face (it slides along it), as far as a free move from in front
+        of the face gets; a shallower one is kept (the foot brushes the face: a swing
+        grazing a pole's flank) but is not trusted as free. One query, one more for the
+        feet put back.
+        """
+        start = self.free_feet[legs]
         path = first_entry(self.backend, start, targets, self.touch_slack, self.clearance)
-        if not path.blocked.any():
-            return targets
-        stop = np.maximum(path.distance - self.touch_slack, 0.0)
-        return np.where(path.blocked[:, None], start + path.direction * stop[:, None], targets)
+        free = ~path.blocked
+        out = targets
+        if path.blocked.any():
+            rows = np.nonzero(path.blocked)[0]
+            n = path.normal[rows]
+            behind = ((path.point[rows] - targets[rows]) * n).sum(axis=1)
+            deep = behind > self.clearance
+            if deep.any():
+                r, n, behind = rows[deep], n[deep], behind[deep]
+                reached = np.maximum(path.distance[r] - self.touch_slack, 0.0)
+                stop = start[r] + path.direction[r] * reached[:, None]
+                onto = targets[r] + behind[:, None] * n
+                again = first_entry(self.backend, stop, onto, self.touch_slack)
+                short = np.where(again.blocked, self.touch_slack, 0.0)
+                out = targets.copy()
+                out[r] = stop + again.direction * np.maximum(again.distance - short, 0.0)[:, None]
+                free[r] = True
+        self.free_feet[legs[free]] = out[free]
+        return out
 
     def _swing_targets(self, legs: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Points on the upper half-ellipse, bent from the lift-off point to the foothold."""
@@ -513,13 +572,107 @@ class HybridController:
             self.clearance,
         )
         self.held_by_distance[legs] = holds.by_distance
+        self.hold_found[legs], self.hold_point[legs] = holds.found, holds.point
+        self.hold_body[legs] = holds.body
         return holds
 
     def _update_touch_adjust(self, legs: np.ndarray, ends: np.ndarray) -> None:
-        """Bend each swing's end onto the foothold found near its nominal end point."""
+        """Bend each swing's end onto the foothold found near its nominal end point, or,
+        where there is none or it lies down in a gap (between boards, off an edge), onto
+        the nearest one found along the swing's direction, ahead or behind."""
         assert self.target is not None
         holds = self._footholds(legs, ends, self.target)
-        self.touch_adjust[legs] = np.where(holds.found[:, None], holds.point - ends, 0.0)
+        found, point = holds.found, holds.point
+        lost = ~found | (self._in_gap(ends, point) & ~holds.by_distance)
+        rows = np.nonzero(lost)[0]
+        if len(rows):
+            rows = rows[~self._foot_spans(legs[rows], ends[rows])]
+        if len(rows):
+            found, point = found.copy(), point.copy()
+            there, where, body = self._across_gap(legs[rows], ends[rows])
+            found[rows] |= there
+            point[rows] = np.where(there[:, None], where, point[rows])
+            moved = legs[rows[there]]  # the touch-down plants on the foothold found instead
+            self.hold_found[moved], self.hold_point[moved] = True, where[there]
+            self.hold_body[moved] = body[there]
+            self.held_by_distance[moved] = False
+        self.touch_adjust[legs] = np.where(found[:, None], point - ends, 0.0)
+
+    def _in_gap(self, ends: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Footholds down in a gap between broad supports: more than a step height below
+        their nominal ends, on a face turned more than 60° from up (a board's end face
+        below the seam), or deeper than a foot looks at all (step height plus search
+        depth). A foothold on a narrow support (a thread, a blade, a pole) is where it is:
+        its flank is what a foot holds."""
+        p = self.target
+        assert p is not None
+        depth = (ends - points) @ p.up
+        h = self.step_height
+        deep = depth > h + self.search_depth
+        low = (depth > h) & ~deep
+        if low.any():
+            rows = np.nonzero(low)[0]
+            down = np.broadcast_to(-p.up, (len(rows), 3))
+            hits = self.backend.cast_rays(points[rows] + p.up * h, down, 2.0 * h)
+            deep[rows] = ~np.isfinite(hits.distance) | (hits.normal @ p.up < 0.5)
+        if deep.any():
+            rows = np.nonzero(deep)[0]
+            narrow, _, _ = self.backend.nearest_support_points(points[rows], self.clearance)
+            deep[rows] = ~narrow
+        return deep
+
+    def _foot_spans(self, legs: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """Whether a surface lies within a foot's radius of each end, ahead or behind along
+        the stride: then the gap there is narrower than the foot, which rests on its edge
+        (the spider at scale 1 on the seams of the board bridge)."""
+        p = self.target
+        assert p is not None
+        along = self.direction[legs] @ p.rotation.T
+        r = self.clearance
+        probes = np.concatenate([ends + r * along, ends - r * along])
+        span = self.step_height + self.search_depth
+        down = np.broadcast_to(-p.up, probes.shape)
+        hits = self.backend.cast_rays(probes + p.up * span, down, 2.0 * span)
+        ok = np.isfinite(hits.distance) & (hits.normal @ p.up >= 0.5)
+        ok &= (np.concatenate([ends, ends]) - hits.point) @ p.up <= span
+        return ok.reshape(2, -1).any(axis=0)
+
+    def _across_gap(
+        self, legs: np.ndarray, ends: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Footholds (found, point, body) for legs `legs` whose nominal ends `ends` have
+        none: the nearest found along the stride's direction, up to half the leg's length
+        ahead or behind. A gap narrower than the foot is bridged by the foot itself; one
+        wider (the seams of a board bridge, for an ant-sized creature) needs a step that
+        avoids it."""
+        p = self.target
+        assert p is not None
+        n, k = len(legs), len(_GAP_SHIFTS)
+        along = self.direction[legs] @ p.rotation.T  # (n, 3) world
+        shift = 0.5 * self.chains.lengths[legs].sum(axis=1)[:, None] * _GAP_SHIFTS[None, :]
+        candidates = (ends[:, None] + shift[..., None] * along[:, None]).reshape(-1, 3)
+        rep = np.repeat(legs, k)
+        hips = p.position + self.chains.attach[rep] @ p.rotation.T
+        holds = find_footholds(
+            self.backend,
+            candidates,
+            p.up,
+            -self.chains.side[rep, None] * p.rotation[:, 1],
+            hips,
+            self.reach[rep],
+            self.step_height + self.search_depth,
+            self.anchor_body[self.planted],
+            None,
+            self.clearance,
+        )
+        ok = (holds.found & ~self._in_gap(candidates, holds.point)).reshape(n, k)
+        pick = np.argmax(ok, axis=1)  # the first found: the shifts go out from the end
+        rows = np.arange(n)
+        return (
+            ok[rows, pick],
+            holds.point.reshape(n, k, 3)[rows, pick],
+            holds.body.reshape(n, k)[rows, pick],
+        )
 
     # -- kinematic display and dynamic drive ---------------------------------------------
     def _pose_kinematic(self, base_pos: np.ndarray, base_rot: np.ndarray) -> np.ndarray:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from skitter.backend.interface import Backend
+from skitter.backend.interface import Backend, RayHits
 
 __all__ = ["FAN_DEGREES", "Footholds", "Path", "find_footholds", "first_entry"]
 
@@ -50,7 +50,8 @@ class Path:
     blocked: np.ndarray  # (N,) bool: a face is entered before the segment's end
     distance: np.ndarray  # (N,) along the segment to that face (its length where free)
     point: np.ndarray  # (N, 3) the face's point (the segment's end where free)
-    body: np.ndarray  # (N,) int: the entered support body (0 where free)
+    body: np.ndarray  # (N,) int: the entered support body (meaningful where blocked)
+    normal: np.ndarray  # (N, 3) the entered face's normal (meaningful where blocked)
     direction: np.ndarray  # (N, 3) unit, start to end
     length: np.ndarray  # (N,)
 
@@ -68,20 +69,52 @@ def first_entry(
     start lying on a surface (a foot just lifting off it) still sees that surface if the
     segment goes into it. A ray whose first face is one it leaves (it starts inside a
     solid) is not blocked."""
+    return _entry_and_rays(backend, starts, ends, tolerance, back)[0]
+
+
+def _entry_and_rays(
+    backend: Backend,
+    starts: np.ndarray,
+    ends: np.ndarray,
+    tolerance: float,
+    back: float = 0.0,
+    rays: tuple[np.ndarray, np.ndarray, float] | None = None,
+) -> tuple[Path, RayHits | None]:
+    """`first_entry`, and in the same engine query the `rays` (origins, directions,
+    length), whose hits come back as `cast_rays` gives them, misses beyond the length
+    included as misses."""
+    n = len(starts)
     v = ends - starts
-    length = np.sqrt((v * v).sum(axis=-1))
-    moving = length > 1e-12
-    direction = np.zeros_like(v)
-    direction[:, 2] = 1.0
-    direction[moving] = v[moving] / length[moving, None]
-    origin = starts - back * direction
-    hits = backend.cast_rays(origin, direction, float(length.max()) + back)
-    entering = (hits.normal * direction).sum(axis=-1) < 0.0
+    length = np.sqrt((v * v).sum(axis=1))
+    direction = v / np.maximum(length, 1e-12)[:, None]
+    if length.min() <= 1e-12:
+        direction[length <= 1e-12] = (0.0, 0.0, 1.0)
+    origin = starts - back * direction if back else starts
+    reach = float(length.max()) + back
+    extra = None
+    if rays is None:
+        hits = backend.cast_rays(origin, direction, reach)
+    else:
+        both = backend.cast_rays(
+            np.concatenate([origin, rays[0]]),
+            np.concatenate([direction, rays[1]]),
+            max(reach, rays[2]),
+        )
+        hits = RayHits(both.distance[:n], both.body[:n], both.point[:n], both.normal[:n])
+        far = both.distance[n:]
+        far = np.where(far <= rays[2], far, np.inf)
+        extra = RayHits(far, both.body[n:], both.point[n:], both.normal[n:])
     along = hits.distance - back
-    blocked = moving & entering & (along < length - tolerance)
+    # Entered (a face turned toward the ray) before the end; false for misses (inf) and
+    # for segments of no length.
+    blocked = (along < length - tolerance) & ((hits.normal * direction).sum(axis=1) < 0.0)
+    blocked &= length > 1e-12
+    if not blocked.any():
+        return Path(blocked, length, ends, hits.body, hits.normal, direction, length), extra
     distance = np.where(blocked, np.maximum(along, 0.0), length)
-    point = np.where(blocked[:, None], starts + direction * distance[:, None], ends)
-    return Path(blocked, distance, point, np.where(blocked, hits.body, 0), direction, length)
+    point = ends.copy()
+    point[blocked] = starts[blocked] + direction[blocked] * distance[blocked, None]
+    return Path(blocked, distance, point, hits.body, hits.normal, direction, length), extra
 
 
 def find_footholds(
@@ -104,12 +137,25 @@ def find_footholds(
     (their last hold was a thread or a blade, which rays miss) first try the
     nearest-support query within `span` of their point, before any ray.
     """
-    # The rays' origins, on the hips' side of every surface: one query for all legs.
-    wanted = nominal + up * span
-    path = first_entry(backend, hips, wanted, clearance)
-    pulled = np.maximum(path.distance - clearance, 0.5 * path.distance)
-    origin = np.where(path.blocked[:, None], hips + path.direction * pulled[:, None], wanted)
-    q = _Query(nominal, origin, up, toward_body, hips, reach, span, preferred_bodies, clearance)
+    # The rays' origins, on the hips' side of every surface, checked in one query with
+    # the rays straight down from them; the few origins pulled back look down again.
+    origin = nominal + up * span
+    down = np.broadcast_to(-up, origin.shape)
+    path, below = _entry_and_rays(backend, hips, origin, 0.0, 0.0, (origin, down, 2.0 * span))
+    assert below is not None
+    if path.blocked.any():
+        b = path.blocked
+        pulled = np.maximum(path.distance[b] - clearance, 0.5 * path.distance[b])
+        origin[b] = hips[b] + path.direction[b] * pulled[:, None]
+        again = backend.cast_rays(origin[b], down[b], 2.0 * span)
+        below = RayHits(
+            *(f.copy() for f in (below.distance, below.body, below.point, below.normal))
+        )
+        below.distance[b], below.body[b] = again.distance, again.body
+        below.point[b], below.normal[b] = again.point, again.normal
+    q = _Query(
+        nominal, origin, up, toward_body, hips, reach, span, preferred_bodies, clearance, below
+    )
     n = len(nominal)
     out = Footholds(np.zeros(n, bool), nominal.copy(), np.zeros(n, int), np.zeros(n, bool))
     if distance_first is not None and distance_first.any():
@@ -138,6 +184,7 @@ class _Query:
     span: float
     preferred_bodies: np.ndarray
     clearance: float
+    below: RayHits  # (N,) the rays straight down from each origin
 
 
 def _facing(normal: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -146,15 +193,15 @@ def _facing(normal: np.ndarray, direction: np.ndarray) -> np.ndarray:
 
 
 def _by_rays(backend: Backend, q: _Query, legs: np.ndarray, out: Footholds) -> None:
-    """Straight down, then each leg's whole fan in one query: the best ray hits a
-    preferred body, then is the least tilted. Fills rows `legs` of `out` it finds."""
+    """Straight down (cast with the origins' check), then each leg's whole fan in one
+    query: the best ray hits a preferred body, then is the least tilted. Fills rows `legs`
+    of `out` it finds."""
     origin = q.origin[legs]
     hips, reach = q.hips[legs], q.reach[legs]
-    down = np.empty_like(origin)
-    down[:] = -q.up
-    hits = backend.cast_rays(origin, down, 2.0 * q.span)
+    b = q.below
+    hits = RayHits(b.distance[legs], b.body[legs], b.point[legs], b.normal[legs])
     hit = np.isfinite(hits.distance) & _within(hits.point, hips, reach)
-    hit &= _facing(hits.normal, down)
+    hit &= hits.normal @ q.up > 0.0  # a face toward the ray, not a solid's far wall
     out.found[legs[hit]] = True
     out.point[legs[hit]], out.body[legs[hit]] = hits.point[hit], hits.body[hit]
     looking = np.nonzero(~hit)[0]

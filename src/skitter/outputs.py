@@ -37,14 +37,49 @@ RUN_MARKER = ".skitter-run"  # present in every folder skitter publishes
 _UNMARKED_RUN_FILES = frozenset({"metrics.json", "trajectory.npz", "video.mp4"})
 
 
+# Room left in a file name for the staging folder's prefix and suffix (see staged_output).
+_STAGE_NAME_CHARS = 32
+
+
+def _limits(target: Path) -> tuple[int, int]:
+    """(longest file name, longest path) in bytes on the file system holding `target`."""
+    for folder in (target.absolute(), *target.absolute().parents):
+        try:
+            if folder.is_dir():
+                return os.pathconf(folder, "PC_NAME_MAX"), os.pathconf(folder, "PC_PATH_MAX")
+        except (OSError, ValueError):
+            continue
+    return 255, 4096
+
+
 def check_target(target: Path) -> None:
     """Raise ConfigError (naming --out) unless `target` may be replaced by a run folder:
-    absent, an empty folder, or an earlier skitter run folder."""
+    absent, an empty folder, or an earlier skitter run folder; and a folder that can be
+    made and renamed into place (a name of its own, not too long, no NUL)."""
     target = Path(target)
 
     def refuse(reason: str) -> ConfigError:
-        return ConfigError("command line", "--out", f"{str(target)!r} {reason}")
+        shown = str(target) if len(str(target)) <= 120 else str(target)[:120] + "..."
+        return ConfigError("command line", "--out", f"{shown!r} {reason}")
 
+    if "\x00" in str(target):
+        raise refuse("contains a NUL character, which no file name may hold")
+    try:
+        encoded = os.fsencode(target.absolute())
+    except (UnicodeError, ValueError):
+        raise refuse("is not a valid file name on this system") from None
+    if target.name in ("", ".", ".."):
+        raise refuse(
+            "names no folder of its own (the current folder, a parent or the root); "
+            "give a new folder, such as out/run"
+        )
+    name_max, path_max = _limits(target)
+    for part in target.absolute().parts:
+        if len(os.fsencode(part)) > name_max:
+            raise refuse(f"has a name longer than the file system's {name_max} bytes")
+    # The staging folder beside it has a longer name than the target's own folder.
+    if len(encoded) + _STAGE_NAME_CHARS + 24 >= path_max:
+        raise refuse(f"is too long a path (the file system's limit is {path_max} bytes)")
     try:
         for parent in reversed(target.absolute().parents):
             if parent.exists() and not parent.is_dir():
@@ -67,42 +102,70 @@ def check_target(target: Path) -> None:
     )
 
 
+def _remove_made(made: list[Path]) -> None:
+    """Remove the folders staged_output made for the target's parents, if still empty."""
+    for folder in made:  # deepest first
+        try:
+            folder.rmdir()
+        except OSError:
+            return
+
+
 @contextmanager
 def staged_output(target: Path) -> Iterator[Path]:
     """Yield a temporary folder beside `target`; on normal exit it replaces `target` whole.
 
-    `target` is checked first (check_target) and again just before it is replaced."""
+    `target` is checked first (check_target) and again just before it is replaced. Parent
+    folders made for it are removed again if the run does not publish."""
     target = Path(target)
     check_target(target)
+    made = [p for p in target.absolute().parents if not p.exists()]  # deepest first
+
+    def cannot(action: str, exc: OSError) -> ConfigError:
+        return ConfigError(
+            "command line", "--out", f"cannot {action} {str(target)!r}: {exc.strerror or exc}"
+        )
+
+    stage: Path | None = None
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         stage = Path(
-            tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".partial", dir=target.parent)
+            tempfile.mkdtemp(
+                prefix=f".{target.name[:_STAGE_NAME_CHARS]}.", suffix=".partial", dir=target.parent
+            )
         )
+        umask = os.umask(0)
+        os.umask(umask)
+        stage.chmod(0o777 & ~umask)  # mkdtemp makes it private; the published one should not be
+        (stage / RUN_MARKER).write_text("a skitter run folder: skitter may replace it whole\n")
     except OSError as exc:
-        raise ConfigError(
-            "command line", "--out", f"cannot write beside {str(target)!r}: {exc.strerror or exc}"
-        ) from None
-    umask = os.umask(0)
-    os.umask(umask)
-    stage.chmod(0o777 & ~umask)  # mkdtemp makes it private; the published folder should not be
-    (stage / RUN_MARKER).write_text("a skitter run folder: skitter may replace it whole\n")
+        if stage is not None:
+            shutil.rmtree(stage, ignore_errors=True)
+        _remove_made(made)
+        raise cannot("write beside", exc) from None
     try:
         yield stage
         check_target(target)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
+        _remove_made(made)
         raise
     # No signal may land between the two renames: the old folder would be hidden, not lost,
     # but the target would be missing.
     blocked = {signal.SIGINT, signal.SIGTERM}
     previous = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
+    old = None
     try:
-        old = None
         if target.exists():
-            old = target.with_name(f".{target.name}.old-{stage.name}")
+            old = stage.with_name(stage.name.removesuffix(".partial") + ".old")
             target.rename(old)
         stage.rename(target)
+    except OSError as exc:
+        if old is not None and not target.exists():
+            old.rename(target)  # put the earlier run back
+            old = None
+        shutil.rmtree(stage, ignore_errors=True)
+        raise cannot("replace", exc) from None
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
     if old is not None:

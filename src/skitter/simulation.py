@@ -73,6 +73,39 @@ def body_length(run: LoadedRun) -> float:
     return (front - back) * c.scale
 
 
+def _check_bridge_gap(run: LoadedRun, chains: LegChains, rest: Any) -> None:
+    """Refuse a creature too small to step from the first landing onto the bridge.
+
+    The chain hangs from the first post on a spring along the span, which its weight
+    stretches: the settled boards stand that far (plus a board's edge gap) from the landing.
+    A creature crosses when neighbouring pairs of its feet can stand on both sides at once:
+    the gap must not exceed the largest spacing between neighbouring pairs' footholds along
+    its walk, plus a foot's diameter (the spider at scale 0.07 crosses the packaged bridge's
+    7.4 mm, at 0.05 it stalls at the edge)."""
+    s, c = run.scene, run.creature
+    b = s.bridge
+    if b is None or b.rope_stiffness <= 0 or s.start.position[0] >= b.start[0]:
+        return
+    if s.start.direction[0] <= 0:
+        return  # walking away from the bridge
+    slide = rest.qpos.get("bridge_rope")
+    gap = (float(slide[0]) if slide is not None else 0.0) + 0.0075 * b.board_size[0]
+    holds = chains.nominal_footholds(c.posture.body_height * c.scale)
+    rows = [holds[chains.pair == k, 0].mean() for k in range(int(chains.pair.max()) + 1)]
+    spacing = float(np.abs(np.diff(np.sort(rows))).max()) if len(rows) > 1 else 0.0
+    step = spacing + 2.0 * c.foot_radius * c.scale
+    if gap > step:
+        smallest = math.ceil(100.0 * c.scale * gap / step) / 100.0
+        raise ConfigError(
+            run.creature_source,
+            "scale",
+            f"at scale {c.scale:g} the {c.name} cannot step across the {1000 * gap:.1f} mm gap "
+            f"from the first landing to the boards ({run.scene_source}: bridge.rope_stiffness "
+            f"stretches that far): neighbouring pairs of its feet are {1000 * step:.1f} mm "
+            f"apart; use scale >= {smallest:g} or start it on the boards",
+        )
+
+
 class Simulation:
     """One scene with one creature. Holds its own engine state: several can coexist."""
 
@@ -107,6 +140,7 @@ class Simulation:
             )
         self.rest_state = empty.support_state()
         empty.close()
+        _check_bridge_gap(run, self.chains, self.rest_state)
         self.backend: Backend = self._build(engine, with_creature=True)
         self.backend.load_support_state(self.rest_state)
         self.controller = HybridController(

@@ -24,8 +24,8 @@ GROUP_SUPPORT, GROUP_DECOR, GROUP_KINEMATIC, GROUP_DYNAMIC = 0, 1, 2, 3
 GROUP_SCENERY = 5  # drawn, collides, but rays for footholds ignore it
 # The engine refuses moving bodies with an inertia below 1e-15 kg·m². Below scale ~0.06 a
 # leg segment's inertia about its own long axis falls under that (it goes with s⁵); it is
-# raised to this floor, which is under 2% of the joint armature at scale 0.03 and touches
-# nothing at scale 1 (whose smallest inertia is about 1e-8).
+# raised to this floor, about 2% of the joint armature at scale 0.03 (mass_scale 1), and it
+# touches nothing at scale 1 (whose smallest inertia is about 1e-8).
 MIN_INERTIA = 1e-14
 SUPPORT_COLLISION = 'contype="1" conaffinity="2"'
 CREATURE_COLLISION = 'contype="2" conaffinity="1"'

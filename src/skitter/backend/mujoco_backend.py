@@ -102,11 +102,18 @@ def draw_overlay(scene: mujoco.MjvScene, model: mujoco.MjModel, overlay: Overlay
 
 
 # How deep a part of the dynamic creature may sink into a support before the run ends
-# `penetrated`, as a fraction of the part's own size. Soft contacts let a loaded part sink
-# a little (under a millimetre for the packaged spider walking every packaged scene); a
-# part pushed or dragged into a support goes far deeper on its way through.
+# `penetrated`, as a fraction of the part's own size (plus a cloth's half-thickness, its
+# flex radius). A trunk part: half its smallest half-extent; walking every packaged scene,
+# soft contacts let one sink up to 0.4 of that, while a part pushed or dragged into a
+# support goes its whole half-thickness deep on the way through. A foot is the tip of a
+# leg whose segments pass through supports freely (only feet and trunk collide), and the
+# dynamic foot lags its kinematic target: a swinging foot is pressed deep into a branch's
+# or a pole's flank, or through a post's corner toward its anchor, by 2 cm in normal
+# walking. So a foot may sink by half its leg's last segment (3 cm for the spider): its
+# check catches feet driven into thick solids; the trunk's catches a creature dragged
+# through anything.
 TRUNK_DEPTH = 0.5  # of a trunk part's smallest half-extent
-FOOT_DEPTH = 2.0  # of the foot's radius: a planted foot's centre is held on the surface
+FOOT_DEPTH = 0.5  # of the leg's last segment (from its joint to the foot's centre)
 SEGMENT_DEPTH = 1.0  # of a leg segment's radius (when the legs collide)
 
 
@@ -118,7 +125,8 @@ def _allowed_depths(m: mujoco.MjModel, creature_geom: np.ndarray) -> np.ndarray:
         size = m.geom_size[g]
         kind = m.geom_type[g]
         if kind == mujoco.mjtGeom.mjGEOM_SPHERE and name.endswith("_foot"):
-            allowed[g] = FOOT_DEPTH * size[0]
+            tip = float(np.linalg.norm(m.geom_pos[g]))  # the foot sits at its segment's end
+            allowed[g] = max(FOOT_DEPTH * tip, 2.0 * size[0])
         elif kind in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE):
             fraction = SEGMENT_DEPTH if "_seg" in name else TRUNK_DEPTH
             allowed[g] = fraction * size[0]
@@ -275,9 +283,34 @@ class MujocoBackend:
     def cast_rays(
         self, origins: np.ndarray, directions: np.ndarray, max_distance: float
     ) -> RayHits:
-        """Rays that see supports only (groups 0 and 1), never the creature or its copy."""
-        hits = self.cast_fans(origins, directions[:, None], max_distance)
-        return RayHits(hits.distance[:, 0], hits.body[:, 0], hits.point[:, 0], hits.normal[:, 0])
+        """Rays that see supports only (groups 0 and 1), never the creature or its copy.
+        One engine call per ray, with as little array work around them as possible: the
+        controller casts a few of these every tick."""
+        n = len(origins)
+        origins = np.ascontiguousarray(origins, dtype=float)
+        directions = np.ascontiguousarray(directions, dtype=float)
+        geom = np.empty(n, dtype=np.int32)
+        found = np.empty(n)
+        normal = np.empty((n, 3))
+        m, d = self.model, self.data
+        for i in range(n):
+            mujoco.mj_multiRay(
+                m, d, origins[i], directions[i], _RAY_GROUPS, 1, -1, geom[i : i + 1],
+                found[i : i + 1], normal[i], 1, max_distance,
+            )  # fmt: skip
+        miss = (found < 0.0) | (found > max_distance)
+        found[miss] = np.inf
+        body = self._geom_body[geom]  # a miss's geom is -1: fixed below
+        body[miss] = 0
+        normal[miss] = 0.0
+        if self._flex_vert_body:
+            self._cast_at_flexes(
+                origins, directions[:, None], max_distance, found[:, None], body[:, None],
+                normal[:, None],
+            )  # fmt: skip
+            miss = ~np.isfinite(found)
+        point = origins + directions * np.where(miss, 0.0, found)[:, None]
+        return RayHits(found, body, point, normal)
 
     def cast_fans(
         self, origins: np.ndarray, directions: np.ndarray, max_distance: float
@@ -510,14 +543,18 @@ class MujocoBackend:
         rows = np.arange(len(deep))
         part = geom[rows, side]
         depth = -dist[deep]
-        ratio = np.where(own, depth / self._allowed_depth[part], -np.inf)
+        allowed = self._allowed_depth[part].copy()
+        flex = d.contact.flex[:nc][deep][rows, 1 - side]
+        on_cloth = (geom[rows, 1 - side] < 0) & (flex >= 0)
+        allowed[on_cloth] += self.model.flex_radius[flex[on_cloth]]
+        ratio = np.where(own, depth / allowed, -np.inf)
         k = int(np.argmax(ratio))
         other = 1 - int(side[k])
         return Penetration(
             self._geom_label(int(part[k])),
-            self._support_label(int(geom[k, other]), int(d.contact.flex[deep[k], other])),
+            self._support_label(int(geom[k, other]), int(flex[k])),
             float(depth[k]),
-            float(self._allowed_depth[part[k]]),
+            float(allowed[k]),
             float(d.time),
         )
 

@@ -98,7 +98,7 @@ class Grip:
     kp: float = spec(
         4.0, ge=0.0, le=1000.0
     )  # per radian, in units of the tipping torque m·g·body_height
-    kd: float = spec(0.25, ge=0.0, le=100.0)  # seconds
+    kd: float = spec(0.25, ge=0.0, le=100.0)  # seconds at scale 1 (× √scale)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -107,7 +107,7 @@ class Gait:
 
     stride_length: float = spec(gt=0.0, le=10.0)  # metres at scale 1: the ellipse's long axis
     step_height: float = spec(gt=0.0, le=10.0)  # metres at scale 1: the ellipse's half minor axis
-    period: float = spec(gt=0.0, le=60.0)  # seconds per cycle
+    period: float = spec(gt=0.0, le=60.0)  # seconds per cycle at scale 1 (× √scale)
     duty_factor: float = spec(gt=0.0, lt=1.0)  # fraction of the cycle in stance
     phase_offsets: dict[str, float] = spec(
         ge=0.0, lt=1.0, max_length=2 * MAX_LEG_PAIRS
@@ -117,7 +117,7 @@ class Gait:
     )  # metres at scale 1 a foot reaches down past its path
     search_seconds: float = spec(
         0.3, ge=0.0, le=60.0
-    )  # how long the gait waits for a searching foot
+    )  # seconds at scale 1 (× √scale) the gait waits for a searching foot
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -130,7 +130,12 @@ class Posture:
 class CreatureConfig:
     name: str = spec(name=True)
     description: str = spec("")
-    # uniform geometric scale; the tested range, from ant to dog size (README: Limits)
+    # uniform geometric scale; the tested range, from ant to dog size (README: Limits).
+    # The file is written for scale 1; at scale s it follows dynamic (Froude) similarity
+    # (skitter/similarity.py): lengths × s, masses × mass_scale·s³, times × √s, joint kp ×
+    # mass_scale·s⁴, kd × mass_scale·s⁴·⁵, ki × mass_scale·s³·⁵, body-PID gains per kg
+    # kp × 1/s, kd × 1/√s, ki × s⁻¹·⁵, contact time constants × √s; below scale 1 the
+    # physics and control rates × round(1/√s).
     scale: float = spec(1.0, ge=MIN_SCALE, le=MAX_SCALE)
     mass_scale: float = spec(1.0, ge=0.01, le=100.0)  # multiplies every mass
     foot_radius: float = spec(0.004, gt=0.0, le=1.0)  # metres at scale 1

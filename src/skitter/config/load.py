@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -18,6 +19,7 @@ from skitter.config.scene import (
     MAX_GRASS_BLADES,
     MAX_PHYSICS_STEPS,
     MIN_GRAVITY,
+    MIN_SEGMENT,
     SceneConfig,
 )
 from skitter.config.schema import from_dict
@@ -63,25 +65,55 @@ def find_file(name_or_path: str, kind: str) -> Path:
             if path.is_dir():
                 raise ConfigError(name_or_path, "", "is a folder, not a file")
             if not path.is_file():
-                raise ConfigError(name_or_path, "", "file not found")
+                found = path.exists()
+                raise ConfigError(
+                    name_or_path, "", "is not a regular file" if found else "file not found"
+                )
         except OSError as exc:
             raise ConfigError(name_or_path, "", f"cannot open: {exc.strerror or exc}") from None
         return path
-    packaged = resources.files("skitter") / "assets" / kind / f"{name_or_path}.toml"
-    if not packaged.is_file():
-        names = ", ".join(packaged_names(kind))
+    # Looked up among the packaged names, not probed on disk: any text may be given here.
+    names = packaged_names(kind)
+    if name_or_path not in names:
         raise ConfigError(
-            name_or_path, "", f"no packaged {kind[:-1]} of that name (known: {names})"
+            name_or_path, "", f"no packaged {kind[:-1]} of that name (known: {', '.join(names)})"
         )
+    packaged = resources.files("skitter") / "assets" / kind / f"{name_or_path}.toml"
     return Path(str(packaged))
+
+
+# Byte-order marks of encodings other than UTF-8, longest first (UTF-32-LE starts like -16).
+_BOMS = (
+    (b"\xff\xfe\x00\x00", "UTF-32"),
+    (b"\x00\x00\xfe\xff", "UTF-32"),
+    (b"\xff\xfe", "UTF-16"),
+    (b"\xfe\xff", "UTF-16"),
+)
+MAX_FILE_BYTES = 16 * 2**20  # a scene or creature file; the packaged ones are a few kB
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
     """Parse a TOML file, read as bytes and decoded as UTF-8 so a bad byte is named."""
     try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ConfigError(
+                str(path),
+                "",
+                f"is {size / 2**20:.0f} MiB; a scene or creature file is at most "
+                f"{MAX_FILE_BYTES // 2**20} MiB",
+            )
         raw = path.read_bytes()
     except OSError as exc:
         raise ConfigError(str(path), "", f"cannot read: {exc.strerror or exc}") from None
+    for bom, encoding in _BOMS:
+        if raw.startswith(bom):
+            raise ConfigError(
+                str(path),
+                "",
+                f"is {encoding} text (it starts with a byte-order mark); save it as UTF-8",
+            )
+    raw = raw.removeprefix(b"\xef\xbb\xbf")  # UTF-8 with a byte-order mark is still UTF-8
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -108,11 +140,20 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
         if not sep or not key:
             raise ConfigError("--set", item, "expected dotted.key=value")
         try:
-            value = tomllib.loads(f"v = {raw}")["v"]
+            parsed = tomllib.loads(f"v = {raw}")
         except tomllib.TOMLDecodeError:
-            value = raw
-        out[key] = value
+            parsed = {}
+        except RecursionError:
+            raise ConfigError("--set", key, "the value is nested too deeply") from None
+        # One TOML value, nothing after it: text that parses only by adding more keys or
+        # tables ("1\nname = 'x'") is not a value, and is taken as the plain string it is.
+        out[key] = parsed["v"] if list(parsed) == ["v"] else raw
     return out
+
+
+# A list index in a dotted key: ASCII digits only (str.isdigit also admits '²', which int()
+# refuses), short enough to be an index at all.
+_INDEX = re.compile(r"[0-9]{1,9}")
 
 
 def _apply_overrides(data: dict[str, Any], overrides: dict[str, Any], source: str) -> None:
@@ -122,8 +163,11 @@ def _apply_overrides(data: dict[str, Any], overrides: dict[str, Any], source: st
         for i, part in enumerate(parts):
             last = i == len(parts) - 1
             if isinstance(node, list):
-                if not part.isdigit() or int(part) >= len(node):
-                    raise ConfigError(source, dotted, f"no entry {part!r} in that list")
+                if not _INDEX.fullmatch(part) or int(part) >= len(node):
+                    shown = part if len(part) <= 20 else part[:20] + "..."
+                    raise ConfigError(
+                        source, dotted, f"no entry {shown!r} in that list of {len(node)}"
+                    )
                 if last:
                     node[int(part)] = value
                 else:
@@ -311,6 +355,19 @@ def _check_scene(s: SceneConfig, source: str) -> None:
         raise ConfigError(
             source, "grass.count", f"{n} blades is over the limit of {MAX_GRASS_BLADES}"
         )
+    # Rods and blades are chains of capsules: each must be long enough for the engine to
+    # build (a length that underflows when divided by the segments is no length at all).
+    lengths = [(f"rods[{i}].length", r.length, r.segments) for i, r in enumerate(s.rods)]
+    if s.grass is not None:
+        lengths.append(("grass.height", s.grass.height, s.grass.segments))
+    for field, length, segments in lengths:
+        if length / segments < MIN_SEGMENT:
+            raise ConfigError(
+                source,
+                field,
+                f"{length:g} m in {segments} segments makes segments of {length / segments:.3g} m; "
+                f"each must be at least {MIN_SEGMENT:g} m",
+            )
     steps = (s.sim.settle_seconds + s.seconds) * s.sim.physics_hz
     if steps > MAX_PHYSICS_STEPS:
         raise ConfigError(
@@ -368,7 +425,26 @@ def _check_pair(s: SceneConfig, c: CreatureConfig, creature_source: str, scene_s
     holds = chains.nominal_footholds(c.posture.body_height * c.scale)
     law = similarity(c)
     period = c.gait.period * law.time  # times follow √scale (skitter/similarity.py)
-    v_max = c.gait.stride_length * c.scale / (c.gait.duty_factor * period)
+    dt = 1.0 / (s.sim.control_hz * law.rate_factor)
+    at = "" if c.scale == 1 else f" ({period:.3g} s at scale {c.scale:g})"
+    if period < 4 * dt:
+        raise ConfigError(
+            creature_source,
+            "gait.period",
+            f"{c.gait.period} s{at} is shorter than four control steps ({4 * dt:.3g} s)",
+        )
+    # Stance and swing each last at least one control step (the speed limit divides by the
+    # stance time; a swing shorter than a tick would never lift the foot).
+    stance = c.gait.duty_factor * period
+    if min(stance, period - stance) < dt:
+        raise ConfigError(
+            creature_source,
+            "gait.duty_factor",
+            f"{c.gait.duty_factor} of a {c.gait.period} s period{at} leaves a stance of "
+            f"{stance:.3g} s and a swing of {period - stance:.3g} s; each must last at least "
+            f"one control step ({dt:.3g} s)",
+        )
+    v_max = c.gait.stride_length * c.scale / stance
     cmd = s.command
     checks = [("command", cmd.forward, cmd.lateral, cmd.yaw_rate)]
     state = [cmd.forward, cmd.lateral, cmd.yaw_rate]
@@ -397,14 +473,6 @@ def _check_pair(s: SceneConfig, c: CreatureConfig, creature_source: str, scene_s
     times = [step.t for step in cmd.schedule]
     if times != sorted(times):
         raise ConfigError(scene_source, "command.schedule", "steps must be sorted by t")
-    dt = 1.0 / (s.sim.control_hz * law.rate_factor)
-    if period < 4 * dt:
-        at = "" if c.scale == 1 else f" ({period:.3g} s at scale {c.scale:g})"
-        raise ConfigError(
-            creature_source,
-            "gait.period",
-            f"{c.gait.period} s{at} is shorter than four control steps ({4 * dt:.3g} s)",
-        )
     _check_scale_fits(s, c, holds, creature_source, scene_source)
 
 

@@ -37,6 +37,7 @@ MAX_RODS = 64
 MAX_GRASS_BLADES = 2500  # in all (count x times count y)
 MAX_CLOTH_NODES = 900
 MAX_LIST = 1000  # terrain pieces, waypoints, schedule steps
+MIN_SEGMENT = 1e-4  # metres: the shortest capsule of a rod or grass blade the engine is given
 
 
 @dataclass(frozen=True, kw_only=True)
