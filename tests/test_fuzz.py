@@ -15,9 +15,10 @@ Three strategies, each a property test run in-process through `skitter.cli.main`
 
 Each input must exit 2 with exactly one line `skitter: error: ...` (and change nothing), or
 exit 0 (status ok or arrived) or 1 (fell, diverged or penetrated) with a valid
-metrics.json (no NaN) whose status agrees with the exit code. Exit 3 is a bug. Runs are kept
-short (`--seconds 0.05`, settling capped before the fuzzed overrides), so the whole file takes
-a minute or two.
+metrics.json (no NaN) whose status agrees with the exit code. Exit 3 is a bug, and so is an
+input that has not ended after HANG_SECONDS. Runs are kept short (`--seconds 0.05`, settling
+capped before the fuzzed overrides), so the 5,000 inputs take about a minute on an idle
+2-core machine (the budget is 3 minutes).
 
 Reproducible: a fixed seed and a stored example database (tests/fuzz_db, read-only; set
 SKITTER_FUZZ_RECORD=1 to let a local run record its failures there). With
@@ -32,6 +33,7 @@ import json
 import math
 import os
 import re
+import signal
 import tempfile
 import tomllib
 import types
@@ -48,7 +50,7 @@ from hypothesis.database import DirectoryBasedExampleDatabase, ReadOnlyDatabase
 
 from skitter.cli import main
 from skitter.config.creature import CreatureConfig
-from skitter.config.scene import MAX_SETTLE_SECONDS, SceneConfig
+from skitter.config.scene import MAX_BOARDS, MAX_PHYSICS_HZ, MAX_SETTLE_SECONDS, SceneConfig
 from skitter.outputs import RUN_MARKER
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -70,7 +72,7 @@ CHEAP_SCENES = (
     "square",
 )
 # Examples per strategy; 1,000 and more in all.
-N_SET, N_SCENE_FILE, N_CREATURE_FILE, N_PATHS = 500, 280, 170, 180
+N_SET, N_SCENE_FILE, N_CREATURE_FILE, N_PATHS = 2400, 1200, 800, 600
 FAIL_STATUSES = ("fell", "diverged", "penetrated")
 # Before the fuzzed overrides: a short settle keeps accepted runs fast (a later --set wins).
 BASE = ["--no-video", "--seconds", "0.05", "--set", "sim.settle_seconds=0.1"]
@@ -364,21 +366,24 @@ values = (
 
 # Fields that cost run time when valid and large: a valid value is clamped to a cheap one
 # (an out-of-range one is kept: its refusal is what is being tested).
-_COSTLY = {"sim.settle_seconds": 0.3}
+_COSTLY = {  # key: (cap, the schema's upper bound)
+    "sim.settle_seconds": (0.3, MAX_SETTLE_SECONDS),
+    "sim.physics_hz": (4000, MAX_PHYSICS_HZ),
+    "sim.iterations": (200, 1000),
+    "bridge.boards": (24, MAX_BOARDS),
+}
 
 
 def _cheap(key: str, value: str) -> str:
-    cap = _COSTLY.get(key)
-    if cap is None:
+    if key not in _COSTLY:
         return value
+    cap, top = _COSTLY[key]
     try:
         v = tomllib.loads(f"v = {value}")["v"]
     except Exception:
         return value
-    if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
-        if cap < v <= MAX_SETTLE_SECONDS:
-            return repr(cap)
-    return value
+    number = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return repr(cap) if number and cap < v <= top else value
 
 
 # -- values typed by the schema: mostly in range, some on or just past a bound ---------------
@@ -533,31 +538,44 @@ typed_pairs = st.sampled_from(TYPED).flatmap(
 overrides = st.lists(
     typed_pairs | typed_pairs | typed_pairs | st.tuples(keys, values), min_size=1, max_size=3
 ).map(lambda kv: [f"{k}={_cheap(k, v)}" for k, v in kv])
-seconds_args = st.sampled_from(
-    [
-        [],
-        [],
-        [],
-        ["--seconds", "nan"],
-        ["--seconds", "-1"],
-        ["--seconds", "0"],
-        ["--seconds", "-0.0"],
-        ["--seconds", "1e-9"],
-        ["--seconds", "0.001"],
-        ["--seconds", "inf"],
-        ["--seconds", "1e400"],
-        ["--seconds", "abc"],
-        ["--seconds", ""],
-        ["--seconds", "0x10"],
-        ["--overlay", "ghost,nope"],
-        ["--overlay", ""],
-        ["--creature", ""],
-        ["--creature", "spider"],
-        ["--creature", "crab"],
-    ]
+seconds_args = (
+    st.just([])
+    | st.just([])
+    | st.just([])
+    | st.sampled_from(
+        [
+            ["--seconds", "nan"],
+            ["--seconds", "-1"],
+            ["--seconds", "0"],
+            ["--seconds", "-0.0"],
+            ["--seconds", "1e-9"],
+            ["--seconds", "0.001"],
+            ["--seconds", "inf"],
+            ["--seconds", "1e400"],
+            ["--seconds", "abc"],
+            ["--seconds", ""],
+            ["--seconds", "0x10"],
+            ["--overlay", "ghost,nope"],
+            ["--overlay", ""],
+            ["--creature", ""],
+            ["--creature", "spider"],
+            ["--creature", "crab"],
+        ]
+    )
 )
 
 # -- running one input and judging its end -------------------------------------------------
+
+
+HANG_SECONDS = 30.0  # one input's run is a fraction of a second; far longer is a hang
+
+
+class Hang(BaseException):
+    """Raised by the watchdog; a BaseException, so that main() does not report it as exit 3."""
+
+
+def _hang(signum: int, frame: object) -> None:
+    raise Hang
 
 
 def _refuse_constant(token: str) -> Any:
@@ -609,9 +627,15 @@ def judge(
     capfd.readouterr()
     cwd = os.getcwd()
     os.chdir(work)
+    previous = signal.signal(signal.SIGALRM, _hang)
+    signal.setitimer(signal.ITIMER_REAL, HANG_SECONDS)
     try:
         code = main(args)
+    except Hang:
+        pytest.fail(f"no end within {HANG_SECONDS} s: args={args!r}")
     finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
         os.chdir(cwd)
     captured = capfd.readouterr()
     err = captured.err.splitlines()
@@ -639,9 +663,7 @@ def judge(
         assert sorted(p.name for p in folder.iterdir()) == sorted(
             [RUN_MARKER, "metrics.json", "trajectory.npz"]
         ), shown
-        metrics = json.loads(
-            (folder / "metrics.json").read_text(), parse_constant=_refuse_constant
-        )
+        metrics = json.loads((folder / "metrics.json").read_text(), parse_constant=_refuse_constant)
         status = metrics["status"]
         assert captured.out.splitlines()[-1].startswith(f"{status}: "), shown
         if code == 0:
@@ -684,6 +706,10 @@ def _report() -> Iterator[None]:
 @example(scene="flat", items=["creature.legs.².name=x"], extra=[])
 @example(scene="flat", items=["creature.legs." + "9" * 5000 + ".name=x"], extra=[])
 @example(scene="flat", items=["seconds=1\nfoo = 2"], extra=[])
+@example(scene="flat", items=["creature.gait.period=5e-324"], extra=[])
+@example(scene="branch", items=["rods.0.length=5e-324"], extra=[])
+@example(scene="square", items=["sim.control_hz=10.0"], extra=[])
+@example(scene="flat", items=["creature.gait.duty_factor=5e-324"], extra=["--seconds", "1e-9"])
 def test_fuzz_set_overrides(
     capfd: pytest.CaptureFixture[str], scene: str, items: list[str], extra: list[str]
 ) -> None:
@@ -698,7 +724,17 @@ def test_fuzz_set_overrides(
 
 _NUMBER = re.compile(rb"(?<![A-Za-z_\"])[-+]?\d+(\.\d+)?([eE][-+]?\d+)?")
 ENCODINGS = ("utf-16", "utf-16-le", "utf-16-be", "utf-8-sig", "utf-32", "latin-1", "cp1252")
-INSERTS = [b"\xe9", b"\x00", b"\xff", b"\xfe\xff", b"\xc3", b"\x80", b"\xed\xa0\x80", b"\r", b"\x1b"]
+INSERTS = [
+    b"\xe9",
+    b"\x00",
+    b"\xff",
+    b"\xfe\xff",
+    b"\xc3",
+    b"\x80",
+    b"\xed\xa0\x80",
+    b"\r",
+    b"\x1b",
+]
 
 
 @st.composite
@@ -982,6 +1018,8 @@ def _make_scene(work: Path, kind: str, data: bytes) -> str:
     data=st.binary(max_size=64),
 )
 @example(out_kind="nul", scene_kind="packaged", as_creature=False, name="o", data=b"")
+@example(out_kind="new", scene_kind="long bare name", as_creature=True, name="o", data=b"")
+@example(out_kind="new", scene_kind="dev null", as_creature=False, name="o", data=b"")
 @example(out_kind="dot", scene_kind="packaged", as_creature=False, name="o", data=b"")
 @example(out_kind="long name", scene_kind="packaged", as_creature=False, name="o" * 8, data=b"")
 @example(out_kind="long nested name", scene_kind="copy", as_creature=False, name="o", data=b"")

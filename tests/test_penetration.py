@@ -114,30 +114,33 @@ def test_a_body_inside_a_box_is_penetrated(tmp_path: Path) -> None:
 
 
 def test_penetration_depth_is_measured_and_scaled_to_the_part(tmp_path: Path) -> None:
-    """The backend's check on a posed creature: its abdomen (half-height 3.2 cm, so 1.6 cm
-    allowed) 2.1 cm into a slab is `penetrated`, depth to 0.5 mm; 1.0 cm into it is not."""
+    """The backend's check on a posed creature: its abdomen (half-height 3.2 cm, all of it
+    allowed: its centre stays on the slab's side) 4.1 cm into a slab is `penetrated`, depth
+    to 0.5 mm; 2.5 cm into it is not, and its depth is measured all the same."""
     run = load_run(str(DATA / "body_in_crate.toml"))
     chains = LegChains.from_config(run.creature)
     abdomen = next(p for p in run.creature.body if p.name == "abdomen")
     bottom = 1.0 + abdomen.pos[2] - abdomen.size[2]  # the abdomen's lowest point, root at 1 m
-    for sunk, expect in ((0.021, True), (0.010, False)):
+    for sunk, expect in ((0.041, True), (0.025, False)):
         scene_text = (DATA / "body_in_crate.toml").read_text()
         slab_top = bottom + sunk
         scene_text = scene_text.replace(
-            "pos = [0.0, 0.0, 0.035]", f"pos = [{abdomen.pos[0]}, 0.0, {slab_top - 0.01}]"
-        ).replace("size = [0.045, 0.035, 0.035]", "size = [0.03, 0.03, 0.01]")
+            "pos = [0.0, 0.0, 0.035]", f"pos = [{abdomen.pos[0]}, 0.0, {slab_top - 0.03}]"
+        ).replace("size = [0.045, 0.035, 0.035]", "size = [0.03, 0.03, 0.03]")
         path = tmp_path / f"slab_{sunk}.toml"
         path.write_text(scene_text)
         posed = load_run(str(path))
         backend = make_backend("mujoco", posed.scene, posed.creature, chains)
         backend.set_creature_pose(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0, 0, 0]), chains.rest)
         found = backend.penetration()
+        deepest = backend.deepest_contact(0.0)
+        assert deepest is not None
+        assert deepest.part == "the abdomen" and deepest.support == "terrain crate"
+        assert deepest.depth == pytest.approx(sunk, abs=5e-4)
+        assert deepest.threshold == pytest.approx(abdomen.size[2])
         if expect:
-            assert found is not None
-            assert found.part == "the abdomen" and found.support == "terrain crate"
-            assert found.depth == pytest.approx(sunk, abs=5e-4)
-            assert found.threshold == pytest.approx(0.5 * abdomen.size[2])
-            assert "2.1 cm inside terrain crate" in found.reason
+            assert found == deepest
+            assert "4.1 cm inside terrain crate" in found.reason
         else:
             assert found is None
         backend.close()

@@ -129,7 +129,10 @@ def run_scene(
     target = out if out is not None else Path("out") / run.scene.name
     check_target(target)
     sim = Simulation(run, overlays=overlays)
-    sim.check_budget(duration)
+    if seconds is None:
+        sim.check_budget(duration, run.scene_source, "seconds")
+    else:
+        sim.check_budget(duration)
     with staged_output(target) as stage, warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         writer = None

@@ -202,15 +202,18 @@ class Simulation:
                 source, key = run.creature_source, "scale" if run.creature.scale < 1 else ""
             raise ConfigError(source, key, f"the physics engine refused the model: {exc}") from None
 
-    def check_budget(self, seconds: float) -> None:
-        """Refuse, as bad input, a run of more physics steps than the limit, or whose record
-        would not fit in the memory free now."""
+    def check_budget(
+        self, seconds: float, source: str = "command line", key: str = "--seconds"
+    ) -> None:
+        """Refuse, as bad input naming `source` and `key` (where `seconds` came from), a run
+        of more physics steps than the limit, or whose record would not fit in the memory
+        free now."""
         settle = self.run.scene.sim.settle_seconds
         steps = (settle + seconds) * self.physics_hz
         if steps > MAX_PHYSICS_STEPS:
             raise ConfigError(
-                "command line",
-                "--seconds",
+                source,
+                key,
                 f"{seconds:g} s at {self.physics_hz:g} Hz (after {settle:g} s of settling) is "
                 f"{steps:.3g} physics steps, over the limit of {MAX_PHYSICS_STEPS:.3g}",
             )
@@ -221,8 +224,8 @@ class Simulation:
         free = available_memory()
         if free is not None and need > 0.8 * free:
             raise ConfigError(
-                "command line",
-                "--seconds",
+                source,
+                key,
                 f"{seconds:g} s would record about {need / 2**30:.1f} GiB, more than the "
                 f"{free / 2**30:.1f} GiB of memory free; run shorter or at a lower control_hz",
             )

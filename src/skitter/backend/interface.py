@@ -34,7 +34,7 @@ class RayHits:
     distance: np.ndarray  # metres along the ray; inf where nothing was hit
     body: np.ndarray  # int, the touched support body (0 = the static world)
     point: np.ndarray  # (..., 3) world hit points
-    normal: np.ndarray  # (..., 3) surface normals at the hits
+    normal: np.ndarray  # (..., 3) outward normals at the hits (a cloth's: toward the ray)
 
 
 @dataclass(frozen=True)

@@ -103,35 +103,42 @@ def draw_overlay(scene: mujoco.MjvScene, model: mujoco.MjModel, overlay: Overlay
 
 # How deep a part of the dynamic creature may sink into a support before the run ends
 # `penetrated`, as a fraction of the part's own size (plus a cloth's half-thickness, its
-# flex radius). A trunk part: half its smallest half-extent; walking every packaged scene,
-# soft contacts let one sink up to 0.4 of that, while a part pushed or dragged into a
-# support goes its whole half-thickness deep on the way through. A foot is the tip of a
-# leg whose segments pass through supports freely (only feet and trunk collide), and the
-# dynamic foot lags its kinematic target: a swinging foot is pressed deep into a branch's
-# or a pole's flank, or through a post's corner toward its anchor, by 2 cm in normal
-# walking. So a foot may sink by half its leg's last segment (3 cm for the spider): its
-# check catches feet driven into thick solids; the trunk's catches a creature dragged
-# through anything.
-TRUNK_DEPTH = 0.5  # of a trunk part's smallest half-extent
-FOOT_DEPTH = 0.5  # of the leg's last segment (from its joint to the foot's centre)
-SEGMENT_DEPTH = 1.0  # of a leg segment's radius (when the legs collide)
+# flex radius). A trunk part may sink by its smallest half-extent: deeper, its centre is
+# past the support's surface. Walking every packaged scene, soft contacts let one sink by
+# up to 0.2 of that (0.6 for a spider of twice the mass, whose abdomen rests on the sagging
+# thread), while a part dragged into or through a support sinks further on its way: the
+# spider's cephalothorax dragged through a 4 cm plate reaches 2.25 of it. A foot is the
+# tip of a leg whose segments pass through supports freely (only feet and trunk collide),
+# and the dynamic foot lags its kinematic target: a foot is pressed into a branch's or a
+# pole's flank, or pulled by its new anchor's constraint through a branch or a post's
+# corner, by up to 2.4 cm in normal walking (and so is the last segment, when the legs
+# collide). So a foot or a leg segment may sink by 0.6 of that segment's length (3.1-4.1
+# cm for the spider's feet), and at least by its diameter: their check catches legs driven
+# deep into solids; the trunk's catches a creature dragged into or through anything.
+TRUNK_DEPTH = 1.0  # of a trunk part's smallest half-extent
+LEG_DEPTH = 0.6  # of a leg segment's length (a foot: of its segment's)
 
 
 def _allowed_depths(m: mujoco.MjModel, creature_geom: np.ndarray) -> np.ndarray:
     """Per geom: the depth (m) a creature geom may sink into a support; inf elsewhere."""
     allowed = np.full(m.ngeom, np.inf)
+    round_kinds = {
+        int(mujoco.mjtGeom.mjGEOM_SPHERE),
+        int(mujoco.mjtGeom.mjGEOM_CAPSULE),
+        int(mujoco.mjtGeom.mjGEOM_CYLINDER),
+    }
     for g in np.nonzero(creature_geom & (m.geom_contype > 0))[0]:
         name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g)) or ""
         size = m.geom_size[g]
-        kind = m.geom_type[g]
-        if kind == mujoco.mjtGeom.mjGEOM_SPHERE and name.endswith("_foot"):
+        # Its smallest half-extent: a radius, or the least of a box's or ellipsoid's three.
+        least = float(size[0]) if int(m.geom_type[g]) in round_kinds else float(size.min())
+        if name.endswith("_foot"):
             tip = float(np.linalg.norm(m.geom_pos[g]))  # the foot sits at its segment's end
-            allowed[g] = max(FOOT_DEPTH * tip, 2.0 * size[0])
-        elif kind in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE):
-            fraction = SEGMENT_DEPTH if "_seg" in name else TRUNK_DEPTH
-            allowed[g] = fraction * size[0]
+            allowed[g] = max(LEG_DEPTH * tip, 2.0 * least)
+        elif "_seg" in name:
+            allowed[g] = max(LEG_DEPTH * 2.0 * float(size[1]), 2.0 * least)
         else:
-            allowed[g] = TRUNK_DEPTH * float(size.min())
+            allowed[g] = TRUNK_DEPTH * least
     return allowed
 
 

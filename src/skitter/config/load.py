@@ -17,7 +17,6 @@ from skitter.config.names import check_model_names
 from skitter.config.scene import (
     MAX_CLOTH_NODES,
     MAX_GRASS_BLADES,
-    MAX_PHYSICS_STEPS,
     MIN_GRAVITY,
     MIN_SEGMENT,
     SceneConfig,
@@ -368,14 +367,6 @@ def _check_scene(s: SceneConfig, source: str) -> None:
                 f"{length:g} m in {segments} segments makes segments of {length / segments:.3g} m; "
                 f"each must be at least {MIN_SEGMENT:g} m",
             )
-    steps = (s.sim.settle_seconds + s.seconds) * s.sim.physics_hz
-    if steps > MAX_PHYSICS_STEPS:
-        raise ConfigError(
-            source,
-            "sim.physics_hz",
-            f"{steps:.3g} physics steps (settle_seconds + seconds, times physics_hz) is over "
-            f"the limit of {MAX_PHYSICS_STEPS:.3g}",
-        )
     for i, r in enumerate(s.rods):
         if np.linalg.norm(r.direction) < 1e-9:
             raise ConfigError(source, f"rods[{i}].direction", "must be a non-zero vector")

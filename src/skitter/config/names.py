@@ -38,31 +38,54 @@ _KIND = {
 _DERIVED_PREFIXES = ("kin_", "attach_", "")
 
 
+# Elements skitter names itself, by prefix, and the scene section they are built from.
+_SCENE_PARTS = (
+    ("board", "bridge"),
+    ("bridge_", "bridge"),
+    ("landing_", "bridge"),
+    ("post_", "bridge"),
+    ("blade", "grass"),
+)
+
+
 def _owners(run: LoadedRun) -> list[tuple[str, str, str]]:
-    """(name, source, field) for every name the user chose."""
+    """(name, source, entry) for every name the user chose; the entry is the list entry or
+    section holding it (`terrain[2]`, `cloth`, `legs[0]`)."""
     s, c = run.scene, run.creature
-    owned = [(t.name, run.scene_source, f"terrain[{i}].name") for i, t in enumerate(s.terrain)]
-    owned += [(r.name, run.scene_source, f"rods[{i}].name") for i, r in enumerate(s.rods)]
+    owned = [(t.name, run.scene_source, f"terrain[{i}]") for i, t in enumerate(s.terrain)]
+    owned += [(r.name, run.scene_source, f"rods[{i}]") for i, r in enumerate(s.rods)]
     if s.cloth is not None:
-        owned.append((s.cloth.name, run.scene_source, "cloth.name"))
-    owned += [(p.name, run.creature_source, f"body[{i}].name") for i, p in enumerate(c.body)]
+        owned.append((s.cloth.name, run.scene_source, "cloth"))
+    owned += [(p.name, run.creature_source, f"body[{i}]") for i, p in enumerate(c.body)]
     for i, leg in enumerate(c.legs):
-        owned += [(f"{side}{leg.name}", run.creature_source, f"legs[{i}].name") for side in "LR"]
+        owned += [(f"{side}{leg.name}", run.creature_source, f"legs[{i}]") for side in "LR"]
     return owned
 
 
-def field_of(run: LoadedRun, element: str) -> tuple[str, str] | None:
-    """(source, field) of the user name that `element` was derived from, if any. Scene names
-    come first: a terrain called like a part of the creature is the one to rename."""
+def _user_owner(run: LoadedRun, element: str) -> tuple[str, str] | None:
     best: tuple[int, str, str] | None = None
-    for name, source, field in _owners(run):
+    for name, source, entry in _owners(run):
         for prefix in _DERIVED_PREFIXES:
             stem = element.removeprefix(prefix) if prefix else element
             if prefix and stem == element:
                 continue
             if stem.startswith(name) and (best is None or len(name) > best[0]):
-                best = (len(name), source, field)
+                best = (len(name), source, entry)
     return None if best is None else (best[1], best[2])
+
+
+def field_of(run: LoadedRun, element: str) -> tuple[str, str] | None:
+    """(source, entry) of the user's list entry or scene section that engine element
+    `element` was built from, if any (`legs[0]` for `L1_seg2`, `bridge` for `board3`).
+    Scene names come first: a terrain called like a part of the creature is the one to
+    rename."""
+    owner = _user_owner(run, element)
+    if owner is not None:
+        return owner
+    for prefix, section in _SCENE_PARTS:
+        if element.startswith(prefix):
+            return run.scene_source, section
+    return None
 
 
 def check_model_names(run: LoadedRun) -> None:
@@ -79,8 +102,8 @@ def check_model_names(run: LoadedRun) -> None:
             continue
         seen[(kind, name)] += 1
         if seen[(kind, name)] == 2:
-            owner = field_of(run, name)
-            source, field = owner if owner else (run.scene_source, "")
+            owner = _user_owner(run, name)
+            source, field = (owner[0], f"{owner[1]}.name") if owner else (run.scene_source, "")
             raise ConfigError(
                 source,
                 field,
