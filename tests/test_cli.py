@@ -77,22 +77,29 @@ def test_malformed_file_and_earlier_outputs_survive(tmp_path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["broken.toml", "run"]
 
 
-def _bridge_run_that_fails(out, seconds: str, override: str):
-    """A bridge run that must end early: exit 1, and its metrics and trajectory kept."""
+def _run_that_fails(out, scene: str, seconds: str, override: str):
+    """A run that must end early: exit 1, and its metrics and trajectory kept."""
     proc = skitter(
-        "run", "bridge", "--no-video", "--out", str(out), "--seconds", seconds, "--set", override
+        "run", scene, "--no-video", "--out", str(out), "--seconds", seconds, "--set", override
     )
     assert proc.returncode == 1, proc.stderr
     return proc, json.loads((out / "metrics.json").read_text()), np.load(out / "trajectory.npz")
 
 
 def test_a_fall_ends_with_status_and_keeps_the_record(tmp_path) -> None:
-    """Started at the far landing's edge, the spider walks off, falls, and exits 1 with
-    status 'fell' and the trajectory up to the fall."""
-    _, metrics, traj = _bridge_run_that_fails(tmp_path / "fall", "6", "start.position=[1.35, 0.0]")
+    """Under a ceiling with friction only (no foot constraints), the spider drops off: exit
+    1, status 'fell', and the trajectory up to the fall."""
+    _, metrics, traj = _run_that_fails(
+        tmp_path / "fall", "ceiling", "3", "control.foot_constraints=false"
+    )
     assert metrics["status"] == "fell"
-    assert 0 < len(traj["t"]) < 600
+    assert "dropped" in metrics["reason"]
+    assert 0 < len(traj["t"]) < 300
     assert abs(metrics["sim_seconds"] - (traj["t"][-1] + 0.01)) < 1e-6
+    # It fell: by the last sample (one control tick before the fall is declared, at more
+    # than a body length) the dynamic root hangs well below the kinematic one, and drops.
+    gap = traj["kin_body_pos"][:, 2] - traj["body_pos"][:, 2]
+    assert gap[-1] > 0.5 * metrics["body_length_m"] and gap[-1] > gap[-2] > gap[-3]
 
 
 def test_progress_and_summary_on_success(tmp_path) -> None:
@@ -125,8 +132,8 @@ def test_progress_and_summary_on_success(tmp_path) -> None:
 
 def test_a_blow_up_ends_diverged_and_keeps_the_record(tmp_path) -> None:
     """An absurd body gain blows the physics up: exit 1, status 'diverged', record kept."""
-    proc, metrics, traj = _bridge_run_that_fails(
-        tmp_path / "boom", "3", "creature.body_pid.kp=1000000"
+    proc, metrics, traj = _run_that_fails(
+        tmp_path / "boom", "bridge", "3", "creature.body_pid.kp=1000000"
     )
     assert "Traceback" not in proc.stderr
     assert metrics["status"] == "diverged"
