@@ -20,7 +20,7 @@ Plain numpy, vectorised over legs; the engine is reached only through `Backend`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,7 +28,7 @@ from skitter.backend.interface import Backend, DynamicState
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import Command, Control
 from skitter.filters import PID
-from skitter.footholds import Footholds, Path, find_footholds, first_entry
+from skitter.footholds import Footholds, find_footholds, first_entry
 from skitter.gait import GaitClock, smoothstep, swing_arc
 from skitter.geometry import clamp, cross, matrix_to_quat, normalize
 from skitter.kinematics import LegChains
@@ -62,11 +62,6 @@ class Tick:
     root_force: np.ndarray  # (3,)
     grip_torque: np.ndarray  # (3,) on the root; zero on a footprint or with control.grip off
     command: np.ndarray  # (3,) forward, lateral, yaw rate being walked
-
-
-def _rows(path: Path, keep: np.ndarray) -> Path:
-    """The rows `keep` of a `Path`."""
-    return Path(*(getattr(path, f.name)[keep] for f in fields(Path)))
 
 
 class HybridController:
@@ -420,7 +415,7 @@ class HybridController:
         touching = above.blocked & (above.distance <= slack)
         if touching.any():
             self._plant(legs[touching], above.body[touching], above.point[touching])
-            legs, feet, above = legs[~touching], feet[~touching], _rows(above, ~touching)
+            legs, feet, above = legs[~touching], feet[~touching], above.take(~touching)
             if not len(legs):
                 return
         lift = np.where(
@@ -497,11 +492,14 @@ class HybridController:
         target that move reaches only through a face, more than a foot's radius behind it,
         is put back onto the face (it slides along it), as far as a free move from in front
         of the face gets; a shallower one is kept (the foot brushes the face: a swing
-        grazing a pole's flank) but is not trusted as free. One query, one more for the
-        feet put back.
+        grazing a pole's flank) but is not trusted as free. A cloth does not stop a foot:
+        a swing presses it aside (and a hammock's sag rises around the feet all the time).
+        One query, one more for the feet put back.
         """
         start = self.free_feet[legs]
-        path = first_entry(self.backend, start, targets, self.touch_slack, self.clearance)
+        path = first_entry(
+            self.backend, start, targets, self.touch_slack, self.clearance, cloth=False
+        )
         free = ~path.blocked
         out = targets
         if path.blocked.any():
@@ -514,7 +512,7 @@ class HybridController:
                 reached = np.maximum(path.distance[r] - self.touch_slack, 0.0)
                 stop = start[r] + path.direction[r] * reached[:, None]
                 onto = targets[r] + behind[:, None] * n
-                again = first_entry(self.backend, stop, onto, self.touch_slack)
+                again = first_entry(self.backend, stop, onto, self.touch_slack, cloth=False)
                 short = np.where(again.blocked, self.touch_slack, 0.0)
                 out = targets.copy()
                 out[r] = stop + again.direction * np.maximum(again.distance - short, 0.0)[:, None]

@@ -55,6 +55,18 @@ class Path:
     direction: np.ndarray  # (N, 3) unit, start to end
     length: np.ndarray  # (N,)
 
+    def take(self, rows: np.ndarray | slice) -> Path:
+        """The segments `rows` (an index, a mask or a slice)."""
+        return Path(
+            self.blocked[rows],
+            self.distance[rows],
+            self.point[rows],
+            self.body[rows],
+            self.normal[rows],
+            self.direction[rows],
+            self.length[rows],
+        )
+
 
 def first_entry(
     backend: Backend,
@@ -62,27 +74,29 @@ def first_entry(
     ends: np.ndarray,
     tolerance: float,
     back: float = 0.0,
+    cloth: bool = True,
 ) -> Path:
     """Where each segment `starts` → `ends` (N, 3) first enters a support through a face
     that faces it, in one engine query. A face within `tolerance` of the end is the end's
     own surface, not a block. `back` starts each ray that far behind its start, so that a
     start lying on a surface (a foot just lifting off it) still sees that surface if the
     segment goes into it. A ray whose first face is one it leaves (it starts inside a
-    solid) is not blocked."""
-    return _entry_and_rays(backend, starts, ends, tolerance, back)[0]
+    solid) is not blocked. `cloth=False` looks past cloths."""
+    return _entry_and_rays(backend, starts, ends, tolerance, back, cloth=cloth)[0]
 
 
 def _entry_and_rays(
     backend: Backend,
     starts: np.ndarray,
     ends: np.ndarray,
-    tolerance: float,
+    tolerance: float | np.ndarray,
     back: float = 0.0,
     rays: tuple[np.ndarray, np.ndarray, float] | None = None,
+    cloth: bool = True,
 ) -> tuple[Path, RayHits | None]:
-    """`first_entry`, and in the same engine query the `rays` (origins, directions,
-    length), whose hits come back as `cast_rays` gives them, misses beyond the length
-    included as misses."""
+    """`first_entry` (`tolerance` may be one per segment), and in the same engine query
+    the `rays` (origins, directions, length), whose hits come back as `cast_rays` gives
+    them, hits beyond the length counted as misses."""
     n = len(starts)
     v = ends - starts
     length = np.sqrt((v * v).sum(axis=1))
@@ -93,12 +107,13 @@ def _entry_and_rays(
     reach = float(length.max()) + back
     extra = None
     if rays is None:
-        hits = backend.cast_rays(origin, direction, reach)
+        hits = backend.cast_rays(origin, direction, reach, cloth)
     else:
         both = backend.cast_rays(
             np.concatenate([origin, rays[0]]),
             np.concatenate([direction, rays[1]]),
             max(reach, rays[2]),
+            cloth,
         )
         hits = RayHits(both.distance[:n], both.body[:n], both.point[:n], both.normal[:n])
         far = both.distance[n:]
@@ -137,40 +152,103 @@ def find_footholds(
     (their last hold was a thread or a blade, which rays miss) first try the
     nearest-support query within `span` of their point, before any ray.
     """
-    # The rays' origins, on the hips' side of every surface, checked in one query with
-    # the rays straight down from them; the few origins pulled back look down again.
-    origin = nominal + up * span
-    down = np.broadcast_to(-up, origin.shape)
-    path, below = _entry_and_rays(backend, hips, origin, 0.0, 0.0, (origin, down, 2.0 * span))
-    assert below is not None
-    if path.blocked.any():
-        b = path.blocked
-        pulled = np.maximum(path.distance[b] - clearance, 0.5 * path.distance[b])
-        origin[b] = hips[b] + path.direction[b] * pulled[:, None]
-        again = backend.cast_rays(origin[b], down[b], 2.0 * span)
-        below = RayHits(
-            *(f.copy() for f in (below.distance, below.body, below.point, below.normal))
-        )
-        below.distance[b], below.body[b] = again.distance, again.body
-        below.point[b], below.normal[b] = again.point, again.normal
-    q = _Query(
-        nominal, origin, up, toward_body, hips, reach, span, preferred_bodies, clearance, below
-    )
     n = len(nominal)
     out = Footholds(np.zeros(n, bool), nominal.copy(), np.zeros(n, int), np.zeros(n, bool))
+    origin = nominal + up * span
+    down = np.broadcast_to(-up, origin.shape)
+    # Legs whose last hold was found by distance try that first, within `span` (anything
+    # farther is left to the rays, then to the full-reach query, as for the others).
+    near, where, which = np.zeros(0, dtype=int), np.zeros((0, 3)), np.zeros(0, dtype=int)
     if distance_first is not None and distance_first.any():
-        # Only what lies as close as the rays would look (within `span`): anything farther
-        # is left to the rays first, then to the full-reach query as usual.
         first = np.nonzero(distance_first)[0]
-        _nearest(backend, q, first, out, span)
+        found, where, which = backend.nearest_support_points(nominal[first], span)
+        found &= _within(where, hips[first], reach[first])
+        near, where, which = first[found], where[found], which[found]
+    rays = np.ones(n, dtype=bool)
+    rays[near] = False
+    # One query: each ray origin seen from its hip (it must lie on the hip's side of every
+    # surface), each nearest point seen from its ray origin, and the rays straight down.
+    path, cast = _entry_and_rays(
+        backend,
+        np.concatenate([hips, origin[near]]),
+        np.concatenate([origin, where]),
+        np.concatenate([np.zeros(n), np.full(len(near), clearance)]),
+        0.0,
+        (origin[rays], down[rays], 2.0 * span),
+    )
+    assert cast is not None
+    below = RayHits(np.full(n, np.inf), np.zeros(n, dtype=int), origin.copy(), np.zeros((n, 3)))
+    _fill(below, rays, cast)
+    entry, seen = path.take(slice(0, n)), path.take(slice(n, None))
+    if entry.blocked.any():
+        # Pulled back in front of the face; their nearest points are seen from there again.
+        b = entry.blocked
+        pulled = np.maximum(entry.distance[b] - clearance, 0.5 * entry.distance[b])
+        origin[b] = hips[b] + entry.direction[b] * pulled[:, None]
+        moved = b[near]
+        if moved.any():
+            again = first_entry(backend, origin[near[moved]], where[moved], clearance)
+            seen = _replace(seen, moved, again)
+    if len(near):
+        _take_nearest(out, near, where, which, seen, hips, reach)
     looking = np.nonzero(~out.found)[0]
     if len(looking):
-        _by_rays(backend, q, looking, out)
-    missing = np.nonzero(~out.found)[0]
-    if len(missing):
-        _nearest(backend, q, missing, out, None)
+        # Rays down from the origins pulled back, and for nearest points that failed.
+        stale = looking[~rays[looking] | entry.blocked[looking]]
+        if len(stale):
+            _fill(below, stale, backend.cast_rays(origin[stale], down[stale], 2.0 * span))
+        q = _Query(nominal, origin, up, toward_body, hips, reach, span, preferred_bodies)
+        _by_rays(backend, q, looking, out, below)
+        missing = np.nonzero(~out.found)[0]
+        if len(missing):
+            _nearest(backend, q, missing, out, clearance)
     out.point[~out.found] = nominal[~out.found]
     return out
+
+
+def _fill(hits: RayHits, rows: np.ndarray, new: RayHits) -> None:
+    """Write `new` into rows `rows` (an index or a mask) of `hits`."""
+    hits.distance[rows], hits.body[rows] = new.distance, new.body
+    hits.point[rows], hits.normal[rows] = new.point, new.normal
+
+
+def _replace(path: Path, rows: np.ndarray, new: Path) -> Path:
+    """`path` with its segments `rows` (a mask) replaced by `new`."""
+    fields = []
+    for old, value in zip(
+        (path.blocked, path.distance, path.point, path.body, path.normal, path.direction,
+         path.length),
+        (new.blocked, new.distance, new.point, new.body, new.normal, new.direction,
+         new.length),
+        strict=True,
+    ):  # fmt: skip
+        old = old.copy()
+        old[rows] = value
+        fields.append(old)
+    return Path(*fields)
+
+
+def _take_nearest(
+    out: Footholds,
+    legs: np.ndarray,
+    where: np.ndarray,
+    which: np.ndarray,
+    seen: Path,
+    hips: np.ndarray,
+    reach: np.ndarray,
+) -> None:
+    """Nearest support points `where` (on bodies `which`) as footholds of rows `legs`: a
+    point its ray origin sees only through another face (the far side of a pole, a blade
+    behind a blade) gives way to that face, if it is within reach."""
+    where, which = where.copy(), which.copy()
+    ok = np.ones(len(legs), dtype=bool)
+    if seen.blocked.any():
+        b = seen.blocked
+        where[b], which[b] = seen.point[b], seen.body[b]
+        ok[b] = _within(where[b], hips[legs[b]], reach[legs[b]])
+    idx = legs[ok]
+    out.found[idx], out.by_distance[idx] = True, True
+    out.point[idx], out.body[idx] = where[ok], which[ok]
 
 
 @dataclass(frozen=True)
@@ -183,8 +261,6 @@ class _Query:
     reach: np.ndarray
     span: float
     preferred_bodies: np.ndarray
-    clearance: float
-    below: RayHits  # (N,) the rays straight down from each origin
 
 
 def _facing(normal: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -192,14 +268,13 @@ def _facing(normal: np.ndarray, direction: np.ndarray) -> np.ndarray:
     return (normal * direction).sum(axis=-1) < 0.0
 
 
-def _by_rays(backend: Backend, q: _Query, legs: np.ndarray, out: Footholds) -> None:
+def _by_rays(backend: Backend, q: _Query, legs: np.ndarray, out: Footholds, below: RayHits) -> None:
     """Straight down (cast with the origins' check), then each leg's whole fan in one
     query: the best ray hits a preferred body, then is the least tilted. Fills rows `legs`
     of `out` it finds."""
     origin = q.origin[legs]
     hips, reach = q.hips[legs], q.reach[legs]
-    b = q.below
-    hits = RayHits(b.distance[legs], b.body[legs], b.point[legs], b.normal[legs])
+    hits = RayHits(below.distance[legs], below.body[legs], below.point[legs], below.normal[legs])
     hit = np.isfinite(hits.distance) & _within(hits.point, hips, reach)
     hit &= hits.normal @ q.up > 0.0  # a face toward the ray, not a solid's far wall
     out.found[legs[hit]] = True
@@ -224,22 +299,13 @@ def _by_rays(backend: Backend, q: _Query, legs: np.ndarray, out: Footholds) -> N
 
 
 def _nearest(
-    backend: Backend, q: _Query, legs: np.ndarray, out: Footholds, max_distance: float | None
+    backend: Backend, q: _Query, legs: np.ndarray, out: Footholds, clearance: float
 ) -> None:
-    """The nearest narrow support point within reach (and `max_distance` of the nominal
-    point, if given), for rows `legs` of `out`. A point seen from its ray origin only
-    through another face (the far side of a pole, a blade behind a blade) gives way to that
-    face, if it is within reach."""
-    limit = float(q.reach[legs].max()) if max_distance is None else max_distance
-    near, where, which = backend.nearest_support_points(q.nominal[legs], limit)
+    """The nearest narrow support point within reach, for rows `legs` of `out` (seen from
+    its ray origin, as `_take_nearest` says)."""
+    near, where, which = backend.nearest_support_points(q.nominal[legs], float(q.reach[legs].max()))
     near &= _within(where, q.hips[legs], q.reach[legs])
     if near.any():
-        rows = np.nonzero(near)[0]
-        path = first_entry(backend, q.origin[legs[rows]], where[rows], q.clearance)
-        if path.blocked.any():
-            swap = rows[path.blocked]
-            where[swap], which[swap] = path.point[path.blocked], path.body[path.blocked]
-            near[swap] = _within(where[swap], q.hips[legs[swap]], q.reach[legs[swap]])
-    idx = legs[near]
-    out.found[idx], out.by_distance[idx] = True, True
-    out.point[idx], out.body[idx] = where[near], which[near]
+        rows = legs[near]
+        seen = first_entry(backend, q.origin[rows], where[near], clearance)
+        _take_nearest(out, rows, where[near], which[near], seen, q.hips, q.reach)

@@ -90,8 +90,15 @@ class Backend(Protocol):
         ...
 
     def cast_rays(
-        self, origins: np.ndarray, directions: np.ndarray, max_distance: float
-    ) -> RayHits: ...
+        self,
+        origins: np.ndarray,
+        directions: np.ndarray,
+        max_distance: float,
+        cloth: bool = True,
+    ) -> RayHits:
+        """One ray per origin; `cloth=False` looks past cloths (flexes), which a foot
+        presses aside rather than passes through."""
+        ...
 
     def cast_fans(
         self, origins: np.ndarray, directions: np.ndarray, max_distance: float

@@ -288,9 +288,14 @@ class MujocoBackend:
 
     # -- queries -------------------------------------------------------------------------
     def cast_rays(
-        self, origins: np.ndarray, directions: np.ndarray, max_distance: float
+        self,
+        origins: np.ndarray,
+        directions: np.ndarray,
+        max_distance: float,
+        cloth: bool = True,
     ) -> RayHits:
-        """Rays that see supports only (groups 0 and 1), never the creature or its copy.
+        """Rays that see supports only (groups 0 and 1), never the creature or its copy,
+        and the cloths (flexes) unless `cloth` is false.
         One engine call per ray, with as little array work around them as possible: the
         controller casts a few of these every tick."""
         n = len(origins)
@@ -310,7 +315,7 @@ class MujocoBackend:
         body = self._geom_body[geom]  # a miss's geom is -1: fixed below
         body[miss] = 0
         normal[miss] = 0.0
-        if self._flex_vert_body:
+        if cloth and self._flex_vert_body:
             self._cast_at_flexes(
                 origins, directions[:, None], max_distance, found[:, None], body[:, None],
                 normal[:, None],
