@@ -3,6 +3,10 @@ shipped scene runs to its end and renders."""
 
 from __future__ import annotations
 
+import json
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -34,6 +38,39 @@ SLIP_LIMIT = {"thread_under": 0.012}
 MISS_LIMIT = {"thread_under": 3}
 
 
+# Each shipped scene's figures as recorded (SKITTER_RECORD_FIGURES=1 rewrites them): a change
+# that moves one by more than FIGURE_TOLERANCE is a change to the physics, to be made on
+# purpose and said, not by accident.
+FIGURES = Path(__file__).parent / "data" / "scene_figures.json"
+FIGURE_TOLERANCE = 0.02  # relative; slip and sag also pass within 0.2 mm
+FIGURE_FLOOR_M = 0.0002
+
+
+def _figures(metrics: dict) -> dict:
+    return {
+        "status": metrics["status"],
+        "distance_m": metrics["distance_m"],
+        "weight_support_ratio": metrics["weight_support_ratio"],
+        "sag_m": metrics["support_sag_m"]["loaded_max"],
+        "slip_m": metrics["foot_slip_m"]["median"],
+    }
+
+
+def _check_figures(scene: str, figures: dict) -> None:
+    recorded = json.loads(FIGURES.read_text()) if FIGURES.exists() else {}
+    if os.environ.get("SKITTER_RECORD_FIGURES"):
+        recorded[scene] = figures
+        FIGURES.write_text(json.dumps(recorded, indent=2, sort_keys=True) + "\n")
+        return
+    assert scene in recorded, f"no recorded figures for {scene}: run with SKITTER_RECORD_FIGURES=1"
+    was = recorded[scene]
+    assert figures["status"] == was["status"]
+    for key in ("distance_m", "weight_support_ratio", "sag_m", "slip_m"):
+        floor = FIGURE_FLOOR_M if key.endswith("_m") and key != "distance_m" else 0.0
+        allowed = max(FIGURE_TOLERANCE * abs(was[key]), floor)
+        assert abs(figures[key] - was[key]) <= allowed, (key, figures[key], was[key])
+
+
 def _run(scene: str, *overrides: str, seconds: float | None = None):
     sim = Simulation(load_run(scene, overrides=parse_overrides(list(overrides))))
     result = sim.execute(seconds if seconds is not None else sim.run.scene.seconds)
@@ -48,6 +85,8 @@ def test_every_shipped_scene_runs_to_its_end(scene: str) -> None:
         assert metrics["distance_m"] >= MIN_DISTANCE[scene]
     assert metrics["foot_slip_m"]["median"] < SLIP_LIMIT.get(scene, 0.005)
     assert sum(metrics["footholds_missed"].values()) <= MISS_LIMIT.get(scene, 0)
+    metrics["status"] = result.status
+    _check_figures(scene, _figures(metrics))
 
 
 @pytest.mark.parametrize("scene", packaged_names("scenes"))
