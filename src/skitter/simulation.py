@@ -31,6 +31,7 @@ from skitter.overlays import Overlay, build_overlay
 from skitter.recorder import Recorder
 from skitter.similarity import similarity
 from skitter.steering import CommandSchedule, PurePursuit
+from skitter.units import length
 
 __all__ = ["RunResult", "Simulation", "body_length"]
 
@@ -186,6 +187,7 @@ class Simulation:
         self.physics_seconds = 0.0
         self.render_seconds = 0.0
         self.manual_command: np.ndarray | None = None
+        self._last_root: np.ndarray | None = None  # where the root was at the last check
 
     def _build(self, engine: str, with_creature: bool = False) -> Backend:
         """The engine model of the scene (with the creature, or the supports alone). An
@@ -350,6 +352,27 @@ class Simulation:
         feet = self.backend.read_state().foot_pos
         return build_overlay(names, self.controller, feet, path)
 
+    def _root_crossing(self, root: np.ndarray) -> str:
+        """Why the dynamic root went through a support since the last check, else "". The
+        contact check sees only what is inside a support now; a part dragged clean through
+        a thin one within one control period would slip past it, so the root's path is
+        checked too (one ray)."""
+        last, self._last_root = self._last_root, root.copy()
+        if last is None:
+            return ""
+        step = root - last
+        travel = math.sqrt(float(step @ step))
+        if travel < 1e-9:
+            return ""
+        hits = self.backend.cast_rays(last[None], (step / travel)[None], travel)
+        if not math.isfinite(float(hits.distance[0])):
+            return ""
+        t = self.backend.time
+        return (
+            f"the body passed through a support (at {np.round(hits.point[0], 3).tolist()}) "
+            f"between t={t - self.control_dt:.2f} s and t={t:.2f} s"
+        )
+
     def _status(self, kin_root: np.ndarray, kin_up: np.ndarray) -> tuple[str, str]:
         problem = self.backend.instability()
         if problem:
@@ -360,10 +383,13 @@ class Simulation:
         sunk = self.backend.penetration()
         if sunk is not None:
             return "penetrated", sunk.reason
+        crossed = self._root_crossing(root)
+        if crossed:
+            return "penetrated", crossed
         off = root - kin_root
         gap = math.sqrt(float(off @ off))
         if gap > self.body_length:
-            return "fell", f"the body dropped {gap:.2f} m away from its footing"
+            return "fell", f"the body dropped {length(gap)} away from its footing"
         tilt = float(self.backend.root_up() @ kin_up)
         if tilt < 0.0:
             angle = math.degrees(math.acos(max(tilt, -1.0)))

@@ -12,6 +12,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from skitter.units import length
+
 __all__ = ["Backend", "Camera", "DynamicState", "Penetration", "RayHits", "SupportState"]
 
 
@@ -50,8 +52,8 @@ class Penetration:
     @property
     def reason(self) -> str:
         return (
-            f"{self.part} is {100 * self.depth:.1f} cm inside {self.support} "
-            f"at t={self.time:.2f} s (allowed {100 * self.threshold:.1f} cm)"
+            f"{self.part} is {length(self.depth)} inside {self.support} "
+            f"at t={self.time:.2f} s (allowed {length(self.threshold)})"
         )
 
 
@@ -80,6 +82,11 @@ class Backend(Protocol):
     support_names: tuple[str, ...]
 
     def step(self, n: int) -> None: ...
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds."""
+        ...
 
     def read_state(self) -> DynamicState: ...
 
