@@ -7,7 +7,8 @@ Run with `make bench` (pinned to one core). For each case, in one process:
 - replay: the same model stepped with no controller but fed, tick by tick, the inputs
   skitter gave it (joint targets, body force, grip torque, foot attach/release), so the
   engine does exactly the work of the walk. skitter / replay is the cost of the
-  controller alone.
+  controller alone. The inputs are taken by a `before_physics` hook of the simulation
+  (`Backend.inputs()` after each control tick) and put back with `Backend.load_inputs()`.
 Writes bench/results.json.
 """
 
@@ -25,7 +26,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 
+from skitter.backend import EngineInputs
 from skitter.config.load import load_run, parse_overrides
+from skitter.controller import Tick
 from skitter.simulation import Simulation
 
 CASES = [
@@ -44,45 +47,25 @@ REPEATS = 3
 SECONDS = 5.0
 
 
-_INPUTS = (
-    "set_joint_targets",
-    "apply_root_force",
-    "apply_grip_torque",
-    "attach_feet",
-    "release_feet",
-)
+def record_inputs(sim: Simulation, seconds: float) -> list[EngineInputs]:
+    """Run `sim`, taking the inputs its controller set on the engine before each control
+    period's physics steps."""
+    ticks: list[EngineInputs] = []
 
+    def take(sim: Simulation, tick: Tick) -> None:
+        ticks.append(sim.backend.inputs())
 
-def record_inputs(sim: Simulation, seconds: float) -> list[list[tuple[str, tuple]]]:
-    """Run `sim`, logging every input it gives the engine, grouped by control tick."""
-    ticks: list[list[tuple[str, tuple]]] = [[]]
-    backend = sim.backend
-    for name in _INPUTS:
-        original = getattr(backend, name)
-
-        def logged(*args, _name=name, _original=original):
-            ticks[-1].append((_name, tuple(np.array(a, copy=True) for a in args)))
-            return _original(*args)
-
-        setattr(backend, name, logged)
-    step = backend.step
-
-    def stepped(n: int) -> None:
-        step(n)
-        ticks.append([])
-
-    backend.step = stepped
+    sim.hooks.before_physics.append(take)
     sim.execute(seconds)
-    return ticks[:-1]
+    return ticks
 
 
-def replay_rate(sim: Simulation, ticks: list[list[tuple[str, tuple]]]) -> tuple[float, float]:
+def replay_rate(sim: Simulation, ticks: list[EngineInputs]) -> tuple[float, np.ndarray]:
     """Engine steps/s feeding `ticks` to a fresh simulation, and its final root position."""
     backend = sim.backend
     start = time.perf_counter()
-    for calls in ticks:
-        for name, args in calls:
-            getattr(backend, name)(*args)
+    for inputs in ticks:
+        backend.load_inputs(inputs)
         backend.step(sim.substeps)
     elapsed = time.perf_counter() - start
     return len(ticks) * sim.substeps / elapsed, backend.root_position()

@@ -23,7 +23,7 @@ class EMA:
 
     def update(self, sample: np.ndarray) -> np.ndarray:
         if self.value is None:
-            self.reset(sample)
+            self.value = np.array(sample, dtype=float)  # reset(sample)
         else:
             self.value = self.value + self.factor * (np.asarray(sample, dtype=float) - self.value)
         return self.value
@@ -53,6 +53,6 @@ class PID:
     def reset(self) -> None:
         self.integral[...] = 0.0
 
-    def update(self, error: np.ndarray, error_rate: np.ndarray, dt: float) -> np.ndarray:
+    def update(self, error: np.ndarray, error_rate: np.ndarray | float, dt: float) -> np.ndarray:
         self.integral = clamp(self.integral + error * dt, -self.limit, self.limit)
         return self.kp * error + self.ki * self.integral + self.kd * error_rate

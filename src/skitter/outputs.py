@@ -201,5 +201,7 @@ def write_metrics(folder: Path, metrics: dict[str, Any]) -> Path:
 
 def write_trajectory(folder: Path, arrays: dict[str, np.ndarray]) -> Path:
     path = folder / "trajectory.npz"
-    np.savez_compressed(path, **arrays)
+    # numpy's stub reads any keyword as possibly its `allow_pickle` flag; no array is named so.
+    named: dict[str, Any] = dict(arrays)
+    np.savez_compressed(path, **named)
     return path

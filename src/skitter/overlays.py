@@ -13,13 +13,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from itertools import pairwise
+from typing import Protocol
 
 import numpy as np
 
 from skitter.errors import ConfigError
 from skitter.gait import swing_arc
+from skitter.posture import Posture
 
-__all__ = ["OVERLAYS", "Overlay", "build_overlay", "parse_overlays"]
+__all__ = ["OVERLAYS", "Overlay", "OverlaySource", "build_overlay", "parse_overlays"]
 
 OVERLAYS = ("ghost", "anchors", "paths", "posture", "goal")
 
@@ -46,39 +48,81 @@ def parse_overlays(text: str | None, source: str = "--overlay") -> frozenset[str
     return frozenset(names)
 
 
+class OverlaySource(Protocol):
+    """What the drawings read from a controller (read only)."""
+
+    @property
+    def posture(self) -> Posture | None:
+        """The kinematic body's filtered pose; None before placement."""
+        ...
+
+    @property
+    def target(self) -> Posture | None:
+        """The pose the feet ask for, before filtering (the ellipses hang from it)."""
+        ...
+
+    @property
+    def planted(self) -> np.ndarray:
+        """(L,) bool: feet on a foothold."""
+        ...
+
+    @property
+    def feet(self) -> np.ndarray:
+        """(L, 3) world foot targets (a planted foot's: its anchor)."""
+        ...
+
+    @property
+    def footholds(self) -> np.ndarray:
+        """(L, 3) nominal footholds, body frame: the ellipses' centres."""
+        ...
+
+    @property
+    def stride(self) -> np.ndarray:
+        """(L,) each ellipse's long axis."""
+        ...
+
+    @property
+    def direction(self) -> np.ndarray:
+        """(L, 3) each ellipse's direction, body frame."""
+        ...
+
+    @property
+    def step_height(self) -> float: ...
+
+
 def build_overlay(
     names: frozenset[str],
-    controller: object,
+    controller: OverlaySource,
     dynamic_feet: np.ndarray,
     path: np.ndarray | None = None,
 ) -> Overlay:
-    """The drawings for `names` from a HybridController's current state."""
+    """The drawings for `names` from a controller's current state."""
     c = controller
     out = Overlay(ghost="ghost" in names)
-    p = c.posture  # type: ignore[attr-defined]
+    p = c.posture
     if p is None:
         return out
     if "anchors" in names:
-        planted = c.planted  # type: ignore[attr-defined]
-        anchors = c.feet[planted]  # type: ignore[attr-defined]
+        planted = c.planted
+        anchors = c.feet[planted]
         pin = 0.025 * p.up
         for foot, anchor in zip(dynamic_feet[planted], anchors, strict=True):
             out.lines.append((foot, anchor, (1.0, 0.85, 0.1, 1.0)))
             out.lines.append((anchor, anchor + pin, (1.0, 0.85, 0.1, 1.0)))
             out.dots.append((anchor + pin, 0.003, (1.0, 0.85, 0.1, 1.0)))
-    if "paths" in names:
-        target = c.target  # type: ignore[attr-defined]
+    target = c.target
+    if "paths" in names and target is not None:
         u = np.linspace(0.0, 1.0, 13)
-        for leg in range(len(c.footholds)):  # type: ignore[attr-defined]
+        for leg in range(len(c.footholds)):
             n = len(u)
             arc = swing_arc(
                 u,
-                np.full(n, max(c.stride[leg], 1e-4)),  # type: ignore[attr-defined]
-                c.step_height,  # type: ignore[attr-defined]
-                np.broadcast_to(c.direction[leg], (n, 3)),  # type: ignore[attr-defined]
+                np.full(n, max(c.stride[leg], 1e-4)),
+                c.step_height,
+                np.broadcast_to(c.direction[leg], (n, 3)),
                 np.array([0.0, 0.0, 1.0]),
             )
-            rel = c.footholds[leg] + np.vstack([arc, arc[:1]])  # type: ignore[attr-defined]
+            rel = c.footholds[leg] + np.vstack([arc, arc[:1]])
             world = target.position + rel @ target.rotation.T
             out.polyline(world, (0.2, 0.9, 1.0, 1.0))
     if "posture" in names:

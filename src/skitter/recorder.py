@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from skitter.backend.interface import DynamicState
 from skitter.controller import Tick
+
+if TYPE_CHECKING:
+    from skitter.simulation import Simulation
 
 __all__ = ["Recorder"]
 
@@ -41,6 +46,7 @@ class Recorder:
     def __init__(self, ticks: int, legs: int, supports: int) -> None:
         self.n = 0
         self._fields = _fields(legs, supports)
+        self._rows: dict[str, np.ndarray] = {}  # field name -> (capacity, *shape)
         self._allocate(min(max(ticks, 1), _FIRST_CHUNK) + 1)
 
     @staticmethod
@@ -53,31 +59,36 @@ class Recorder:
 
     def _allocate(self, capacity: int) -> None:
         for name, (shape, dtype) in self._fields.items():
-            grown = np.zeros((capacity, *shape), dtype=dtype)
+            grown: np.ndarray = np.zeros((capacity, *shape), dtype=dtype)
             if self.n:
-                grown[: self.n + 1] = getattr(self, name)[: self.n + 1]
-            setattr(self, name, grown)
+                grown[: self.n + 1] = self._rows[name][: self.n + 1]
+            self._rows[name] = grown
         self.capacity = capacity
+
+    def observe(self, sim: Simulation, state: DynamicState, tick: Tick, walking: bool) -> None:
+        """Record a control tick: a `Simulation.hooks.after_tick` hook."""
+        self.add(state, tick, sim.backend.creature_momentum(), walking)
 
     def add(self, state: DynamicState, tick: Tick, momentum: np.ndarray, walking: bool) -> None:
         i = self.n
         if i + 1 >= self.capacity:  # momentum keeps one row more than the ticks
             self._allocate(2 * self.capacity)
-        self.t[i] = state.time
-        self.body_pos[i] = state.root_pos
-        self.body_quat[i] = state.root_quat
-        self.kin_body_pos[i] = tick.kin_root_pos
-        self.foot_pos[i] = state.foot_pos
-        self.kin_foot_pos[i] = tick.kin_feet
-        self.foot_attached[i] = tick.planted
-        self.anchor_pos[i] = tick.anchors
-        self.support_pos[i] = state.support_pos
-        self.momentum[i] = momentum
-        self.root_force[i] = tick.root_force
-        self.grip_torque[i] = tick.grip_torque
-        self.walking[i] = walking
-        self.command[i] = tick.command
-        self.kin_forward[i] = tick.kin_root_rot[:, 0]
+        r = self._rows
+        r["t"][i] = state.time
+        r["body_pos"][i] = state.root_pos
+        r["body_quat"][i] = state.root_quat
+        r["kin_body_pos"][i] = tick.kin_root_pos
+        r["foot_pos"][i] = state.foot_pos
+        r["kin_foot_pos"][i] = tick.kin_feet
+        r["foot_attached"][i] = tick.planted
+        r["anchor_pos"][i] = tick.anchors
+        r["support_pos"][i] = state.support_pos
+        r["momentum"][i] = momentum
+        r["root_force"][i] = tick.root_force
+        r["grip_torque"][i] = tick.grip_torque
+        r["walking"][i] = walking
+        r["command"][i] = tick.command
+        r["kin_forward"][i] = tick.kin_root_rot[:, 0]
         self.n += 1
 
     def arrays(
@@ -105,8 +116,8 @@ class Recorder:
             "command",
             "kin_forward",
         ]
-        out = {k: getattr(self, k)[:n].copy() for k in names}
-        momentum = self.momentum[: n + 1].copy()
+        out = {k: self._rows[k][:n].copy() for k in names}
+        momentum = self._rows["momentum"][: n + 1].copy()
         momentum[n] = final_momentum
         out["support_force"] = np.diff(momentum, axis=0) / dt - mass * gravity - out["root_force"]
         return out

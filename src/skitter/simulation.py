@@ -7,6 +7,12 @@ the kinematic up), 'penetrated' when a part of the dynamic creature sinks into a
 deeper than its size allows (it is being pushed or dragged through it), and 'diverged' on
 non-finite state, an engine instability warning, or a body far outside the scene. Whatever
 was recorded is kept.
+
+Hooks (`Simulation.hooks`) let a caller watch a run without touching its internals: lists
+of callables run, in the order added, before and after each control tick and before and
+after each tick's physics steps. The recorder is one; the bench's replay records the
+engine's inputs with another. Their time is counted in neither the controller's nor the
+physics' seconds, and an empty list costs nothing but its loop.
 """
 
 from __future__ import annotations
@@ -33,9 +39,30 @@ from skitter.similarity import similarity
 from skitter.steering import CommandSchedule, PurePursuit
 from skitter.units import length
 
-__all__ = ["RunResult", "Simulation", "body_length"]
+__all__ = ["Hooks", "RunResult", "Simulation", "body_length"]
 
 FrameSink = Callable[[np.ndarray], None]
+# Hook signatures: the simulation, then what that moment has.
+BeforeTick = Callable[["Simulation"], None]
+AfterTick = Callable[["Simulation", DynamicState, Tick, bool], None]  # state, tick, walking
+BeforePhysics = Callable[["Simulation", Tick], None]
+AfterPhysics = Callable[["Simulation", Tick, str, str], None]  # tick, status, reason
+
+
+@dataclass
+class Hooks:
+    """What runs at the edges of every control tick (`Simulation.control_tick`) and of its
+    physics steps (`Simulation.physics_steps`), in the order added:
+    - before_tick(sim): before the state is read;
+    - after_tick(sim, state, tick, walking): the state the controller read and what it
+      decided; its inputs are set on the engine, no physics stepped yet;
+    - before_physics(sim, tick): right before the control period's physics steps;
+    - after_physics(sim, tick, status, reason): after them, with the run's status."""
+
+    before_tick: list[BeforeTick] = field(default_factory=list)
+    after_tick: list[AfterTick] = field(default_factory=list)
+    before_physics: list[BeforePhysics] = field(default_factory=list)
+    after_physics: list[AfterPhysics] = field(default_factory=list)
 
 
 @dataclass
@@ -167,6 +194,7 @@ class Simulation:
         except ValueError as exc:
             raise ConfigError(run.scene_source, "start.position", str(exc)) from None
         self.body_length = body_length(run)
+        assert c.posture is not None  # placed above
         if scene.goal is not None:
             self.pursuit = PurePursuit(
                 scene.goal, c.posture.position, c.max_speed, 0.8 * c.max_yaw_rate
@@ -188,6 +216,7 @@ class Simulation:
         self.render_seconds = 0.0
         self.manual_command: np.ndarray | None = None
         self._last_root: np.ndarray | None = None  # where the root was at the last check
+        self.hooks = Hooks()
 
     def _build(self, engine: str, with_creature: bool = False) -> Backend:
         """The engine model of the scene (with the creature, or the supports alone). An
@@ -250,18 +279,22 @@ class Simulation:
         next_frame = 0.0
         frame_dt = 1.0 / scene.video.fps
         cam_target: np.ndarray | None = None
+        record = rec.observe
+        self.hooks.after_tick.append(record)
         wall_start = time.perf_counter()
-        for i in range(ticks):
-            state, tick, walking = self.control_tick()
-            rec.add(state, tick, self.backend.creature_momentum(), walking)
-            if frame_sink is not None and state.time >= next_frame - 1e-9:
-                cam_target = self._draw(frame_sink, tick.kin_root_pos, cam_target)
-                next_frame += frame_dt
-            status, reason = self.physics_steps(tick)
-            if progress is not None:
-                progress((i + 1) / ticks)
-            if status != "ok":
-                break
+        try:
+            for i in range(ticks):
+                state, tick, _ = self.control_tick()
+                if frame_sink is not None and state.time >= next_frame - 1e-9:
+                    cam_target = self._draw(frame_sink, tick.kin_root_pos, cam_target)
+                    next_frame += frame_dt
+                status, reason = self.physics_steps(tick)
+                if progress is not None:
+                    progress((i + 1) / ticks)
+                if status != "ok":
+                    break
+        finally:
+            self.hooks.after_tick.remove(record)
         wall = time.perf_counter() - wall_start
         arrays = rec.arrays(
             self.backend.creature_momentum(),
@@ -299,23 +332,31 @@ class Simulation:
 
     def control_tick(self) -> tuple[DynamicState, Tick, bool]:
         """One control tick: read the state, steer, run the controller. No physics yet."""
+        for before in self.hooks.before_tick:
+            before(self)
         start = time.perf_counter()
         state = self.backend.read_state()
         walking = state.time >= self.run.scene.sim.stand_seconds - 1e-9
         self._steer(state.time)
         tick = self.controller.tick(state, walking)
         self.controller_seconds += time.perf_counter() - start
+        for after in self.hooks.after_tick:
+            after(self, state, tick, walking)
         return state, tick, walking
 
     def physics_steps(self, tick: Tick) -> tuple[str, str]:
         """The physics steps of one control period, then the run's status and its reason."""
+        for before in self.hooks.before_physics:
+            before(self, tick)
         start = time.perf_counter()
         self.backend.step(self.substeps)
         self.physics_seconds += time.perf_counter() - start
-        status = self._status(tick.kin_root_pos, tick.kin_root_rot[:, 2])
-        if status[0] == "ok" and self.pursuit is not None and self.pursuit.state.arrived:
-            return "arrived", ""
-        return status
+        status, reason = self._status(tick.kin_root_pos, tick.kin_root_rot[:, 2])
+        if status == "ok" and self.pursuit is not None and self.pursuit.state.arrived:
+            status = "arrived"
+        for after in self.hooks.after_physics:
+            after(self, tick, status, reason)
+        return status, reason
 
     def _steer(self, time_s: float) -> None:
         """Hand the controller this tick's command: the manual one when set (a viewer's

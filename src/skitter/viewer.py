@@ -12,14 +12,18 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from skitter.backend import Backend
 from skitter.config.load import LoadedRun
 from skitter.metrics import body_yaw
 from skitter.overlays import OVERLAYS
 from skitter.simulation import Simulation
+
+if TYPE_CHECKING:
+    from skitter.backend.mujoco_backend import MujocoBackend
 
 __all__ = ["Viewer", "steering_from_keys"]
 
@@ -47,13 +51,24 @@ def steering_from_keys(held: set[str], top_speed: float, top_yaw_rate: float) ->
     return total * np.array([top_speed, top_speed, top_yaw_rate])
 
 
+def _mujoco(backend: Backend) -> MujocoBackend:
+    """The window draws MuJoCo's own scene: the viewer needs the MuJoCo backend."""
+    from skitter.backend.mujoco_backend import MujocoBackend
+
+    if not isinstance(backend, MujocoBackend):
+        raise TypeError(f"skitter view needs the MuJoCo engine, not {backend.engine}")
+    return backend
+
+
 class Viewer:
     def __init__(self, run: LoadedRun, width: int, height: int) -> None:
         from skitter.backend.mujoco_window import MujocoWindow
 
         self.run = run
         self.sim = Simulation(run)
-        self.window = MujocoWindow(self.sim.backend, width, height, f"skitter: {run.scene.name}")
+        self.window = MujocoWindow(
+            _mujoco(self.sim.backend), width, height, f"skitter: {run.scene.name}"
+        )
         self.held: set[str] = set()
         self.overlays: set[str] = set()
         self.paused = False
@@ -72,7 +87,7 @@ class Viewer:
         """Start the scene over: a fresh simulation, shown in the same window."""
         self.sim.backend.close()
         self.sim = Simulation(self.run)
-        self.window.rebind(self.sim.backend)
+        self.window.rebind(_mujoco(self.sim.backend))
         self.status, self.reason, self.paused = "ok", "", False
         self.resets += 1
         self._reset_clock()

@@ -1,8 +1,23 @@
 """Physics backends behind one interface; only the engine module imports the engine."""
 
-from skitter.backend.interface import Backend, Camera, DynamicState, RayHits, SupportState
+from skitter.backend.interface import (
+    Backend,
+    Camera,
+    DynamicState,
+    EngineInputs,
+    RayHits,
+    SupportState,
+)
 
-__all__ = ["Backend", "Camera", "DynamicState", "RayHits", "SupportState", "make_backend"]
+__all__ = [
+    "Backend",
+    "Camera",
+    "DynamicState",
+    "EngineInputs",
+    "RayHits",
+    "SupportState",
+    "make_backend",
+]
 
 
 def make_backend(engine: str, *args, **kwargs) -> Backend:

@@ -14,7 +14,15 @@ import numpy as np
 
 from skitter.units import length
 
-__all__ = ["Backend", "Camera", "DynamicState", "Penetration", "RayHits", "SupportState"]
+__all__ = [
+    "Backend",
+    "Camera",
+    "DynamicState",
+    "EngineInputs",
+    "Penetration",
+    "RayHits",
+    "SupportState",
+]
 
 
 @dataclass(frozen=True)
@@ -64,6 +72,20 @@ class SupportState:
     qpos: dict[str, np.ndarray]
     qvel: dict[str, np.ndarray]
     support_pos: np.ndarray  # (S, 3)
+
+
+@dataclass(frozen=True)
+class EngineInputs:
+    """Everything the controller has set on the engine that the next physics steps read:
+    the joint targets, the force and torque applied to each body (the body force, the grip
+    and its reactions on the supports) and each foot's attachment. `Backend.inputs()` takes
+    a copy; `Backend.load_inputs()` puts one back (the bench's replay)."""
+
+    joint_targets: np.ndarray  # (L, J)
+    wrenches: np.ndarray  # (B, 6) force then torque on each engine body, world frame
+    feet_attached: np.ndarray  # (L,) bool
+    feet_body: np.ndarray  # (L,) int: the support body each foot's constraint holds it to
+    feet_local: np.ndarray  # (L, 3) its anchor in that body's frame
 
 
 @dataclass(frozen=True)
@@ -135,6 +157,15 @@ class Backend(Protocol):
         ...
 
     def set_joint_targets(self, q: np.ndarray) -> None: ...
+
+    def inputs(self) -> EngineInputs:
+        """A copy of the inputs set now (joint targets, applied forces, foot attachments)."""
+        ...
+
+    def load_inputs(self, inputs: EngineInputs) -> None:
+        """Set the inputs to `inputs`, replacing every joint target, applied force and
+        torque, and foot attachment."""
+        ...
 
     def set_creature_pose(
         self, root_pos: np.ndarray, root_quat: np.ndarray, q: np.ndarray

@@ -117,7 +117,8 @@ def _bridge_xml(b: Bridge, layout: BridgeLayout) -> tuple[str, str, list[str], l
                 f'pos="{_f([x, y0 + side * (width / 2 - post_w / 2), h / 2])}" '
                 f'size="{_f([post_w / 2, post_w / 2, h / 2])}"/>'
             )
-    bodies, joints = [], []
+    bodies: list[str] = []
+    joints: list[str] = []
     chain = ""
     for i in reversed(range(b.boards)):
         rel = layout.angles[i] - (layout.angles[i - 1] if i > 0 else 0.0)
@@ -372,11 +373,11 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str]:
                     f'<site name="{name}_foot" pos="{_f([length, 0, 0])}" size="0.002"/>'
                 )
             if k == 0:
-                pos, quat = chains.attach[i], _frame_quat(chains.frame[i])
+                seg_pos, quat = chains.attach[i], _frame_quat(chains.frame[i])
             else:
-                pos, quat = np.array([chains.lengths[i, k - 1], 0, 0]), "1 0 0 0"
+                seg_pos, quat = np.array([chains.lengths[i, k - 1], 0, 0]), "1 0 0 0"
             inner = (
-                f'<body name="{name}_seg{k}" pos="{_f(pos)}" quat="{quat}">'
+                f'<body name="{name}_seg{k}" pos="{_f(seg_pos)}" quat="{quat}">'
                 f'<joint name="{name}_j{k}" type="hinge" axis="{_f(chains.axes[i, k])}" '
                 f'range="{lo:.6g} {hi:.6g}" armature="{armature:.6g}" '
                 f'damping="{0.002 * damp_k:.6g}"/>'

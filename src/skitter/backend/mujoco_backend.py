@@ -19,6 +19,7 @@ import numpy as np
 from skitter.backend.interface import (
     Camera,
     DynamicState,
+    EngineInputs,
     Penetration,
     RayHits,
     SupportState,
@@ -442,6 +443,26 @@ class MujocoBackend:
 
     def set_joint_targets(self, q: np.ndarray) -> None:
         self.data.ctrl[self._actuators] = q
+
+    def inputs(self) -> EngineInputs:
+        d, eqs = self.data, self._foot_eqs
+        return EngineInputs(
+            joint_targets=d.ctrl[self._actuators],
+            wrenches=d.xfrc_applied.copy(),
+            feet_attached=d.eq_active[eqs].astype(bool),
+            feet_body=self.model.eq_obj2id[eqs],
+            feet_local=self.model.eq_data[eqs, 3:6],
+        )
+
+    def load_inputs(self, inputs: EngineInputs) -> None:
+        d, eqs = self.data, self._foot_eqs
+        d.ctrl[self._actuators] = inputs.joint_targets
+        d.xfrc_applied[:] = inputs.wrenches
+        torqued = np.flatnonzero(np.any(inputs.wrenches[:, 3:] != 0.0, axis=1))
+        self._gripped = torqued[torqued != self._root_body]
+        self.model.eq_obj2id[eqs] = inputs.feet_body
+        self.model.eq_data[eqs, 3:6] = inputs.feet_local
+        d.eq_active[eqs] = inputs.feet_attached
 
     def set_creature_pose(self, root_pos: np.ndarray, root_quat: np.ndarray, q: np.ndarray) -> None:
         d, r = self.data, self._root_qpos

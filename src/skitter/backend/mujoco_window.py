@@ -48,6 +48,7 @@ class MujocoWindow:
         if not self._window:
             glfw.terminate()
             raise WindowError("cannot open a window: glfw could not create one")
+        self._closed = False
         glfw.make_context_current(self._window)
         glfw.swap_interval(0)
         self.events: list[tuple[str, bool]] = []
@@ -119,8 +120,8 @@ class MujocoWindow:
         return np.flipud(self._last).copy()
 
     def close(self) -> None:
-        if self._window is not None:
+        if not self._closed:
             self._context.free()
             glfw.destroy_window(self._window)
             glfw.terminate()
-            self._window = None
+            self._closed = True

@@ -437,13 +437,16 @@ def _check_pair(s: SceneConfig, c: CreatureConfig, creature_source: str, scene_s
         )
     v_max = c.gait.stride_length * c.scale / stance
     cmd = s.command
-    checks = [("command", cmd.forward, cmd.lateral, cmd.yaw_rate)]
-    state = [cmd.forward, cmd.lateral, cmd.yaw_rate]
+    checks: list[tuple[str, float | None, float, float]] = [
+        ("command", cmd.forward, cmd.lateral, cmd.yaw_rate)
+    ]
+    forward, lateral, yaw = cmd.forward, cmd.lateral, cmd.yaw_rate
     for i, step in enumerate(cmd.schedule):
-        for k, value in enumerate((step.forward, step.lateral, step.yaw_rate)):
-            if value is not None:
-                state[k] = value
-        checks.append((f"command.schedule[{i}]", *state))
+        # A schedule step changes what it sets; the rest holds from the step before.
+        forward = forward if step.forward is None else step.forward
+        lateral = lateral if step.lateral is None else step.lateral
+        yaw = yaw if step.yaw_rate is None else step.yaw_rate
+        checks.append((f"command.schedule[{i}]", forward, lateral, yaw))
     for field, forward, lateral, yaw in checks:
         error = command_limit_error(
             v_max if forward is None else forward, lateral, yaw, holds, v_max

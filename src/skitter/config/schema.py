@@ -89,7 +89,7 @@ def _convert(value: Any, tp: Any, path: str, source: str) -> Any:
         if value is None:
             return None
         return _convert(value, args[0], path, source)
-    if dataclasses.is_dataclass(tp):
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
             raise ConfigError(source, path, f"expected a table, got {value!r}")
         return from_dict(tp, value, source, path)

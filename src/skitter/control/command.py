@@ -1,0 +1,49 @@
+"""The walking command: rate limited, and laid out as each leg's ellipse (direction, stride)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skitter.config.scene import Command
+from skitter.control.legs import LegState
+from skitter.control.params import StepParams
+from skitter.steering import RateLimiter, clip_to_limit, leg_velocities
+
+__all__ = ["WalkCommand"]
+
+
+class WalkCommand:
+    """(forward m/s, lateral m/s, yaw rad/s): the one asked for and the one being walked."""
+
+    def __init__(self, command: Command, params: StepParams) -> None:
+        self.params = params
+        self.limiter = RateLimiter(command.max_accel, command.max_yaw_accel, params.dt)
+        self.target = np.zeros(3)  # asked for, scaled into the feet's limit
+        self._given: np.ndarray | None = None
+        self._walked: np.ndarray | None = None  # the command the ellipses were laid for
+
+    @property
+    def value(self) -> np.ndarray:
+        """The command being walked, after rate limiting."""
+        return self.limiter.value
+
+    def set(self, target: np.ndarray) -> None:
+        """Steer toward `target`, scaled into the feet's limit."""
+        if target is self._given:
+            return  # the same command as last tick (a schedule hands out the same array)
+        self._given = target
+        self.target = clip_to_limit(
+            np.asarray(target, float), self.params.footholds, self.params.max_speed
+        )
+
+    def follow(self, legs: LegState) -> None:
+        """Lay each leg's ellipse along its foot's stance velocity, stride from its speed."""
+        command = self.limiter.update(self.target)
+        if self._walked is not None and (command == self._walked).all():
+            return  # a steady command: the ellipses stand as laid
+        self._walked = command
+        velocity = leg_velocities(command, self.params.footholds)
+        speed = np.sqrt((velocity * velocity).sum(axis=1))
+        moving = speed > 1e-9
+        legs.direction[moving] = velocity[moving] / speed[moving, None]
+        legs.stride = speed * self.params.duty * self.params.period

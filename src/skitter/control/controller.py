@@ -1,0 +1,235 @@
+"""The hybrid controller of the paper: a kinematic model that leads, a dynamic one that follows.
+
+Each control tick (`HybridController.tick`), in the method's six steps:
+1. gait clock: the command lays each leg's ellipse, and the clock advances (it waits while
+   a foot is still looking for its foothold) — command.py, stepping.py;
+2. footholds: feet that end their swing touch down, the contact becoming a point constraint
+   stored in the touched body's frame; feet that start a swing are released — stepping.py,
+   landing.py;
+3. foot targets: planted feet follow their anchor on the (moving) support, swinging feet the
+   upper half of their ellipse relative to the body, kept out of solids — swing.py;
+4. posture follows the feet — body.py;
+5. CCD IK poses the kinematic legs from that posture — body.py;
+6. drive: the dynamic joints are driven toward the kinematic angles, a horizontal PID force
+   (normal to gravity) pulls the dynamic root after the kinematic one, and on a line of
+   footholds (a thread) the planted feet grip (`control.grip`) — drive.py.
+
+Plain numpy, vectorised over legs (legs.py holds their state); the engine is reached only
+through `Backend`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skitter.backend.interface import Backend, DynamicState
+from skitter.config.creature import CreatureConfig
+from skitter.config.scene import Command, Control
+from skitter.control.body import KinematicBody, follow_feet, pose_legs
+from skitter.control.command import WalkCommand
+from skitter.control.display import KinematicDisplay
+from skitter.control.drive import BodyFollow, Grip, JointDrive
+from skitter.control.landing import Landing
+from skitter.control.legs import LegMode, LegState
+from skitter.control.params import StepParams
+from skitter.control.placement import place
+from skitter.control.stepping import Stepper, swing_progress
+from skitter.control.swing import Swings
+from skitter.gait import GaitClock
+from skitter.geometry import normalize
+from skitter.kinematics import LegChains
+from skitter.posture import FootLayout, Posture, PostureFilter
+from skitter.similarity import similarity
+
+__all__ = ["HybridController", "LegMode", "Tick"]
+
+_NO_POINTS = np.zeros((0, 3))
+_NO_POINTS.flags.writeable = False
+
+
+@dataclass(frozen=True)
+class Tick:
+    """What one control tick decided, for recording."""
+
+    kin_root_pos: np.ndarray  # (3,)
+    kin_root_rot: np.ndarray  # (3, 3)
+    kin_feet: np.ndarray  # (L, 3)
+    planted: np.ndarray  # (L,) bool: on a foothold
+    anchors: np.ndarray  # (L, 3) world anchor points, NaN where not planted
+    root_force: np.ndarray  # (3,)
+    grip_torque: np.ndarray  # (3,) on the root; zero on a footprint or with control.grip off
+    command: np.ndarray  # (3,) forward, lateral, yaw rate being walked
+
+
+class HybridController:
+    """Build it, `place` the creature, then `tick` once per control period."""
+
+    def __init__(
+        self,
+        creature: CreatureConfig,
+        chains: LegChains,
+        backend: Backend,
+        control: Control,
+        control_dt: float,
+        world_up: np.ndarray,
+        gravity: float,
+        command: Command,
+    ) -> None:
+        law = similarity(creature)
+        self.params = params = StepParams.of(creature, chains, control_dt)
+        self.backend = backend
+        self.chains = chains
+        self.control = control
+        self.world_up = normalize(world_up)
+        self.legs = LegState.standing(chains.n_legs)
+        offsets = np.array([creature.gait.phase_offsets[n] for n in chains.names])
+        self.clock = GaitClock(params.period, params.duty, offsets)
+        self.walk = WalkCommand(command, params)
+        self.landing = Landing(backend, chains, params)
+        self.swings = Swings(backend, params, self.landing)
+        self.stepper = Stepper(backend, control, params, self.clock, self.swings, self.landing)
+        self.layout = FootLayout(chains.side, chains.pair)
+        self.smoothing = PostureFilter(law.per_tick(creature.posture.ema_factor))
+        mass = backend.creature_mass
+        self.joints = JointDrive(creature, law, chains.n_legs, chains.n_joints)
+        self.follow = BodyFollow(
+            creature, law, mass, gravity, self.world_up, control.follow_vertical
+        )
+        self.grip = Grip(creature, law, mass, gravity, params.body_height, self.world_up)
+        self.display = KinematicDisplay(backend, chains)
+        self.body: KinematicBody | None = None  # set by place()
+        self._ticks = 0
+
+    def place(self, position: np.ndarray, direction: np.ndarray, up: np.ndarray) -> None:
+        """Stand the creature on the support found along -`up` from `position`, facing
+        `direction` (placement.py). A 2-D position (x, y) is searched from high above."""
+        body = place(
+            self.backend,
+            self.chains,
+            self.control,
+            self.params,
+            self.legs,
+            self.landing,
+            self.layout,
+            self.smoothing,
+            self.clock,
+            self.display,
+            position,
+            direction,
+            up,
+        )
+        self.follow.reset(body.posture.position)
+        self.grip.reset(body.posture.up)
+        self.body = body
+
+    def tick(self, state: DynamicState, walking: bool) -> Tick:
+        body = self._placed()
+        legs, params, backend = self.legs, self.params, self.backend
+        self._ticks += 1
+        # 1-2. The gait clock, touch-downs and lift-offs (in the last tick's frame).
+        if walking:
+            self.walk.follow(legs)
+            self.stepper.advance(legs, body.target, body.posture, self._ticks)
+        planted = legs.planted  # the touch-downs and lift-offs of this tick are done
+        # 3. Foot targets. The anchors are read from the engine first.
+        anchors = (
+            backend.to_world(legs.anchor_body[planted], legs.anchor_local[planted])
+            if planted.any()
+            else _NO_POINTS
+        )
+        progress = swing_progress(legs, self.clock, self.clock.cycles)
+        feet = self.swings.foot_targets(legs, body.target, anchors, progress, self._ticks)
+        legs.feet = feet
+        # 4. Posture follows the feet.
+        follow_feet(body, feet, planted, self.layout, self.smoothing, params.body_height)
+        # 5. CCD IK poses the kinematic legs.
+        kin_feet = pose_legs(body, self.chains, feet, params.ik_tolerance)
+        self.display.stale = True
+        # 6. Drive the dynamic model: joints, body force, grip.
+        self.joints.drive(backend, body.q, state, params.dt)
+        force = self.follow.force(backend, body.posture.position, state, params.dt)
+        if self.control.grip:
+            held = legs.anchor_body[planted]
+            weight = body.target.line_weight
+            torque = self.grip.torque(backend, body.posture, weight, state, held, params.dt)
+        else:
+            torque = Grip.off()
+        return Tick(
+            body.posture.position,
+            body.posture.rotation,
+            kin_feet,
+            planted,
+            np.where(planted[:, None], feet, np.nan),
+            force,
+            torque,
+            self.walk.value.copy(),
+        )
+
+    def _placed(self) -> KinematicBody:
+        if self.body is None:
+            raise RuntimeError("place() the creature before its first tick")
+        return self.body
+
+    def pose_display(self) -> None:
+        """Pose the engine's kinematic copy as the kinematic model stands (display.py)."""
+        if self.body is not None:
+            self.display.pose(self.body)
+
+    # -- steering ------------------------------------------------------------------------
+    def set_command(self, target: np.ndarray) -> None:
+        """Steer toward (forward m/s, lateral m/s, yaw rad/s), scaled into the feet's limit."""
+        self.walk.set(target)
+
+    @property
+    def command(self) -> np.ndarray:
+        """The command being walked (forward, lateral, yaw rate), after rate limiting."""
+        return self.walk.value
+
+    @property
+    def max_speed(self) -> float:
+        return self.params.max_speed
+
+    @property
+    def max_yaw_rate(self) -> float:
+        return self.params.max_yaw_rate
+
+    # -- read by overlays and the run's summary ------------------------------------------
+    @property
+    def posture(self) -> Posture | None:
+        """The kinematic body's pose; None before place()."""
+        return self.body.posture if self.body is not None else None
+
+    @property
+    def target(self) -> Posture | None:
+        """The unfiltered pose from the feet, the frame foot paths are laid in."""
+        return self.body.target if self.body is not None else None
+
+    @property
+    def planted(self) -> np.ndarray:
+        return self.legs.planted
+
+    @property
+    def feet(self) -> np.ndarray:
+        return self.legs.feet
+
+    @property
+    def missed(self) -> np.ndarray:
+        return self.legs.missed
+
+    @property
+    def stride(self) -> np.ndarray:
+        return self.legs.stride
+
+    @property
+    def direction(self) -> np.ndarray:
+        return self.legs.direction
+
+    @property
+    def footholds(self) -> np.ndarray:
+        return self.params.footholds
+
+    @property
+    def step_height(self) -> float:
+        return self.params.step_height

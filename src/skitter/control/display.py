@@ -1,0 +1,47 @@
+"""The engine's kinematic copy (mocap bodies), posed as the kinematic model stands.
+
+The copy is only seen: it never collides and rays ignore it. So it is written when someone
+looks (a video frame, a viewer), not on every tick.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skitter.backend.interface import Backend
+from skitter.control.body import KinematicBody
+from skitter.geometry import matrix_to_quat
+from skitter.kinematics import LegChains
+
+__all__ = ["KinematicDisplay"]
+
+
+class KinematicDisplay:
+    def __init__(self, backend: Backend, chains: LegChains) -> None:
+        self.backend = backend
+        self.chains = chains
+        self.stale = False  # the body moved since the copy was last posed
+        self._segment_quats = np.zeros((chains.n_legs, chains.n_joints, 4))
+
+    def pose(self, body: KinematicBody) -> None:
+        """Pose the copy as `body` stands, if it moved since the last time."""
+        if self.stale:
+            self._pose(body)
+            self.stale = False
+
+    def _pose(self, body: KinematicBody) -> np.ndarray:
+        base_pos, base_rot = body.base_pos, body.base_rot
+        points = base_pos[:, None] + body.chain[0] @ base_rot.transpose(0, 2, 1)
+        d = (points[:, 1:] - points[:, :-1]) / self.chains.lengths[..., None]
+        # Capsules are round, so the shortest turn from +x onto each segment poses it:
+        # q = (1 + dx, 0, -dz, dy) / sqrt(2 + 2 dx).
+        quat = self._segment_quats
+        quat[..., 0] = 1.0 + d[..., 0]
+        quat[..., 2] = -d[..., 2]
+        quat[..., 3] = d[..., 1]
+        quat /= np.sqrt(np.maximum(2.0 * quat[..., :1], 1e-18))
+        quat[quat[..., 0] < 1e-9] = (0.0, 0.0, 0.0, 1.0)  # pointing straight back along -x
+        self.backend.set_kinematic_pose(
+            body.posture.position, matrix_to_quat(body.posture.rotation), points[:, :-1], quat
+        )
+        return points

@@ -1,0 +1,151 @@
+"""Where a swing comes down: the foothold found near its end, or, past a gap, along its stride.
+
+Every function here asks the engine (through `footholds.find_footholds` and ray casts); the
+results land in the leg state (`hold_*`, `held_by_distance`, `touch_adjust`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skitter.backend.interface import Backend
+from skitter.control.legs import LegState
+from skitter.control.params import StepParams
+from skitter.footholds import Footholds, find_footholds
+from skitter.kinematics import LegChains
+from skitter.posture import Posture
+
+__all__ = ["Landing"]
+
+# Where a swing's end finds no foothold: shifts along the stride tried in turn, in units of
+# half the leg's length, nearest first, ahead before behind (behind first, a creature can
+# stall at a gap's edge, stepping back onto the side it stands on).
+_GAP_SHIFTS = np.array([1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6, -6, 7, -7, 8, -8]) / 8.0
+
+
+class Landing:
+    """Foothold searches for legs' swing ends, in the frame of a posture."""
+
+    def __init__(self, backend: Backend, chains: LegChains, params: StepParams) -> None:
+        self.backend = backend
+        self.chains = chains
+        self.params = params
+
+    def search(
+        self, legs: LegState, which: np.ndarray, nominal: np.ndarray, p: Posture
+    ) -> Footholds:
+        """Search near the nominal points for where legs `which` can stand (footholds.py),
+        and remember what was found."""
+        params = self.params
+        hips = p.position + self.chains.attach[which] @ p.rotation.T
+        toward = -self.chains.side[which, None] * p.rotation[:, 1]
+        holds = find_footholds(
+            self.backend,
+            nominal,
+            p.up,
+            toward,
+            hips,
+            params.reach[which],
+            params.step_height + params.search_depth,
+            legs.anchor_body[legs.planted],  # repeats are harmless: only membership is asked
+            legs.held_by_distance[which],
+            params.clearance,
+        )
+        legs.held_by_distance[which] = holds.by_distance
+        legs.hold_found[which], legs.hold_point[which] = holds.found, holds.point
+        legs.hold_body[which] = holds.body
+        return holds
+
+    def aim(self, legs: LegState, which: np.ndarray, ends: np.ndarray, target: Posture) -> None:
+        """Bend each swing's end onto the foothold found near its nominal end point, or,
+        where there is none or it lies down in a gap (between boards, off an edge), onto
+        the nearest one found along the swing's direction, ahead or behind."""
+        holds = self.search(legs, which, ends, target)
+        found, point = holds.found, holds.point
+        lost = ~found | (self._in_gap(target, ends, point) & ~holds.by_distance)
+        rows = np.nonzero(lost)[0]
+        if len(rows):
+            rows = rows[~self._foot_spans(legs, target, which[rows], ends[rows])]
+        if len(rows):
+            found, point = found.copy(), point.copy()
+            there, where, body = self._across_gap(legs, target, which[rows], ends[rows])
+            found[rows] |= there
+            point[rows] = np.where(there[:, None], where, point[rows])
+            moved = which[rows[there]]  # the touch-down plants on the foothold found instead
+            legs.hold_found[moved], legs.hold_point[moved] = True, where[there]
+            legs.hold_body[moved] = body[there]
+            legs.held_by_distance[moved] = False
+        legs.touch_adjust[which] = np.where(found[:, None], point - ends, 0.0)
+
+    def _in_gap(self, p: Posture, ends: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Footholds down in a gap between broad supports: more than a step height below
+        their nominal ends, on a face turned more than 60° from up (a board's end face
+        below the seam), or deeper than a foot looks at all (step height plus search
+        depth). A foothold on a narrow support (a thread, a blade, a pole) is where it is:
+        its flank is what a foot holds."""
+        depth = (ends - points) @ p.up
+        h = self.params.step_height
+        deep = depth > h + self.params.search_depth
+        low = (depth > h) & ~deep
+        if low.any():
+            rows = np.nonzero(low)[0]
+            down = np.broadcast_to(-p.up, (len(rows), 3))
+            hits = self.backend.cast_rays(points[rows] + p.up * h, down, 2.0 * h)
+            deep[rows] = ~np.isfinite(hits.distance) | (hits.normal @ p.up < 0.5)
+        if deep.any():
+            rows = np.nonzero(deep)[0]
+            narrow, _, _ = self.backend.nearest_support_points(points[rows], self.params.clearance)
+            deep[rows] = ~narrow
+        return deep
+
+    def _foot_spans(
+        self, legs: LegState, p: Posture, which: np.ndarray, ends: np.ndarray
+    ) -> np.ndarray:
+        """Whether a surface lies within a foot's radius of each end, ahead or behind along
+        the stride: then the gap there is narrower than the foot, which rests on its edge
+        (the spider at scale 1 on the seams of the board bridge)."""
+        along = legs.direction[which] @ p.rotation.T
+        r = self.params.clearance
+        probes = np.concatenate([ends + r * along, ends - r * along])
+        span = self.params.step_height + self.params.search_depth
+        down = np.broadcast_to(-p.up, probes.shape)
+        hits = self.backend.cast_rays(probes + p.up * span, down, 2.0 * span)
+        ok = np.isfinite(hits.distance) & (hits.normal @ p.up >= 0.5)
+        ok &= (np.concatenate([ends, ends]) - hits.point) @ p.up <= span
+        return ok.reshape(2, -1).any(axis=0)
+
+    def _across_gap(
+        self, legs: LegState, p: Posture, which: np.ndarray, ends: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Footholds (found, point, body) for legs `which` whose nominal ends `ends` have
+        none: the nearest found along the stride's direction, up to half the leg's length
+        ahead or behind. A gap narrower than the foot is bridged by the foot itself; one
+        wider (the seams of a board bridge, for an ant-sized creature) needs a step that
+        avoids it."""
+        chains, params = self.chains, self.params
+        n, k = len(which), len(_GAP_SHIFTS)
+        along = legs.direction[which] @ p.rotation.T  # (n, 3) world
+        shift = 0.5 * chains.lengths[which].sum(axis=1)[:, None] * _GAP_SHIFTS[None, :]
+        candidates = (ends[:, None] + shift[..., None] * along[:, None]).reshape(-1, 3)
+        rep = np.repeat(which, k)
+        hips = p.position + chains.attach[rep] @ p.rotation.T
+        holds = find_footholds(
+            self.backend,
+            candidates,
+            p.up,
+            -chains.side[rep, None] * p.rotation[:, 1],
+            hips,
+            params.reach[rep],
+            params.step_height + params.search_depth,
+            legs.anchor_body[legs.planted],
+            None,
+            params.clearance,
+        )
+        ok = (holds.found & ~self._in_gap(p, candidates, holds.point)).reshape(n, k)
+        pick = np.argmax(ok, axis=1)  # the first found: the shifts go out from the end
+        rows = np.arange(n)
+        return (
+            ok[rows, pick],
+            holds.point.reshape(n, k, 3)[rows, pick],
+            holds.body.reshape(n, k)[rows, pick],
+        )

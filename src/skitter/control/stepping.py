@@ -1,0 +1,184 @@
+"""Stepping: the gait clock, touch-down, lift-off, and feet that find nothing.
+
+The clock waits while a foot is still searching for its foothold (up to
+`StepParams.search_seconds`; then the foot gives up and hangs). A leg lifts when its phase
+passes the duty factor and it has somewhere to go, or early when carried out of reach.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skitter.backend.interface import Backend
+from skitter.config.scene import Control
+from skitter.control.landing import Landing
+from skitter.control.legs import LegMode, LegState
+from skitter.control.params import StepParams
+from skitter.control.swing import Swings
+from skitter.footholds import first_entry
+from skitter.gait import GaitClock
+from skitter.posture import Posture
+
+__all__ = ["Stepper", "plant", "swing_progress"]
+
+
+def swing_progress(
+    legs: LegState, clock: GaitClock, cycles: float, which: np.ndarray | slice = slice(None)
+) -> np.ndarray:
+    """0 at lift-off, 1 at the end of the swing, for legs `which` at `cycles`."""
+    return (cycles - legs.swing_start[which]) / (1.0 - clock.duty)
+
+
+def plant(
+    backend: Backend, legs: LegState, which: np.ndarray, bodies: np.ndarray, points: np.ndarray
+) -> None:
+    """Legs `which` stand on `points` (world) of `bodies`; the anchor is kept in the body's
+    frame, so the foot moves with a support that bends or swings."""
+    legs.mode[which] = LegMode.PLANTED
+    legs.anchor_body[which] = bodies
+    legs.anchor_local[which] = backend.to_local(bodies, points)
+    legs.feet[which] = points
+    legs.free_feet[which] = points
+
+
+class Stepper:
+    """The gait clock and each leg's passage through its modes."""
+
+    def __init__(
+        self,
+        backend: Backend,
+        control: Control,
+        params: StepParams,
+        clock: GaitClock,
+        swings: Swings,
+        landing: Landing,
+    ) -> None:
+        self.backend = backend
+        self.control = control
+        self.params = params
+        self.clock = clock
+        self.swings = swings
+        self.landing = landing
+        self.stalled = 0.0  # seconds the clock has waited for searching feet
+
+    def advance(self, legs: LegState, target: Posture, posture: Posture, tick: int) -> None:
+        """One control period of the gait: touch-downs, then the clock, then lift-offs.
+        `target` is the last tick's unfiltered posture, `posture` the filtered one."""
+        clock, params = self.clock, self.params
+        old = clock.phases()
+        new_cycles = clock.cycles + params.dt / clock.period
+        new = clock.phases(new_cycles)
+        landing = legs.airborne & (
+            (legs.mode == LegMode.SEARCH) | (swing_progress(legs, clock, new_cycles) >= 1.0 - 1e-9)
+        )
+        if landing.any():
+            self.touch_down(legs, np.nonzero(landing)[0], target, posture.up, tick)
+            waiting = landing & ~legs.stance
+            if waiting.any():
+                self.stalled += params.dt
+                if self.stalled < params.search_seconds:
+                    return  # the gait waits for the feet still searching
+                self.give_up(legs, np.nonzero(waiting)[0], target)
+        self.stalled = 0.0
+        clock.cycles = new_cycles
+        stance = legs.stance
+        due = stance & (old < clock.duty) & (new >= clock.duty)
+        if not (due.any() or stance.all()):
+            return
+        # How far each standing foot has been carried from its nominal foothold.
+        off = (legs.feet - target.position) @ target.rotation - params.footholds
+        drift = np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2)
+        # A leg steps on schedule when it has somewhere to go: the command moves it, or it
+        # was left off-centre. A leg carried out of its comfortable reach steps early, as
+        # long as half the legs stay down.
+        moving = legs.stride > 0.05 * params.max_stride
+        lift = due & (moving | (drift > 0.15 * params.max_stride))
+        early = stance & ~due & (drift > 0.65 * params.max_stride)
+        if early.any():
+            room = legs.n_legs // 2 - int((~stance).sum() + lift.sum())
+            order = np.argsort(-np.where(early, drift, -1.0))[: max(room, 0)]
+            lift[order[early[order]]] = True
+        if lift.any():
+            self.lift(legs, np.nonzero(lift)[0], target)
+
+    def lift(self, legs: LegState, which: np.ndarray, target: Posture) -> None:
+        """Legs `which` leave their footholds and start their swings; the search for where
+        each will land starts now."""
+        legs.liftoff_offset[which] = self.swings.start_offset(legs, which, target)
+        legs.swing_start[which] = self.clock.cycles
+        self.landing.aim(legs, which, self.swings.end(legs, which, target), target)
+        legs.mode[which] = LegMode.SWING
+        if self.control.foot_constraints:
+            self.backend.release_feet(which)
+
+    def touch_down(
+        self, legs: LegState, which: np.ndarray, target: Posture, up: np.ndarray, tick: int
+    ) -> None:
+        """Feet at the end of their swing touch down on the foothold their search found
+        there; the others (and searching feet) look along -`up` for the support."""
+        params = self.params
+        h = params.step_height
+        slack = max(0.5 * params.search_step, params.touch_slack)
+        ending = which[legs.mode[which] == LegMode.SWING]
+        if len(ending):
+            # A swing that ends on the foothold found there (this tick: the search runs
+            # every tick of a swing's last 15%) plants on it: that face was seen from the
+            # creature's side. The others end where a free path takes them.
+            ends = self.swings.targets(legs, ending, np.ones(len(ending)), target, tick)
+            off = ends - legs.hold_point[ending]
+            on = legs.hold_found[ending] & ((off * off).sum(axis=1) <= slack * slack)
+            if on.any():
+                self._plant(
+                    legs, ending[on], legs.hold_body[ending[on]], legs.hold_point[ending[on]]
+                )
+                which = which[~np.isin(which, ending[on])]
+                if not len(which):
+                    return
+            if not on.all():
+                legs.feet[ending[~on]] = self.swings.clear_moves(legs, ending[~on], ends[~on])
+        legs.mode[which] = LegMode.SEARCH
+        feet = legs.feet[which]
+        # The look starts h above the foot, or below the first face above it (an overhang,
+        # a plate's underside): never from behind a support. A face right at the foot is
+        # touched.
+        above = first_entry(self.backend, feet, feet + up * h, 0.0)
+        touching = above.blocked & (above.distance <= slack)
+        if touching.any():
+            self._plant(legs, which[touching], above.body[touching], above.point[touching])
+            which, feet, above = which[~touching], feet[~touching], above.take(~touching)
+            if not len(which):
+                return
+        lift = np.where(
+            above.blocked, np.maximum(above.distance - params.clearance, 0.5 * above.distance), h
+        )
+        origin = feet + up * lift[:, None]
+        reach = lift + np.maximum(legs.search_left[which], 0.0)
+        down = np.empty_like(origin)
+        down[:] = -up
+        hits = self.backend.cast_rays(origin, down, float(reach.max()))
+        found = np.isfinite(hits.distance) & (hits.distance <= reach)
+        found &= hits.normal @ up > 0.0  # a face toward the foot, not a solid's far wall
+        close = found & (hits.distance <= lift + slack)
+        if close.any():
+            self._plant(legs, which[close], hits.body[close], hits.point[close])
+        deeper = which[~close]
+        if len(deeper):
+            # Keep reaching down: toward the surface if one is in reach, else by one step.
+            far = ~close
+            gap = np.where(found[far], hits.distance[far] - lift[far], params.search_step)
+            step = np.minimum(gap, params.search_step)
+            legs.feet[deeper] -= up * step[:, None]
+            legs.search_left[deeper] -= step
+
+    def give_up(self, legs: LegState, which: np.ndarray, target: Posture) -> None:
+        """Legs `which` found nothing: they hang, held still in the body's frame."""
+        legs.missed[which] += 1
+        legs.mode[which] = LegMode.HANGING
+        legs.hold_rel[which] = (legs.feet[which] - target.position) @ target.rotation
+
+    def _plant(
+        self, legs: LegState, which: np.ndarray, bodies: np.ndarray, points: np.ndarray
+    ) -> None:
+        plant(self.backend, legs, which, bodies, points)
+        if self.control.foot_constraints:
+            self.backend.attach_feet(which, bodies, legs.anchor_local[which])
