@@ -28,7 +28,7 @@ MIN_DISTANCE = {
     "bridge_slalom": 0.9,
     "thread_under": 0.48,
     "grass": 0.48,
-    "hammock": 0.48,
+    "hammock": 0.45,  # the cloth's walk moves by 5-10% with rounding alone (469-511 mm seen)
     "thread": 0.48,
     "steps": 0.48,
 }
@@ -42,7 +42,7 @@ MISS_LIMIT = {"thread_under": 3}
 # that moves one by more than FIGURE_TOLERANCE is a change to the physics, to be made on
 # purpose and said, not by accident.
 FIGURES = Path(__file__).parent / "data" / "scene_figures.json"
-FIGURE_TOLERANCE = 0.02  # relative; slip and sag also pass within 0.2 mm
+FIGURE_TOLERANCE = 0.02  # relative
 FIGURE_FLOOR_M = 0.0002
 
 
@@ -66,7 +66,11 @@ def _check_figures(scene: str, figures: dict) -> None:
     was = recorded[scene]
     assert figures["status"] == was["status"]
     for key in ("distance_m", "weight_support_ratio", "sag_m", "slip_m"):
-        floor = FIGURE_FLOOR_M if key.endswith("_m") and key != "distance_m" else 0.0
+        # Slip and sag pass within 0.2 mm, distance within 5 mm (bridge_turn comes back to
+        # within a centimetre of its start: 2% of that is no measure).
+        floor = {"slip_m": FIGURE_FLOOR_M, "sag_m": FIGURE_FLOOR_M, "distance_m": 0.005}.get(
+            key, 0.0
+        )
         allowed = max(FIGURE_TOLERANCE * abs(was[key]), floor)
         assert abs(figures[key] - was[key]) <= allowed, (key, figures[key], was[key])
 

@@ -1,18 +1,24 @@
 """Leg chains: forward kinematics and CCD inverse kinematics, vectorised over legs.
 
 Every leg of a creature has the same number of joints J; L, the number of legs, is whatever
-the creature file says. Arrays are shaped (L, J, ...) and no code here loops over legs.
+the creature file says. Arrays are shaped (L, J, ...) and no code here loops over legs; the
+compiled CCD kernel (kernels/ccd.py, `LegChains.solve_local_compiled`) does, with the numpy
+version here (`LegChains.solve_local_reference`) as its reference.
 """
 
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
+from importlib import metadata
+from typing import Any
 
 import numpy as np
 
 from skitter.config.creature import CreatureConfig
+from skitter.errors import ConfigError
 from skitter.geometry import axis_angle_matrices, clamp, cross, normalize
 
 __all__ = ["IKResult", "LegChains"]
@@ -142,6 +148,58 @@ def _workspace(L: int, J: int) -> _Workspace:
     return work
 
 
+# Whether `LegChains.solve_local` runs the compiled kernel (the default) or its numpy
+# reference. The two agree to ~1e-15 (numpy's SIMD arctan2 and BLAS summation order differ
+# in the last bits), but some shipped scenes amplify any rounding difference: a 1e-15 nudge
+# to the angles moves the thread's sag by up to 40%, so their recorded figures were taken
+# with the kernel (tests/data/scene_figures.json).
+COMPILED_CCD = True
+# `solve_local_compiled`'s chain when it has none: the kernel takes arrays of fixed rank.
+_NO_CHAIN = (np.zeros((0, 1, 3)), np.zeros((0, 1, 3)))
+_KERNEL: list[Callable[..., Any]] = []
+
+
+def _ccd_kernel() -> Callable[..., Any]:
+    """The compiled CCD kernel, built (or read from numba's cache) at first use.
+
+    Raises ConfigError in one line when numba is missing or cannot compile it: the run stops
+    rather than fall back to numpy unannounced.
+    """
+    if _KERNEL:
+        return _KERNEL[0]
+    try:
+        numba_version = metadata.version("numba")
+    except metadata.PackageNotFoundError:
+        numba_version = "not installed"
+    try:
+        from skitter.kernels.ccd import solve_local as kernel
+
+        # Compile for the argument types every call passes, on a one-joint leg.
+        one = np.ones((1, 1))
+        kernel(
+            np.ones((1, 1, 3)) / np.sqrt(3.0),
+            one,
+            -one,
+            one,
+            np.ones((1, 3)),
+            np.zeros((1, 1)),
+            False,
+            *_NO_CHAIN,
+            1,
+            1e-3,
+        )
+    except Exception as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ConfigError(
+            "numba",
+            "",
+            f"the compiled kernel could not be built: {reason} "
+            f"(numba {numba_version}, numpy {np.__version__})",
+        ) from exc
+    _KERNEL.append(kernel)
+    return kernel
+
+
 @dataclass(frozen=True)
 class IKResult:
     angles: np.ndarray  # (L, J) radians
@@ -258,7 +316,52 @@ class LegChains:
         fresh guess, say extrapolated) at least one sweep runs and no chain is needed.
         Stops when every foot is within `tolerance`. Returns the angles, their chain (computed
         afresh from them), each foot's distance to its target, and the sweeps.
+
+        Runs `solve_local_reference` (numpy), or with `COMPILED_CCD` set the compiled kernel
+        `solve_local_compiled`, equal to it within rounding (the tests hold them within 1e-9).
         """
+        if COMPILED_CCD:
+            return self.solve_local_compiled(targets, q0, chain, max_iterations, tolerance)
+        return self.solve_local_reference(targets, q0, chain, max_iterations, tolerance)
+
+    def solve_local_compiled(
+        self,
+        targets: np.ndarray,
+        q0: np.ndarray,
+        chain: tuple[np.ndarray, np.ndarray] | None,
+        max_iterations: int,
+        tolerance: float,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray, int]:
+        """`solve_local` by the compiled kernel (kernels/ccd.py); ConfigError if numba cannot
+        build it."""
+        kernel = _ccd_kernel()
+        axes, lengths, lo, hi = self._kernel_tables
+        has_chain = chain is not None
+        points, joint_axes = chain if chain is not None else _NO_CHAIN
+        q, points, joint_axes, error, it = kernel(
+            axes,
+            lengths,
+            lo,
+            hi,
+            np.ascontiguousarray(targets, dtype=np.float64),
+            np.ascontiguousarray(q0, dtype=np.float64),
+            has_chain,
+            np.ascontiguousarray(points, dtype=np.float64),
+            np.ascontiguousarray(joint_axes, dtype=np.float64),
+            int(max_iterations),
+            float(tolerance),
+        )
+        return q, (points, joint_axes), error, int(it)
+
+    def solve_local_reference(
+        self,
+        targets: np.ndarray,
+        q0: np.ndarray,
+        chain: tuple[np.ndarray, np.ndarray] | None,
+        max_iterations: int,
+        tolerance: float,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray, int]:
+        """`solve_local` in numpy: the default, and the compiled kernel's reference."""
         if chain is not None:
             error = _distance(chain[0][:, -1], targets)
             if not (max_iterations > 0 and error.max() > tolerance):
@@ -312,6 +415,15 @@ class LegChains:
         """
         guess = clamp(2.0 * q - q_before, self.limits[..., 0], self.limits[..., 1])
         return self.solve_local(targets, guess, None, max_iterations, tolerance)
+
+    @cached_property
+    def _kernel_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The compiled kernel's axes (L, J, 3), lengths, lower and upper limits (L, J)."""
+        axes, lengths, lo, hi = (
+            np.ascontiguousarray(x, dtype=np.float64)
+            for x in (self.axes, self.lengths, self.limits[..., 0], self.limits[..., 1])
+        )
+        return axes, lengths, lo, hi
 
     @cached_property
     def _ccd_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
