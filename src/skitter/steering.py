@@ -52,7 +52,8 @@ def command_limit_error(
         return (
             f"command (forward {forward:g} m/s, lateral {lateral:g} m/s, yaw rate {yaw_rate:g} "
             f"rad/s) needs a foot speed of {speeds[worst]:.3g} m/s; the limit is "
-            f"stride_length / (duty_factor × period) = {v_max:.3g} m/s"
+            f"stride_length / (duty_factor × period) = {v_max:.3g} m/s (at scale s the stride "
+            "goes × s and the period × √s)"
         )
     return None
 
