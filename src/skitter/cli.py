@@ -106,7 +106,6 @@ def run_scene(
     from skitter.config.scene import MAX_SECONDS
     from skitter.metrics import compute_metrics
     from skitter.outputs import check_target, staged_output, write_metrics, write_trajectory
-    from skitter.similarity import similarity
     from skitter.simulation import Simulation
 
     if seconds is not None and not 0 < seconds <= MAX_SECONDS:
@@ -115,24 +114,13 @@ def run_scene(
         )
     run = load_run(scene, creature, overrides)
     duration = seconds if seconds is not None else run.scene.seconds
-    # A run records one sample per control step: it must last at least one.
-    control_hz = run.scene.sim.control_hz * similarity(run.creature).rate_factor
-    if duration * control_hz < 1.0 - 1e-9:
-        given = seconds is not None
-        source, field = ("command line", "--seconds") if given else (run.scene_source, "seconds")
-        raise ConfigError(
-            source,
-            field,
-            f"{duration:g} s is shorter than one control step ({1.0 / control_hz:.3g} s at "
-            f"{control_hz:g} Hz): the run would record nothing",
-        )
     target = out if out is not None else Path("out") / run.scene.name
     check_target(target)
     sim = Simulation(run, overlays=overlays)
-    if seconds is None:
-        sim.check_budget(duration, run.scene_source, "seconds")
-    else:
-        sim.check_budget(duration)
+    given = seconds is not None
+    sim.check_budget(
+        duration, *(("command line", "--seconds") if given else (run.scene_source, "seconds"))
+    )
     with staged_output(target) as stage, warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         writer = None

@@ -32,6 +32,7 @@ from skitter.config.names import field_of
 from skitter.config.scene import MAX_PHYSICS_STEPS
 from skitter.controller import HybridController, Tick
 from skitter.errors import ConfigError, EngineError
+from skitter.footholds import first_entry
 from skitter.kinematics import LegChains
 from skitter.overlays import Overlay, build_overlay
 from skitter.recorder import Recorder
@@ -237,8 +238,15 @@ class Simulation:
         self, seconds: float, source: str = "command line", key: str = "--seconds"
     ) -> None:
         """Refuse, as bad input naming `source` and `key` (where `seconds` came from), a run
-        of more physics steps than the limit, or whose record would not fit in the memory
-        free now."""
+        shorter than one control step, of more physics steps than the limit, or whose record
+        would not fit in the memory free now."""
+        if seconds * self.control_hz < 1.0 - 1e-9:  # a run records one sample a control step
+            raise ConfigError(
+                source,
+                key,
+                f"{seconds:g} s is shorter than one control step ({1.0 / self.control_hz:.3g} s"
+                f" at {self.control_hz:g} Hz): the run would record nothing",
+            )
         settle = self.run.scene.sim.settle_seconds
         steps = (settle + seconds) * self.physics_hz
         if steps > MAX_PHYSICS_STEPS:
@@ -401,16 +409,12 @@ class Simulation:
         last, self._last_root = self._last_root, root.copy()
         if last is None:
             return ""
-        step = root - last
-        travel = math.sqrt(float(step @ step))
-        if travel < 1e-9:
-            return ""
-        hits = self.backend.cast_rays(last[None], (step / travel)[None], travel)
-        if not math.isfinite(float(hits.distance[0])):
+        path = first_entry(self.backend, last[None], root[None], 0.0)
+        if not path.blocked[0]:
             return ""
         t = self.backend.time
         return (
-            f"the body passed through a support (at {np.round(hits.point[0], 3).tolist()}) "
+            f"the body passed through a support (at {np.round(path.point[0], 3).tolist()}) "
             f"between t={t - self.control_dt:.2f} s and t={t:.2f} s"
         )
 

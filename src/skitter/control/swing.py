@@ -99,7 +99,7 @@ class Swings:
             legs.stride[which],
             self.params.step_height,
             legs.direction[which],
-            np.array([0, 0, 1.0]),
+            _BODY_UP,
         )
         return rel - start
 
