@@ -190,28 +190,70 @@ def test_default_out_and_nothing_else_is_written(
     ]
 
 
-def test_sigterm_is_handled_like_sigint(tmp_path: Path) -> None:
-    """SIGTERM mid-run: exit 143, one line, the earlier run intact, no hidden leftovers."""
+@pytest.mark.parametrize(
+    ("signum", "code", "line", "blocked_in_parent"),
+    [
+        (signal.SIGTERM, 143, "skitter: terminated; earlier outputs are untouched", False),
+        (signal.SIGTERM, 143, "skitter: terminated; earlier outputs are untouched", True),
+        (signal.SIGINT, 130, "skitter: interrupted; earlier outputs are untouched", False),
+    ],
+    ids=["sigterm", "sigterm-blocked-by-parent", "sigint"],
+)
+def test_a_signal_mid_run_keeps_the_earlier_run(
+    tmp_path: Path, signum: int, code: int, line: str, blocked_in_parent: bool
+) -> None:
+    """A signal mid-run: its exit code, one line, the earlier run intact, no hidden leftovers;
+    also when the parent started skitter with the signal blocked (masks are inherited)."""
     out = tmp_path / "run"
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     first = [sys.executable, "-m", "skitter", "run", "flat", "--no-video", "--out", str(out)]
     done = subprocess.run([*first, "--seconds", "0.3"], capture_output=True, env=env, timeout=300)
     assert done.returncode == 0, done.stderr
     before = (out / "metrics.json").read_bytes()
-    proc = subprocess.Popen(
-        [*first, "--seconds", "600"], stderr=subprocess.PIPE, text=True, env=env
-    )
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, [signum] if blocked_in_parent else [])
+    try:
+        proc = subprocess.Popen(
+            [*first, "--seconds", "600"], stderr=subprocess.PIPE, text=True, env=env
+        )
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
     deadline = time.monotonic() + 120
     while not any(p.name.endswith(".partial") for p in tmp_path.iterdir()):
         assert time.monotonic() < deadline and proc.poll() is None
         time.sleep(0.1)
     time.sleep(0.5)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 143
-    assert err.strip().splitlines() == ["skitter: terminated; earlier outputs are untouched"]
+    proc.send_signal(signum)
+    try:
+        _, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        _, err = proc.communicate()
+        pytest.fail(f"still running 60 s after signal {signum}; stderr: {err[-2000:]}")
+    assert proc.returncode == code, err
+    assert err.strip().splitlines() == [line]
     assert (out / "metrics.json").read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_a_signal_swallowed_by_a_finaliser_still_ends_the_run(tmp_path: Path) -> None:
+    """An exception raised while Python runs a finaliser is swallowed, so the handler's record
+    is checked again before every control tick: the run ends there, its stage removed."""
+    from skitter.cli import _Signals, _Terminated, run_scene
+
+    signals = _Signals()
+    signals.check()  # nothing received: no raise
+    ticks = []
+
+    def watch() -> None:
+        ticks.append(1)
+        if len(ticks) == 5:
+            signals.received = signal.SIGTERM  # as if the handler's raise had been swallowed
+        signals.check()
+
+    with pytest.raises(_Terminated):
+        run_scene("flat", seconds=2.0, out=tmp_path / "run", video=False, watch=watch)
+    assert len(ticks) == 5
+    assert list(tmp_path.iterdir()) == []
 
 
 # -- truthful status ----------------------------------------------------------------------

@@ -8,7 +8,7 @@ import signal
 import sys
 import time
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NoReturn
@@ -100,8 +100,12 @@ def run_scene(
     overrides: dict[str, Any] | None = None,
     progress: Any = None,
     overlays: frozenset[str] = frozenset(),
+    watch: Callable[[], None] | None = None,
 ) -> dict[str, Any]:
-    """Run one scene and publish its outputs; returns the metrics. Raises ConfigError."""
+    """Run one scene and publish its outputs; returns the metrics. Raises ConfigError.
+
+    `watch` is called before every control tick; what it raises ends the run (the staged
+    outputs are removed)."""
     from skitter.config.load import load_run
     from skitter.config.scene import MAX_SECONDS
     from skitter.metrics import compute_metrics
@@ -117,6 +121,8 @@ def run_scene(
     target = out if out is not None else Path("out") / run.scene.name
     check_target(target)
     sim = Simulation(run, overlays=overlays)
+    if watch is not None:
+        sim.hooks.before_tick.append(lambda _sim: watch())
     given = seconds is not None
     sim.check_budget(
         duration, *(("command line", "--seconds") if given else (run.scene_source, "seconds"))
@@ -198,30 +204,52 @@ class _Terminated(BaseException):
     """SIGTERM, raised in the main thread so that staged outputs are cleaned up as on ^C."""
 
 
-def _raise_terminated(signum: int, frame: object) -> None:
-    raise _Terminated
+class _Signals:
+    """SIGINT and SIGTERM for one `main` call.
 
+    A handler raises at once; it also records the signal, and `check` (called every control
+    tick) raises again, because an exception raised while Python runs a finaliser is
+    swallowed, and the run would go on."""
 
-@contextmanager
-def _terminate_like_interrupt() -> Iterator[None]:
-    try:
-        previous = signal.signal(signal.SIGTERM, _raise_terminated)
-    except ValueError:  # not the main thread: leave signals alone
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    _STOPS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.received: int | None = None
+
+    def handle(self, signum: int, frame: object) -> None:
+        self.received = signum
+        self.check()
+
+    def check(self) -> None:
+        if self.received == signal.SIGTERM:
+            raise _Terminated
+        if self.received == signal.SIGINT:
+            raise KeyboardInterrupt
+
+    @contextmanager
+    def installed(self) -> Iterator[_Signals]:
+        try:
+            previous = {s: signal.signal(s, self.handle) for s in self._STOPS}
+        except ValueError:  # not the main thread: leave signals alone
+            yield self
+            return
+        # A parent may have left them blocked (the mask is inherited): they must reach us.
+        mask = signal.pthread_sigmask(signal.SIG_UNBLOCK, self._STOPS)
+        try:
+            yield self
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+            for s, handler in previous.items():
+                signal.signal(s, handler)
 
 
 def main(argv: list[str] | None = None) -> int:
     """The `skitter` command; returns its exit code. Nothing is printed before an error line:
     warnings raised while loading or running are held, not shown."""
-    with _terminate_like_interrupt(), warnings.catch_warnings(record=True):
+    with _Signals().installed() as signals, warnings.catch_warnings(record=True):
         warnings.simplefilter("always")
         try:
-            return _main(argv)
+            return _main(argv, signals.check)
         except KeyboardInterrupt:
             sys.stderr.write("skitter: interrupted; earlier outputs are untouched\n")
             return EXIT_INTERRUPTED
@@ -245,7 +273,7 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split())[:300]
 
 
-def _main(argv: list[str] | None) -> int:
+def _main(argv: list[str] | None, watch: Callable[[], None]) -> int:
     try:
         args = _parser().parse_args(argv)
     except SystemExit as exc:  # --help (0), or a usage error already reported in one line
@@ -273,6 +301,7 @@ def _main(argv: list[str] | None) -> int:
             parse_overrides(args.overrides),
             _Progress(f"skitter run {args.scene}"),
             overlays,
+            watch,
         )
     except ConfigError as exc:
         sys.stderr.write(f"skitter: error: {_one_line(exc)}\n")

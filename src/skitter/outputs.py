@@ -153,8 +153,8 @@ def staged_output(target: Path) -> Iterator[Path]:
     # No signal may land between the two renames: the old folder would be hidden, not lost,
     # but the target would be missing.
     blocked = {signal.SIGINT, signal.SIGTERM}
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
     old = None
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
     try:
         if target.exists():
             old = stage.with_name(stage.name.removesuffix(".partial") + ".old")
