@@ -30,7 +30,7 @@ def test_a_tick_before_place_is_refused() -> None:
     sim = Simulation(load_run("flat"))
     run = sim.run
     fresh = HybridController(
-        run.creature,
+        sim.morphology,
         sim.chains,
         sim.backend,
         run.scene.control,

@@ -8,13 +8,17 @@ difference (the thread's sag by up to 40%), so their recorded figures are the ke
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import pytest
 
 from skitter.config.load import load_run
+from skitter.control import controller
+from skitter.control.body import KinematicBody, follow_feet
 from skitter.kinematics import LegChains
+from skitter.posture import FootLayout, Posture, PostureFilter
 from skitter.simulation import Simulation
 
 SCENES = ["bridge", "thread", "pole", "grass", "hammock"]
@@ -22,28 +26,51 @@ SECONDS = 3.0
 TOLERANCE = 1e-9
 
 
-def _recorded_calls(scene: str, monkeypatch: pytest.MonkeyPatch) -> list[tuple[Any, ...]]:
-    """Every `LegChains.solve_local` call of a short run of `scene`: (chains, args), copied."""
-    calls: list[tuple[Any, ...]] = []
-    solve = LegChains.solve_local
+@dataclass
+class Recorded:
+    """The inputs a short run of `scene` gave each kernel, copied as they were."""
 
-    def record(self: LegChains, *args: Any) -> Any:
+    scene: str
+    ccd: list[tuple[Any, ...]] = field(default_factory=list)  # (chains, solve_local args)
+    posture: list[tuple[Any, ...]] = field(default_factory=list)  # follow_feet's inputs
+
+
+@pytest.fixture(scope="module", params=SCENES)
+def recorded(request: pytest.FixtureRequest) -> Recorded:
+    """Every `LegChains.solve_local` and `follow_feet` call of a short run of a scene."""
+    out = Recorded(request.param)
+    solve = LegChains.solve_local
+    follow = controller.follow_feet
+
+    def record_ccd(self: LegChains, *args: Any) -> Any:
         targets, q0, chain, max_iterations, tolerance = args
         kept = None if chain is None else (chain[0].copy(), chain[1].copy())
-        calls.append((self, targets.copy(), q0.copy(), kept, max_iterations, tolerance))
+        out.ccd.append((self, targets.copy(), q0.copy(), kept, max_iterations, tolerance))
         return solve(self, *args)
 
-    monkeypatch.setattr(LegChains, "solve_local", record)
-    Simulation(load_run(scene)).execute(SECONDS)
-    monkeypatch.undo()
-    return calls
+    def record_posture(
+        body: KinematicBody,
+        feet: np.ndarray,
+        planted: np.ndarray,
+        layout: FootLayout,
+        smoothing: PostureFilter,
+        *rest: Any,
+    ) -> None:
+        forward, up = body.target.forward.copy(), body.start_up.copy()
+        state = smoothing.state.copy()
+        kept = (forward, up, feet.copy(), planted.copy(), layout, state, smoothing.factor)
+        out.posture.append((*kept, *rest))
+        follow(body, feet, planted, layout, smoothing, *rest)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(LegChains, "solve_local", record_ccd)
+        patch.setattr(controller, "follow_feet", record_posture)
+        Simulation(load_run(request.param)).execute(SECONDS)
+    return out
 
 
-@pytest.mark.parametrize("scene", SCENES)
-def test_kernel_equals_reference_on_recorded_calls(
-    scene: str, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    calls = _recorded_calls(scene, monkeypatch)
+def test_kernel_equals_reference_on_recorded_calls(recorded: Recorded) -> None:
+    calls = recorded.ccd
     assert len(calls) > 50, len(calls)
     assert any(c[3] is None for c in calls) and any(c[3] is not None for c in calls)
     worst = 0.0
@@ -55,6 +82,34 @@ def test_kernel_equals_reference_on_recorded_calls(
             assert got.shape == want.shape
             worst = max(worst, float(np.abs(got - want).max()))
     assert worst <= TOLERANCE, worst
+
+
+def test_posture_kernel_equals_reference_on_recorded_calls(recorded: Recorded) -> None:
+    """kernels/posture.py against posture_from_feet + PostureFilter.update, on every tick's
+    feet: the target and filtered poses, the line weight and the filter's new state."""
+    calls = recorded.posture
+    assert len(calls) > 250, len(calls)
+    worst, lines = 0.0, []
+    for forward, start_up, feet, planted, layout, state, factor, body_height, _ in calls:
+        target = Posture(np.zeros(3), forward, start_up)
+        got, want = (
+            KinematicBody(target, target, *([np.zeros(0)] * 5), start_up=start_up)  # type: ignore[arg-type]
+            for _ in range(2)
+        )
+        f_got, f_want = PostureFilter(factor), PostureFilter(factor)
+        f_got.state[:], f_want.state[:] = state, state
+        follow_feet(got, feet, planted, layout, f_got, body_height, compiled=True)
+        follow_feet(want, feet, planted, layout, f_want, body_height, compiled=False)
+        for a, b in ((got.target, want.target), (got.posture, want.posture)):
+            pairs = ((a.position, b.position), (a.forward, b.forward), (a.up, b.up))
+            for x, y in (*pairs, (a.rotation, b.rotation)):
+                worst = max(worst, float(np.abs(x - y).max()))
+            worst = max(worst, abs(a.line_weight - b.line_weight))
+        worst = max(worst, float(np.abs(f_got.state - f_want.state).max()))
+        lines.append(want.target.line_weight)
+    assert worst <= TOLERANCE, worst
+    if recorded.scene == "thread":  # the feet on a line: the line rule is exercised
+        assert max(lines) > 0.9, max(lines)
 
 
 @pytest.fixture(scope="module")
@@ -127,3 +182,101 @@ def test_kernel_that_cannot_be_built_stops_the_run_in_one_line(
     message = str(raised.value)
     assert message.startswith("numba: the compiled kernel could not be built: ")
     assert f"numpy {np.__version__}" in message and "\n" not in message
+
+
+# -- the compiled queries: rays and segment entries ---------------------------------------
+
+
+@pytest.fixture(scope="module", params=["bridge", "branch", "grass", "thread", "pole", "hammock"])
+def settled(request: pytest.FixtureRequest) -> Simulation:
+    """A scene walked for half a second, so its supports have moved and bent."""
+    sim = Simulation(load_run(request.param))
+    sim.execute(0.5)
+    return sim
+
+
+def _random_rays(sim: Simulation, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rays from around the creature, a third of them straight down."""
+    rng = np.random.default_rng(seed)
+    origins = sim.backend.root_position() + rng.normal(0.0, 0.15, (n, 3))
+    directions = rng.normal(0.0, 1.0, (n, 3))
+    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    directions[: n // 3] = (0.0, 0.0, -1.0)
+    return origins, directions
+
+
+def test_compiled_rays_equal_the_engines_to_the_bit(settled: Simulation) -> None:
+    """kernels/rays.py against mj_multiRay, ray by ray: the same distance, body and normal,
+    bit for bit, for short and long rays (the hammock's cloth is cast by the engine in
+    both)."""
+    backend = settled.backend
+    assert backend.compiled_rays
+    origins, directions = _random_rays(settled, 3000, 5)
+    hits = 0
+    for reach in (0.05, 0.3, 3.0):
+        got = backend._rays(origins, directions, reach)
+        want = backend.engine_rays(origins, directions, reach)
+        for a, b in zip(got, want, strict=True):
+            assert a.shape == b.shape and np.array_equal(a, b)
+        hits += int((want[0] >= 0.0).sum())
+        # And as `cast_rays` gives them, points included.
+        for cloth in (False, True):
+            compiled = backend.cast_rays(origins, directions, reach, cloth)
+            backend.compiled = False
+            try:
+                engine = backend.cast_rays(origins, directions, reach, cloth)
+            finally:
+                backend.compiled = True
+            for name in ("distance", "body", "point", "normal"):
+                assert np.array_equal(getattr(compiled, name), getattr(engine, name)), name
+    assert hits > 200, hits
+
+
+def test_compiled_segment_entries_equal_numpy_to_the_bit(settled: Simulation) -> None:
+    """kernels/paths.py inside footholds.first_entry against its numpy arithmetic, on
+    segments that enter supports, leave them, and miss them, with and without `back`."""
+    from skitter.footholds import _entry_and_rays, first_entry
+
+    backend = settled.backend
+    starts, directions = _random_rays(settled, 600, 9)
+    ends = starts + directions * np.random.default_rng(2).uniform(0.0, 0.4, (600, 1))
+    ends[:5] = starts[:5]  # segments of no length
+    blocked = 0
+    for back, cloth in ((0.0, True), (0.003, False)):
+        paths = []
+        for compiled in (True, False):
+            backend.compiled = compiled
+            try:
+                paths.append(first_entry(backend, starts, ends, 1e-3, back, cloth))
+            finally:
+                backend.compiled = True
+        for field_name in ("blocked", "distance", "point", "body", "normal", "direction"):
+            a, b = getattr(paths[0], field_name), getattr(paths[1], field_name)
+            assert np.array_equal(a, b), field_name
+        blocked += int(paths[1].blocked.sum())
+    # With extra rays in the same query, as find_footholds casts them.
+    down = np.broadcast_to([0.0, 0.0, -1.0], starts.shape)
+    both = []
+    for compiled in (True, False):
+        backend.compiled = compiled
+        try:
+            both.append(_entry_and_rays(backend, starts, ends, 1e-3, 0.0, (starts, down, 1.5)))
+        finally:
+            backend.compiled = True
+    (path, extra), (path_ref, extra_ref) = both
+    assert extra is not None and extra_ref is not None
+    for field_name in ("blocked", "distance", "point", "body", "normal", "direction"):
+        assert np.array_equal(getattr(path, field_name), getattr(path_ref, field_name))
+    for field_name in ("distance", "body", "point", "normal"):
+        assert np.array_equal(getattr(extra, field_name), getattr(extra_ref, field_name))
+    assert np.isfinite(extra_ref.distance).any()  # some hit (grass: few; its ground is not seen)
+    assert blocked > 20, blocked
+
+
+def test_ray_kernel_shape_codes_are_the_engines() -> None:
+    import mujoco
+
+    from skitter.kernels import rays
+
+    for shape in ("PLANE", "SPHERE", "CAPSULE", "CYLINDER", "BOX"):
+        assert getattr(rays, shape) == int(getattr(mujoco.mjtGeom, f"mjGEOM_{shape}"))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from skitter.filters import EMA, PID
+from skitter.filters import PID
 from skitter.geometry import axis_angle_matrices
 from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_feet
 
@@ -79,11 +79,12 @@ def test_posture_filter_smooths_a_jump() -> None:
     assert abs(first.forward @ first.up) < 1e-12
 
 
-def test_ema_step_response() -> None:
-    """y_n = 1 - (1 - a)^n for a unit step, and it never overshoots."""
-    ema = EMA(0.2)
-    ema.reset(np.zeros(1))
-    ys = [float(ema.update(np.ones(1))[0]) for _ in range(30)]
+def test_posture_filter_step_response() -> None:
+    """Position y_n = 1 - (1 - a)^n for a unit step, and it never overshoots."""
+    f = PostureFilter(0.2)
+    still = (np.array([1.0, 0, 0]), np.array([0, 0, 1.0]))
+    f.reset(Posture(np.zeros(3), *still))
+    ys = [float(f.update(Posture(np.ones(3), *still)).position[0]) for _ in range(30)]
     expected = 1 - 0.8 ** np.arange(1, 31)
     assert np.allclose(ys, expected, atol=1e-12)
     assert max(ys) <= 1.0

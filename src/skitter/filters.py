@@ -6,27 +6,7 @@ import numpy as np
 
 from skitter.geometry import clamp
 
-__all__ = ["EMA", "PID"]
-
-
-class EMA:
-    """Exponential moving average: y <- y + factor (x - y); the first sample passes through."""
-
-    def __init__(self, factor: float) -> None:
-        if not 0.0 < factor <= 1.0:
-            raise ValueError("EMA factor must be in (0, 1]")
-        self.factor = factor
-        self.value: np.ndarray | None = None
-
-    def reset(self, value: np.ndarray) -> None:
-        self.value = np.array(value, dtype=float)
-
-    def update(self, sample: np.ndarray) -> np.ndarray:
-        if self.value is None:
-            self.value = np.array(sample, dtype=float)  # reset(sample)
-        else:
-            self.value = self.value + self.factor * (np.asarray(sample, dtype=float) - self.value)
-        return self.value
+__all__ = ["PID"]
 
 
 class PID:

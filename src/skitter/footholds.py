@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skitter.backend.interface import Backend, RayHits
+from skitter.kernels import kernel
 
 __all__ = ["FAN_DEGREES", "Footholds", "Path", "find_footholds", "first_entry"]
 
@@ -82,6 +83,16 @@ def first_entry(
     start lying on a surface (a foot just lifting off it) still sees that surface if the
     segment goes into it. A ray whose first face is one it leaves (it starts inside a
     solid) is not blocked. `cloth=False` looks past cloths."""
+    if backend.compiled:
+        fields = backend.segment_entries(
+            np.ascontiguousarray(starts, dtype=float),
+            np.ascontiguousarray(ends, dtype=float),
+            np.full(len(starts), float(tolerance)),
+            float(back),
+            cloth,
+        )
+        if fields is not None:
+            return Path(*fields)
     return _entry_and_rays(backend, starts, ends, tolerance, back, cloth=cloth)[0]
 
 
@@ -98,13 +109,29 @@ def _entry_and_rays(
     the `rays` (origins, directions, length), whose hits come back as `cast_rays` gives
     them, hits beyond the length counted as misses."""
     n = len(starts)
-    v = ends - starts
-    length = np.sqrt((v * v).sum(axis=1))
-    direction = v / np.maximum(length, 1e-12)[:, None]
-    if length.min() <= 1e-12:
-        direction[length <= 1e-12] = (0.0, 0.0, 1.0)
-    origin = starts - back * direction if back else starts
-    reach = float(length.max()) + back
+    if backend.compiled and rays is not None:
+        fused = backend.segment_entries_and_rays(
+            np.ascontiguousarray(starts, dtype=float),
+            np.ascontiguousarray(ends, dtype=float),
+            np.ascontiguousarray(np.broadcast_to(np.asarray(tolerance, float), (n,))),
+            float(back),
+            rays,
+        )
+        if fused is not None:
+            return Path(*fused[0]), fused[1]
+    if backend.compiled:
+        direction, length, origin, reach = kernel("paths", "segments")(
+            np.ascontiguousarray(starts, dtype=float), np.ascontiguousarray(ends, dtype=float),
+            float(back),
+        )  # fmt: skip
+    else:
+        v = ends - starts
+        length = np.sqrt((v * v).sum(axis=1))
+        direction = v / np.maximum(length, 1e-12)[:, None]
+        if length.min() <= 1e-12:
+            direction[length <= 1e-12] = (0.0, 0.0, 1.0)
+        origin = starts - back * direction if back else starts
+        reach = float(length.max()) + back
     extra = None
     if rays is None:
         hits = backend.cast_rays(origin, direction, reach, cloth)
@@ -119,6 +146,12 @@ def _entry_and_rays(
         far = both.distance[n:]
         far = np.where(far <= rays[2], far, np.inf)
         extra = RayHits(far, both.body[n:], both.point[n:], both.normal[n:])
+    if backend.compiled:
+        blocked, distance, point = kernel("paths", "entries")(
+            starts, ends, direction, length, np.broadcast_to(np.asarray(tolerance, float), (n,)),
+            float(back), hits.distance, hits.normal,
+        )  # fmt: skip
+        return Path(blocked, distance, point, hits.body, hits.normal, direction, length), extra
     along = hits.distance - back
     # Entered (a face turned toward the ray) before the end; false for misses (inf) and
     # for segments of no length.

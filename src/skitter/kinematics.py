@@ -1,7 +1,8 @@
 """Leg chains: forward kinematics and CCD inverse kinematics, vectorised over legs.
 
-Every leg of a creature has the same number of joints J; L, the number of legs, is whatever
-the creature file says. Arrays are shaped (L, J, ...) and no code here loops over legs; the
+L, the number of legs, is whatever the creature file says; J is the most joints of any leg
+(today every leg has as many; a shorter one is padded, `LegChains.of`). Arrays are shaped
+(L, J, ...) and no code here loops over legs; the
 compiled CCD kernel (kernels/ccd.py, `LegChains.solve_local_compiled`) does, with the numpy
 version here (`LegChains.solve_local_reference`) as its reference.
 """
@@ -19,7 +20,8 @@ import numpy as np
 
 from skitter.config.creature import CreatureConfig
 from skitter.errors import ConfigError
-from skitter.geometry import axis_angle_matrices, clamp, cross, normalize
+from skitter.geometry import axis_angle_matrices, clamp, cross
+from skitter.morphology import Morphology, resolve
 
 __all__ = ["IKResult", "LegChains"]
 
@@ -229,34 +231,39 @@ class LegChains:
         return self.lengths.shape[1]
 
     @classmethod
-    def from_config(cls, creature: CreatureConfig) -> LegChains:
-        """Left legs as written, right legs mirrored across the body's sagittal plane."""
-        s = creature.scale
-        left_yaw = np.radians([leg.rest_yaw_deg for leg in creature.legs])
-        attach_l = np.array([leg.attach for leg in creature.legs]) * s
-        axes_l = normalize(np.array([leg.joint_axes for leg in creature.legs], dtype=float))
-        # A mirror image of a rotation about (ax, ay, az) in a right-handed leg frame on the
-        # other side is a rotation about (-ax, ay, -az) by the same angle.
-        axes_r = axes_l * np.array([-1.0, 1.0, -1.0])
-        yaw = np.concatenate([left_yaw, -left_yaw])
+    def of(cls, morphology: Morphology) -> LegChains:
+        """The legs of `morphology` as (L, J) arrays. A leg of fewer joints than the most
+        is padded with fixed zero-length links (axis z, limits and rest 0) at its tip."""
+        legs = morphology.legs
+        J = max(leg.n_joints for leg in legs)
+
+        def rows(values: list[np.ndarray], fill: Any) -> np.ndarray:
+            pad = [
+                np.concatenate([v, np.broadcast_to(fill, (J - len(v), *v.shape[1:]))])
+                for v in values
+            ]
+            return np.stack(pad)
+
+        yaw = np.array([leg.rest_yaw for leg in legs])
         x = np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], axis=-1)
         z = np.broadcast_to([0.0, 0.0, 1.0], x.shape)
         y = cross(z, x)
-        lengths = np.array([leg.segment_lengths for leg in creature.legs]) * s
-        limits = np.radians(np.array([leg.joint_limits_deg for leg in creature.legs], float))
-        rest = np.radians(np.array([leg.rest_angles_deg for leg in creature.legs], float))
-        n = len(creature.legs)
         return cls(
-            names=tuple(f"{side}{leg.name}" for side in "LR" for leg in creature.legs),
-            side=np.concatenate([np.ones(n), -np.ones(n)]),
-            pair=np.concatenate([np.arange(n), np.arange(n)]),
-            attach=np.concatenate([attach_l, attach_l * np.array([1.0, -1.0, 1.0])]),
+            names=tuple(leg.name for leg in legs),
+            side=np.array([leg.side for leg in legs]),
+            pair=np.array([leg.pair for leg in legs]),
+            attach=np.stack([leg.attach for leg in legs]),
             frame=np.stack([x, y, z], axis=-1),
-            axes=np.concatenate([axes_l, axes_r]),
-            lengths=np.concatenate([lengths, lengths]),
-            limits=np.concatenate([limits, limits]),
-            rest=np.concatenate([rest, rest]),
+            axes=rows([leg.axes for leg in legs], [0.0, 0.0, 1.0]),
+            lengths=rows([leg.lengths for leg in legs], 0.0),
+            limits=rows([leg.limits for leg in legs], [0.0, 0.0]),
+            rest=rows([leg.rest for leg in legs], 0.0),
         )
+
+    @classmethod
+    def from_config(cls, creature: CreatureConfig) -> LegChains:
+        """The legs of `creature` resolved at its scale (morphology.py)."""
+        return cls.of(resolve(creature))
 
     def bases(self, root_pos: np.ndarray, root_rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World hip positions (L, 3) and leg frames (L, 3, 3) for a root pose."""
@@ -335,7 +342,7 @@ class LegChains:
         """`solve_local` by the compiled kernel (kernels/ccd.py); ConfigError if numba cannot
         build it."""
         kernel = _ccd_kernel()
-        axes, lengths, lo, hi = self._kernel_tables
+        axes, lengths, lo, hi = self.kernel_tables
         has_chain = chain is not None
         points, joint_axes = chain if chain is not None else _NO_CHAIN
         q, points, joint_axes, error, it = kernel(
@@ -417,7 +424,7 @@ class LegChains:
         return self.solve_local(targets, guess, None, max_iterations, tolerance)
 
     @cached_property
-    def _kernel_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def kernel_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The compiled kernel's axes (L, J, 3), lengths, lower and upper limits (L, J)."""
         axes, lengths, lo, hi = (
             np.ascontiguousarray(x, dtype=np.float64)

@@ -8,7 +8,6 @@ from functools import cached_property
 
 import numpy as np
 
-from skitter.filters import EMA
 from skitter.geometry import cross, frame_from_forward_up, unit
 
 __all__ = ["FootLayout", "Posture", "PostureFilter", "posture_from_feet", "ring_order"]
@@ -21,10 +20,13 @@ class Posture:
     up: np.ndarray  # (3,) unit
     # 1 where the standing feet lie on a line (a thread), 0 where they span a footprint.
     line_weight: float = 0.0
+    frame: np.ndarray | None = None  # `rotation`, where the maker already has it
 
     @cached_property
     def rotation(self) -> np.ndarray:
         """(3, 3), columns forward, left, up."""
+        if self.frame is not None:
+            return self.frame
         return frame_from_forward_up(self.forward, self.up)
 
 
@@ -130,22 +132,26 @@ def _line_weight(rel: np.ndarray, up: np.ndarray, forward: np.ndarray) -> float:
 
 
 class PostureFilter:
-    """EMA low-pass on position, forward and up, re-orthonormalised after each update."""
+    """EMA low-pass on position, forward and up, re-orthonormalised after each update.
+
+    Its state is one (3, 3) array (rows: position, forward, up), so the compiled
+    `kernels.posture.follow_feet` can update it in place."""
 
     def __init__(self, factor: float) -> None:
-        self._pos = EMA(factor)
-        self._fwd = EMA(factor)
-        self._up = EMA(factor)
+        if not 0.0 < factor <= 1.0:
+            raise ValueError("the posture filter's factor must be in (0, 1]")
+        self.factor = factor
+        self.state = np.zeros((3, 3))
 
     def reset(self, p: Posture) -> Posture:
-        self._pos.reset(p.position)
-        self._fwd.reset(p.forward)
-        self._up.reset(p.up)
+        self.state[0], self.state[1], self.state[2] = p.position, p.forward, p.up
         return p
 
     def update(self, p: Posture) -> Posture:
-        pos = self._pos.update(p.position)
-        up = unit(self._up.update(p.up))
-        fwd = self._fwd.update(p.forward)
-        fwd = unit(fwd - fwd.dot(up) * up)
-        return Posture(pos.copy(), fwd, up)
+        s, k = self.state, self.factor
+        s[0] = s[0] + k * (p.position - s[0])
+        s[1] = s[1] + k * (p.forward - s[1])
+        s[2] = s[2] + k * (p.up - s[2])
+        up = unit(s[2])
+        fwd = unit(s[1] - s[1].dot(up) * up)
+        return Posture(s[0].copy(), fwd, up)

@@ -7,7 +7,8 @@ same gravity moves like the one at scale 1 seen through a lens when
 
 so speeds go × √s, accelerations × 1 (g is kept), forces × mass_scale·s³, torques ×
 mass_scale·s⁴ and rotational inertias × mass_scale·s⁵. This is the Froude rule biologists
-use to compare animals of different sizes walking at one Froude number v² / (g·L). Applied:
+use to compare animals of different sizes walking at one Froude number v² / (g·L). It is
+applied once, by `skitter.morphology.resolve`, to:
 
 - geometry: every length (segments, radii, attachments, stride, step height, body height,
   search depth, foot radius; the IK tolerances);

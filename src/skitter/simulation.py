@@ -34,13 +34,13 @@ from skitter.controller import HybridController, Tick
 from skitter.errors import ConfigError, EngineError
 from skitter.footholds import first_entry
 from skitter.kinematics import LegChains
+from skitter.morphology import Morphology, resolve
 from skitter.overlays import Overlay, build_overlay
 from skitter.recorder import Recorder
-from skitter.similarity import similarity
 from skitter.steering import CommandSchedule, PurePursuit
 from skitter.units import length
 
-__all__ = ["Hooks", "RunResult", "Simulation", "body_length"]
+__all__ = ["Hooks", "RunResult", "Simulation"]
 
 FrameSink = Callable[[np.ndarray], None]
 # Hook signatures: the simulation, then what that moment has.
@@ -94,15 +94,7 @@ def _support_field(scene: Any) -> str:
     return "rods" if scene.rods else ""
 
 
-def body_length(run: LoadedRun) -> float:
-    """Front-to-back extent of the trunk parts, metres."""
-    c = run.creature
-    front = max(p.pos[0] + p.size[0] for p in c.body)
-    back = min(p.pos[0] - p.size[0] for p in c.body)
-    return (front - back) * c.scale
-
-
-def _check_bridge_gap(run: LoadedRun, chains: LegChains, rest: Any) -> None:
+def _check_bridge_gap(run: LoadedRun, morph: Morphology, chains: LegChains, rest: Any) -> None:
     """Refuse a creature too small to step from the first landing onto the bridge.
 
     The chain hangs from the first post on a spring along the span, which its weight
@@ -111,7 +103,7 @@ def _check_bridge_gap(run: LoadedRun, chains: LegChains, rest: Any) -> None:
     the gap must not exceed the largest spacing between neighbouring pairs' footholds along
     its walk, plus a foot's diameter (the spider at scale 0.07 crosses the packaged bridge's
     7.4 mm, at 0.05 it stalls at the edge)."""
-    s, c = run.scene, run.creature
+    s = run.scene
     b = s.bridge
     if b is None or b.rope_stiffness <= 0 or s.start.position[0] >= b.start[0]:
         return
@@ -119,16 +111,17 @@ def _check_bridge_gap(run: LoadedRun, chains: LegChains, rest: Any) -> None:
         return  # walking away from the bridge
     slide = rest.qpos.get("bridge_rope")
     gap = (float(slide[0]) if slide is not None else 0.0) + 0.0075 * b.board_size[0]
-    holds = chains.nominal_footholds(c.posture.body_height * c.scale)
+    holds = chains.nominal_footholds(morph.posture.body_height)
     rows = [holds[chains.pair == k, 0].mean() for k in range(int(chains.pair.max()) + 1)]
     spacing = float(np.abs(np.diff(np.sort(rows))).max()) if len(rows) > 1 else 0.0
-    step = spacing + 2.0 * c.foot_radius * c.scale
+    step = spacing + 2.0 * morph.foot_radius
     if gap > step:
-        smallest = math.ceil(100.0 * c.scale * gap / step) / 100.0
+        smallest = math.ceil(100.0 * morph.scale * gap / step) / 100.0
         raise ConfigError(
             run.creature_source,
             "scale",
-            f"at scale {c.scale:g} the {c.name} cannot step across the {1000 * gap:.1f} mm gap "
+            f"at scale {morph.scale:g} the {morph.name} cannot step across the "
+            f"{1000 * gap:.1f} mm gap "
             f"from the first landing to the boards ({run.scene_source}: bridge.rope_stiffness "
             f"stretches that far): neighbouring pairs of its feet are {1000 * step:.1f} mm "
             f"apart; use scale >= {smallest:g} or start it on the boards",
@@ -143,10 +136,12 @@ class Simulation:
     ) -> None:
         self.run = run
         self.overlays = overlays
-        self.chains = LegChains.from_config(run.creature)
+        # The creature at its scale, resolved once; the model and the controller read it.
+        self.morphology = resolve(run.creature)
+        self.chains = LegChains.of(self.morphology)
         # Below scale 1 the physics and control rates both follow the creature's time scale
         # √s (skitter/similarity.py): multiplied by the whole number nearest 1/√s.
-        k = similarity(run.creature).rate_factor
+        k = self.morphology.rate_factor
         sim = run.scene.sim
         if k > 1:
             sim = replace(sim, physics_hz=sim.physics_hz * k, control_hz=sim.control_hz * k)
@@ -169,11 +164,11 @@ class Simulation:
             )
         self.rest_state = empty.support_state()
         empty.close()
-        _check_bridge_gap(run, self.chains, self.rest_state)
+        _check_bridge_gap(run, self.morphology, self.chains, self.rest_state)
         self.backend: Backend = self._build(engine, with_creature=True)
         self.backend.load_support_state(self.rest_state)
         self.controller = HybridController(
-            run.creature,
+            self.morphology,
             self.chains,
             self.backend,
             scene.control,
@@ -194,7 +189,7 @@ class Simulation:
             self.controller.place(np.asarray(scene.start.position), self.walk_dir, start_up)
         except ValueError as exc:
             raise ConfigError(run.scene_source, "start.position", str(exc)) from None
-        self.body_length = body_length(run)
+        self.body_length = self.morphology.body_length
         assert c.posture is not None  # placed above
         if scene.goal is not None:
             self.pursuit = PurePursuit(
@@ -225,13 +220,13 @@ class Simulation:
         run = self.run
         try:
             if with_creature:
-                return make_backend(engine, self.scene, run.creature, self.chains)
+                return make_backend(engine, self.scene, self.morphology, self.chains)
             return make_backend(engine, self.scene)
         except EngineError as exc:
             owner = field_of(run, exc.element) if exc.element else None
             source, key = owner if owner else (run.scene_source, "")
             if not owner and with_creature:
-                source, key = run.creature_source, "scale" if run.creature.scale < 1 else ""
+                source, key = run.creature_source, "scale" if self.morphology.scale < 1 else ""
             raise ConfigError(source, key, f"the physics engine refused the model: {exc}") from None
 
     def check_budget(

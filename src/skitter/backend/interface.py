@@ -102,6 +102,9 @@ class Backend(Protocol):
     timestep: float
     creature_mass: float  # kg, 0 without a creature
     support_names: tuple[str, ...]
+    # The arithmetic of queries, and the controller's, by the compiled kernels (skitter/
+    # kernels), or false by their numpy references; per simulation (scene `sim.kernels`).
+    compiled: bool
 
     def step(self, n: int) -> None: ...
 
@@ -127,6 +130,30 @@ class Backend(Protocol):
     ) -> RayHits:
         """One ray per origin; `cloth=False` looks past cloths (flexes), which a foot
         presses aside rather than passes through."""
+        ...
+
+    def segment_entries(
+        self,
+        starts: np.ndarray,
+        ends: np.ndarray,
+        tolerance: np.ndarray,
+        back: float,
+        cloth: bool,
+    ) -> tuple[np.ndarray, ...] | None:
+        """Where segments first enter a support (`footholds.first_entry`, its `Path`'s
+        fields in order) in one compiled query, or None where the backend cannot."""
+        ...
+
+    def segment_entries_and_rays(
+        self,
+        starts: np.ndarray,
+        ends: np.ndarray,
+        tolerance: np.ndarray,
+        back: float,
+        rays: tuple[np.ndarray, np.ndarray, float],
+    ) -> tuple[tuple[np.ndarray, ...], RayHits] | None:
+        """`segment_entries`, and the `rays` (origins, directions, length) in the same
+        compiled query, or None where the backend cannot."""
         ...
 
     def cast_fans(

@@ -16,7 +16,7 @@ import numpy as np
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import Bridge, Cloth, Grass, Rod, SceneConfig
 from skitter.kinematics import LegChains
-from skitter.similarity import similarity
+from skitter.morphology import Morphology, resolve
 
 __all__ = ["BridgeLayout", "ModelNames", "bridge_layout", "compose"]
 
@@ -331,44 +331,36 @@ def _rod_xml(r: Rod, dt: float) -> tuple[str, str, list[str], list[str]]:
     return chain, eq, bodies, joints
 
 
-def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str]:
+def _creature_xml(m: Morphology, chains: LegChains) -> tuple[str, str, str]:
     """Dynamic creature, kinematic (mocap) copy, foot equalities and joint actuators."""
-    # Dynamic similarity (skitter/similarity.py): masses × mass_scale·s³, torques (kp) ×
-    # mass_scale·s⁴, kd and damping × mass_scale·s⁴·√s, inertias (armature) × mass_scale·s⁵,
-    # constraint time constants × √s and impedance widths × s.
-    law = similarity(c)
-    s = c.scale
-    mass_k = law.mass
-    gain_k = law.torque
-    damp_k = law.torque * law.time
-    dyn = f'{CREATURE_COLLISION} group="{GROUP_DYNAMIC}" friction="{c.friction} 0.005 0.0001"'
+    # Every number comes at the creature's scale (skitter/morphology.py).
+    assert len(m.segments) == 1, "a trunk of one rigid segment"
+    dyn = f'{CREATURE_COLLISION} group="{GROUP_DYNAMIC}" friction="{m.friction} 0.005 0.0001"'
     kin = f'{NO_COLLISION} group="{GROUP_KINEMATIC}"'
-    seg = dyn if c.leg_collision == "all" else f'{NO_COLLISION} group="{GROUP_DYNAMIC}"'
+    seg = dyn if m.leg_collision == "all" else f'{NO_COLLISION} group="{GROUP_DYNAMIC}"'
     root_geoms, kin_geoms = [], []
-    for part in c.body:
-        size = _f(np.array(part.size) * s)
-        pos = _f(np.array(part.pos) * s)
-        common = f'type="{part.shape}" size="{size}" pos="{pos}" rgba="{_f(part.rgba)}"'
-        root_geoms.append(
-            f'<geom name="{part.name}" {common} {dyn} mass="{part.mass * mass_k:.6g}"/>'
+    for part in m.segments[0].parts:
+        common = (
+            f'type="{part.shape}" size="{_f(part.size)}" pos="{_f(part.pos)}" '
+            f'rgba="{_f(part.rgba)}"'
         )
+        root_geoms.append(f'<geom name="{part.name}" {common} {dyn} mass="{part.mass:.6g}"/>')
         kin_geoms.append(f'<geom name="kin_{part.name}" {common} {kin}/>')
     legs_xml, kin_legs, equalities, actuators = [], [], [], []
     J = chains.n_joints
-    leg_of = {f"L{leg.name}": leg for leg in c.legs} | {f"R{leg.name}": leg for leg in c.legs}
-    armature = 2e-5 * law.inertia
-    for i, name in enumerate(chains.names):
-        cfg = leg_of[name]
+    g = m.joints
+    for i, leg in enumerate(m.legs):  # the chains' order: row i is this leg
+        name = leg.name
         inner = ""
         for k in reversed(range(J)):
             length = chains.lengths[i, k]
-            radius = cfg.segment_radii[k] * s
-            mass = cfg.segment_masses[k] * mass_k
+            radius = leg.radii[k]
+            mass = leg.masses[k]
             lo, hi = chains.limits[i, k]
             foot = ""
             if k == J - 1:
                 foot = (
-                    f'<geom name="{name}_foot" type="sphere" size="{c.foot_radius * s:.6g}" '
+                    f'<geom name="{name}_foot" type="sphere" size="{m.foot_radius:.6g}" '
                     f'pos="{_f([length, 0, 0])}" mass="0" {dyn} rgba="0.1 0.1 0.1 1"/>'
                     f'<site name="{name}_foot" pos="{_f([length, 0, 0])}" size="0.002"/>'
                 )
@@ -379,8 +371,8 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str]:
             inner = (
                 f'<body name="{name}_seg{k}" pos="{_f(seg_pos)}" quat="{quat}">'
                 f'<joint name="{name}_j{k}" type="hinge" axis="{_f(chains.axes[i, k])}" '
-                f'range="{lo:.6g} {hi:.6g}" armature="{armature:.6g}" '
-                f'damping="{0.002 * damp_k:.6g}"/>'
+                f'range="{lo:.6g} {hi:.6g}" armature="{g.armature:.6g}" '
+                f'damping="{g.damping:.6g}"/>'
                 f'<geom name="{name}_seg{k}" type="capsule" fromto="0 0 0 {length:.6g} 0 0" '
                 f'size="{radius:.6g}" mass="{mass:.6g}" {seg} rgba="0.25 0.15 0.08 1"/>'
                 f"{foot}{inner}</body>"
@@ -390,8 +382,7 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str]:
                 f'<geom type="capsule" fromto="0 0 0 {length:.6g} 0 0" size="{radius:.6g}" '
                 f'{kin} material="leg"/></body>'
             )
-            kp = c.joint_pid.kp[k] * gain_k
-            kd = c.joint_pid.kd[k] * damp_k
+            kp, kd = g.kp[k], g.kd[k]
             actuators.append(
                 f'<general name="{name}_j{k}" joint="{name}_j{k}" biastype="affine" '
                 f'gainprm="{kp:.6g}" '
@@ -401,8 +392,8 @@ def _creature_xml(c: CreatureConfig, chains: LegChains) -> tuple[str, str, str]:
         tip = _f([chains.lengths[i, -1], 0, 0])
         equalities.append(
             f'<connect name="attach_{name}" body1="{name}_seg{J - 1}" body2="world" '
-            f'anchor="{tip}" active="false" solref="{0.01 * law.time:.6g} 1" '
-            f'solimp="0.99 0.99 {0.001 * s:.6g}"/>'
+            f'anchor="{tip}" active="false" solref="{m.foot_time_constant:.6g} 1" '
+            f'solimp="0.99 0.99 {m.foot_impedance_width:.6g}"/>'
         )
     dynamic = (
         '<body name="creature" pos="0 0 1"><freejoint name="creature_root"/>'
@@ -432,9 +423,13 @@ ASSETS = """
 
 
 def compose(
-    scene: SceneConfig, creature: CreatureConfig | None, chains: LegChains | None
+    scene: SceneConfig,
+    creature: Morphology | CreatureConfig | None,
+    chains: LegChains | None,
 ) -> tuple[str, ModelNames]:
-    """The MJCF text of `scene`, with `creature` in it unless it is None (empty supports)."""
+    """The MJCF text of `scene`, with `creature` in it unless it is None (empty supports).
+    A creature file not yet resolved (`CreatureConfig`) is resolved here; `chains` are its
+    legs (`LegChains.of`)."""
     # jacobian="sparse": these models (a few dozen dofs, most in separate leg chains) step
     # 20-30% faster with sparse constraint Jacobians than with the dense ones MuJoCo's
     # "auto" picks below 60 dofs (bench, same walking states stepped both ways).
@@ -445,11 +440,11 @@ def compose(
     # impedance widths × s, for both geoms of every pair (a default for the geoms that name
     # none, and the cloth's own). A foot then sinks by the same fraction of the creature at
     # every scale. At scale 1 nothing is written and the engine's defaults stand.
+    morph = resolve(creature) if isinstance(creature, CreatureConfig) else creature
     contact_time, contact_length = 1.0, 1.0
     defaults = ""
-    if creature is not None and creature.scale != 1.0:
-        law = similarity(creature)
-        contact_time, contact_length = law.time, law.length
+    if morph is not None and morph.law.length != 1.0:
+        contact_time, contact_length = morph.law.time, morph.law.length
         defaults = (
             f'<default><geom solref="{0.02 * contact_time:.6g} 1" '
             f'solimp="0.9 0.95 {0.001 * contact_length:.6g} 0.5 2"/></default>'
@@ -495,13 +490,13 @@ def compose(
     leg_names: tuple[str, ...] = ()
     n_joints = 0
     parts: tuple[str, ...] = ()
-    if creature is not None and chains is not None:
-        cx, ceq, cact = _creature_xml(creature, chains)
+    if morph is not None and chains is not None:
+        cx, ceq, cact = _creature_xml(morph, chains)
         world.append(cx)
         equality.append(ceq)
         actuators.append(cact)
         leg_names, n_joints = chains.names, chains.n_joints
-        parts = tuple(p.name for p in creature.body)
+        parts = tuple(p.name for seg in morph.segments for p in seg.parts)
     xml = f"""<mujoco model="skitter_{scene.name}">
 <compiler angle="radian" autolimits="true" inertiafromgeom="true" boundinertia="{MIN_INERTIA:g}"/>
 <option timestep="{dt:.6g}" integrator="implicitfast" cone="elliptic" jacobian="sparse"

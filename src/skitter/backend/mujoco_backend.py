@@ -29,12 +29,18 @@ from skitter.config.creature import CreatureConfig
 from skitter.config.scene import SceneConfig
 from skitter.errors import EngineError
 from skitter.geometry import clamp
+from skitter.kernels import kernel
 from skitter.kinematics import LegChains
 from skitter.overlays import Overlay
 
 __all__ = ["MujocoBackend"]
 
 _RAY_GROUPS = np.array([1, 1, 0, 0, 0, 0], dtype=np.uint8)
+# The shapes the compiled caster takes (kernels/rays.py holds the same numbers).
+_RAY_SHAPES = [
+    int(getattr(mujoco.mjtGeom, f"mjGEOM_{shape}"))
+    for shape in ("PLANE", "SPHERE", "CAPSULE", "CYLINDER", "BOX")
+]
 # Every warning the engine raises while stepping means the simulation is no longer to be
 # trusted: a non-finite or huge state, control or acceleration, or full constraint buffers.
 _BAD_WARNINGS = [
@@ -56,6 +62,15 @@ def _hold_engine_warning(message: str) -> None:
 
 
 mujoco.set_mju_user_warning(_hold_engine_warning)
+
+
+def _ray_geoms(m: mujoco.MjModel) -> np.ndarray:
+    """The geoms a ray sees, as the engine's ray_eliminate decides with `_RAY_GROUPS`, no
+    body excluded and static geoms kept: the supports, visible, in groups 0 and 1."""
+    alpha = np.where(m.geom_matid >= 0, m.mat_rgba[np.maximum(m.geom_matid, 0), 3], 0.0)
+    alpha = np.where(m.geom_matid >= 0, alpha, m.geom_rgba[:, 3])
+    group = np.clip(m.geom_group, 0, len(_RAY_GROUPS) - 1)
+    return np.nonzero((alpha != 0) & (_RAY_GROUPS[group] != 0))[0]
 
 
 def _is_dof_warning(warning: mujoco.mjtWarning) -> bool:
@@ -245,6 +260,21 @@ class MujocoBackend:
         self._warnings_seen = np.zeros(len(_BAD_WARNINGS), dtype=int)
         self._gripped = np.zeros(0, dtype=int)  # support bodies holding a grip's reaction
         self._geom_body = m.geom_bodyid.copy()
+        self._ray_geoms = _ray_geoms(m)
+        # The compiled caster (kernels/rays.py) takes the primitive shapes; a support of
+        # another shape (a mesh, a height field) leaves every ray to the engine.
+        self._ray_shapes_known = bool(np.isin(m.geom_type[self._ray_geoms], _RAY_SHAPES).all())
+        self.compiled = True
+        self._ray_kinds = m.geom_type[self._ray_geoms].astype(np.int32)
+        self._ray_geoms = self._ray_geoms.astype(np.int64)
+        self._ray_sizes = m.geom_size[self._ray_geoms].copy()
+        self._ray_body = m.geom_bodyid[self._ray_geoms].astype(np.int64)
+        # Views into the engine's state (its buffers stay put): each attribute read of
+        # MjData makes a new array object, a few hundred ns that the hot loop would pay.
+        d = self.data
+        self._geom_xpos, self._geom_xmat = d.geom_xpos, d.geom_xmat
+        self._qpos, self._qvel, self._xmat = d.qpos, d.qvel, d.xmat
+        self._site_xpos, self._xpos = d.site_xpos, d.xpos
         self._renderer: mujoco.Renderer | None = None
         mujoco.mj_forward(m, self.data)
 
@@ -257,19 +287,18 @@ class MujocoBackend:
         return float(self.data.time)
 
     def read_state(self) -> DynamicState:
-        d = self.data
-        r = self._root_qpos
+        d, qpos, qvel = self.data, self._qpos, self._qvel
+        r, v = self._root_qpos, self._root_dof
         return DynamicState(
             time=float(d.time),
-            root_pos=d.qpos[r : r + 3].copy(),
-            root_quat=d.qpos[r + 3 : r + 7].copy(),
-            root_vel=d.qvel[self._root_dof : self._root_dof + 3].copy(),
+            root_pos=qpos[r : r + 3].copy(),
+            root_quat=qpos[r + 3 : r + 7].copy(),
+            root_vel=qvel[v : v + 3].copy(),
             # A free joint's angular velocity is in the body frame.
-            root_angvel=d.xmat[self._root_body].reshape(3, 3)
-            @ d.qvel[self._root_dof + 3 : self._root_dof + 6],
+            root_angvel=self._xmat[self._root_body].reshape(3, 3) @ qvel[v + 3 : v + 6],
             root_up=self.root_up(),
-            joint_q=d.qpos[self._joint_qpos],
-            foot_pos=d.site_xpos[self._foot_sites],
+            joint_q=qpos[self._joint_qpos],
+            foot_pos=self._site_xpos[self._foot_sites],
             support_pos=self.support_positions(),
         )
 
@@ -280,14 +309,20 @@ class MujocoBackend:
     def root_up(self) -> np.ndarray:
         # From the free joint's quaternion: xmat is one step behind it after mj_step.
         r = self._root_qpos + 3
-        w, x, y, z = (float(v) for v in self.data.qpos[r : r + 4])
+        w, x, y, z = self._qpos[r : r + 4].tolist()
         return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
 
     def support_positions(self) -> np.ndarray:
-        d = self.data
-        return np.concatenate([d.site_xpos[self._support_sites], d.xpos[self._support_xbodies]])
+        return np.concatenate(
+            [self._site_xpos[self._support_sites], self._xpos[self._support_xbodies]]
+        )
 
     # -- queries -------------------------------------------------------------------------
+    @property
+    def compiled_rays(self) -> bool:
+        """Rays by the compiled caster: kernels on, and every support a shape it takes."""
+        return self.compiled and self._ray_shapes_known
+
     def cast_rays(
         self,
         origins: np.ndarray,
@@ -296,12 +331,110 @@ class MujocoBackend:
         cloth: bool = True,
     ) -> RayHits:
         """Rays that see supports only (groups 0 and 1), never the creature or its copy,
-        and the cloths (flexes) unless `cloth` is false.
-        One engine call per ray, with as little array work around them as possible: the
-        controller casts a few of these every tick."""
-        n = len(origins)
+        and the cloths (flexes) unless `cloth` is false. All in one call of the compiled
+        caster (kernels/rays.py), or one engine call per ray (`compiled_rays` false)."""
         origins = np.ascontiguousarray(origins, dtype=float)
         directions = np.ascontiguousarray(directions, dtype=float)
+        if self.compiled_rays and not (cloth and self._flex_vert_body):
+            found, body, point, normal = kernel("rays", "hits")(
+                origins, directions, self._ray_geoms, self._ray_kinds, self._ray_body,
+                self._ray_sizes, self._geom_xpos, self._geom_xmat, max_distance,
+            )  # fmt: skip
+            return RayHits(found, body, point, normal)
+        found, body, normal = self._rays(origins, directions, max_distance)
+        miss = found < 0.0
+        found[miss] = np.inf
+        if cloth and self._flex_vert_body:
+            self._cast_at_flexes(
+                origins, directions[:, None], max_distance, found[:, None], body[:, None],
+                normal[:, None],
+            )  # fmt: skip
+            miss = ~np.isfinite(found)
+        point = origins + directions * np.where(miss, 0.0, found)[:, None]
+        return RayHits(found, body, point, normal)
+
+    def segment_entries(
+        self,
+        starts: np.ndarray,
+        ends: np.ndarray,
+        tolerance: np.ndarray,
+        back: float,
+        cloth: bool,
+    ) -> tuple[np.ndarray, ...] | None:
+        """`footholds.first_entry`'s path fields in one compiled call (kernels/paths.py),
+        or None where that cannot be (kernels off, a shape the caster does not take, or a
+        cloth to be seen, which only the engine's rays see)."""
+        if not self.compiled_rays or (cloth and self._flex_vert_body):
+            return None
+        fields: tuple[np.ndarray, ...] = kernel("paths", "first_entry")(
+            starts, ends, tolerance, back, *self._ray_tables()
+        )
+        return fields
+
+    def segment_entries_and_rays(
+        self,
+        starts: np.ndarray,
+        ends: np.ndarray,
+        tolerance: np.ndarray,
+        back: float,
+        rays: tuple[np.ndarray, np.ndarray, float],
+    ) -> tuple[tuple[np.ndarray, ...], RayHits] | None:
+        """`segment_entries` (cloth seen), and in the same query the `rays` (origins,
+        directions, length) as `cast_rays` gives them, hits beyond the length counted as
+        misses; None where it cannot be one compiled call."""
+        if not self.compiled_rays or self._flex_vert_body:
+            return None
+        origins, directions, length = rays
+        path, extra = kernel("paths", "entries_and_rays")(
+            starts, ends, tolerance, back, np.ascontiguousarray(origins, dtype=float),
+            np.ascontiguousarray(directions, dtype=float), float(length), *self._ray_tables(),
+        )  # fmt: skip
+        return path, RayHits(*extra)
+
+    def _ray_tables(self) -> tuple[np.ndarray, ...]:
+        """The caster's geometry: geoms, shapes, bodies, sizes, and the engine's geom
+        positions and frames (views)."""
+        return (
+            self._ray_geoms, self._ray_kinds, self._ray_body, self._ray_sizes,
+            self._geom_xpos, self._geom_xmat,
+        )  # fmt: skip
+
+    def cast_fans(
+        self, origins: np.ndarray, directions: np.ndarray, max_distance: float
+    ) -> RayHits:
+        """Fans of rays, K from each of N origins (`directions` (N, K, 3)): hits (N, K)."""
+        n, k = directions.shape[:2]
+        origins = np.ascontiguousarray(origins, dtype=float)
+        flat = np.ascontiguousarray(directions, dtype=float).reshape(n * k, 3)
+        found, body, normal = self._rays(np.repeat(origins, k, axis=0), flat, max_distance)
+        dist = np.where(found >= 0.0, found, np.inf).reshape(n, k)
+        body, normal = body.reshape(n, k), normal.reshape(n, k, 3)
+        if self._flex_vert_body:
+            self._cast_at_flexes(origins, directions, max_distance, dist, body, normal)
+        reached = np.where(np.isfinite(dist), dist, 0.0)
+        point = origins[:, None] + directions * reached[..., None]
+        return RayHits(dist, body, point, normal)
+
+    def _rays(
+        self, origins: np.ndarray, directions: np.ndarray, max_distance: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Rays against the supports' geoms: distance (-1 for a miss, or beyond
+        `max_distance`), body hit (0 for a miss) and face normal (zero for a miss)."""
+        if self.compiled_rays:
+            found: np.ndarray
+            found, body, normal = kernel("rays", "cast")(
+                origins, directions, self._ray_geoms, self._ray_kinds, self._ray_body,
+                self._ray_sizes, self._geom_xpos, self._geom_xmat, max_distance,
+            )  # fmt: skip
+            return found, body, normal
+        return self.engine_rays(origins, directions, max_distance)
+
+    def engine_rays(
+        self, origins: np.ndarray, directions: np.ndarray, max_distance: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`_rays` by the engine, one `mj_multiRay` call per ray: the compiled caster's
+        reference, and the caster for shapes it does not take."""
+        n = len(origins)
         geom = np.empty(n, dtype=np.int32)
         found = np.empty(n)
         normal = np.empty((n, 3))
@@ -312,45 +445,11 @@ class MujocoBackend:
                 found[i : i + 1], normal[i], 1, max_distance,
             )  # fmt: skip
         miss = (found < 0.0) | (found > max_distance)
-        found[miss] = np.inf
+        found[miss] = -1.0
         body = self._geom_body[geom]  # a miss's geom is -1: fixed below
         body[miss] = 0
         normal[miss] = 0.0
-        if cloth and self._flex_vert_body:
-            self._cast_at_flexes(
-                origins, directions[:, None], max_distance, found[:, None], body[:, None],
-                normal[:, None],
-            )  # fmt: skip
-            miss = ~np.isfinite(found)
-        point = origins + directions * np.where(miss, 0.0, found)[:, None]
-        return RayHits(found, body, point, normal)
-
-    def cast_fans(
-        self, origins: np.ndarray, directions: np.ndarray, max_distance: float
-    ) -> RayHits:
-        """Fans of rays, K from each of N origins (`directions` (N, K, 3)): hits (N, K)."""
-        n, k = directions.shape[:2]
-        origins = np.ascontiguousarray(origins, dtype=float)
-        flat = np.ascontiguousarray(directions, dtype=float).reshape(n, 3 * k)
-        geom = np.empty((n, k), dtype=np.int32)
-        found = np.empty((n, k))
-        nrm = np.empty((n, 3 * k))
-        m, d = self.model, self.data
-        for i in range(n):
-            # One call per origin; the engine skips geoms beyond max_distance.
-            mujoco.mj_multiRay(
-                m, d, origins[i], flat[i], _RAY_GROUPS, 1, -1, geom[i], found[i], nrm[i], k,
-                max_distance,
-            )  # fmt: skip
-        hit = (found >= 0.0) & (found <= max_distance)
-        dist = np.where(hit, found, np.inf)
-        body = np.where(hit, self._geom_body[np.maximum(geom, 0)], 0)
-        normal = np.where(hit[..., None], nrm.reshape(n, k, 3), 0.0)
-        if self._flex_vert_body:
-            self._cast_at_flexes(origins, directions, max_distance, dist, body, normal)
-        reached = np.where(np.isfinite(dist), dist, 0.0)
-        point = origins[:, None] + directions * reached[..., None]
-        return RayHits(dist, body, point, normal)
+        return found, body, normal
 
     def _cast_at_flexes(
         self,

@@ -8,7 +8,7 @@ import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -23,7 +23,9 @@ from skitter.config.scene import (
 )
 from skitter.config.schema import from_dict
 from skitter.errors import ConfigError
-from skitter.similarity import similarity
+
+if TYPE_CHECKING:
+    from skitter.morphology import Morphology
 
 __all__ = [
     "LoadedRun",
@@ -241,6 +243,7 @@ def _check_unique(names: list[str], source: str, list_key: str) -> None:
 
 def _check_creature(c: CreatureConfig, source: str) -> None:
     from skitter.kinematics import LegChains
+    from skitter.morphology import resolve
 
     _check_unique([p.name for p in c.body], source, "body")
     _check_unique([leg.name for leg in c.legs], source, "legs")
@@ -288,10 +291,9 @@ def _check_creature(c: CreatureConfig, source: str) -> None:
     missing = names - set(c.gait.phase_offsets)
     if missing:
         raise ConfigError(source, "gait.phase_offsets", f"missing legs {sorted(missing)}")
-    chains = LegChains.from_config(c)
-    reach = chains.stride_reach_error(
-        c.gait.stride_length * c.scale, c.posture.body_height * c.scale
-    )
+    m = resolve(c)
+    chains = LegChains.of(m)
+    reach = chains.stride_reach_error(m.gait.stride_length, m.posture.body_height)
     if reach is not None:
         # The posture rule stands the root part over the centre of the feet. A root far from
         # that centre (a head listed first) shifts every foot, whatever the stride.
@@ -410,14 +412,15 @@ def _check_cloth(c: Any, source: str) -> None:
 
 def _check_pair(s: SceneConfig, c: CreatureConfig, creature_source: str, scene_source: str) -> None:
     from skitter.kinematics import LegChains
+    from skitter.morphology import resolve
     from skitter.steering import command_limit_error
 
-    chains = LegChains.from_config(c)
-    holds = chains.nominal_footholds(c.posture.body_height * c.scale)
-    law = similarity(c)
-    period = c.gait.period * law.time  # times follow √scale (skitter/similarity.py)
-    dt = 1.0 / (s.sim.control_hz * law.rate_factor)
-    at = "" if c.scale == 1 else f" ({period:.3g} s at scale {c.scale:g})"
+    m = resolve(c)
+    chains = LegChains.of(m)
+    holds = chains.nominal_footholds(m.posture.body_height)
+    period = m.gait.period  # times follow √scale (skitter/similarity.py)
+    dt = 1.0 / (s.sim.control_hz * m.rate_factor)
+    at = "" if m.scale == 1 else f" ({period:.3g} s at scale {m.scale:g})"
     if period < 4 * dt:
         raise ConfigError(
             creature_source,
@@ -435,7 +438,7 @@ def _check_pair(s: SceneConfig, c: CreatureConfig, creature_source: str, scene_s
             f"{stance:.3g} s and a swing of {period - stance:.3g} s; each must last at least "
             f"one control step ({dt:.3g} s)",
         )
-    v_max = c.gait.stride_length * c.scale / stance
+    v_max = m.gait.stride_length / stance
     cmd = s.command
     checks: list[tuple[str, float | None, float, float]] = [
         ("command", cmd.forward, cmd.lateral, cmd.yaw_rate)
@@ -467,11 +470,11 @@ def _check_pair(s: SceneConfig, c: CreatureConfig, creature_source: str, scene_s
     times = [step.t for step in cmd.schedule]
     if times != sorted(times):
         raise ConfigError(scene_source, "command.schedule", "steps must be sorted by t")
-    _check_scale_fits(s, c, holds, creature_source, scene_source)
+    _check_scale_fits(s, m, holds, creature_source, scene_source)
 
 
 def _check_scale_fits(
-    s: SceneConfig, c: CreatureConfig, holds: Any, creature_source: str, scene_source: str
+    s: SceneConfig, m: Morphology, holds: Any, creature_source: str, scene_source: str
 ) -> None:
     """Refuse a scale whose footprint the scene cannot hold: on a bridge, the feet at their
     nominal footholds (across the walking direction, foot radius included) must fit on the
@@ -483,15 +486,15 @@ def _check_scale_fits(
     heading = float(np.arctan2(d[1], d[0]))
     # The footholds' extent across the span (world y, the boards' width), walking `heading`.
     across = np.sin(heading) * holds[:, 0] + np.cos(heading) * holds[:, 1]
-    foot = c.foot_radius * c.scale
+    foot = m.foot_radius
     width = float(across.max() - across.min()) + 2.0 * foot
     board = s.bridge.board_size[1]
     if width > board * (1.0 + 1e-9):
-        largest = math.floor(100.0 * c.scale * board / width) / 100.0
+        largest = math.floor(100.0 * m.scale * board / width) / 100.0
         raise ConfigError(
             creature_source,
             "scale",
-            f"at scale {c.scale:g} the {c.name}'s feet stand {width:.3g} m apart across its "
+            f"at scale {m.scale:g} the {m.name}'s feet stand {width:.3g} m apart across its "
             f"walking direction, wider than the bridge's {board:g} m boards "
             f"({scene_source}: bridge.board_size[1]); the largest scale that fits is {largest:g}",
         )

@@ -92,8 +92,10 @@ def check_model_names(run: LoadedRun) -> None:
     """Raise ConfigError naming the user's field if two engine elements would share a name."""
     from skitter.backend.mjcf import compose
     from skitter.kinematics import LegChains
+    from skitter.morphology import resolve
 
-    xml, _ = compose(run.scene, run.creature, LegChains.from_config(run.creature))
+    creature = resolve(run.creature)
+    xml, _ = compose(run.scene, creature, LegChains.of(creature))
     seen: Counter[tuple[str, str]] = Counter()
     for element in ET.fromstring(xml).iter():
         kind = _KIND.get(element.tag)

@@ -25,7 +25,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from skitter.backend.interface import Backend, DynamicState
-from skitter.config.creature import CreatureConfig
 from skitter.config.scene import Command, Control
 from skitter.control.body import KinematicBody, follow_feet, pose_legs
 from skitter.control.command import WalkCommand
@@ -40,11 +39,12 @@ from skitter.control.swing import Swings
 from skitter.gait import GaitClock
 from skitter.geometry import normalize
 from skitter.kinematics import LegChains
+from skitter.morphology import Morphology
 from skitter.posture import FootLayout, Posture, PostureFilter
-from skitter.similarity import similarity
 
 __all__ = ["HybridController", "LegMode", "Tick"]
 
+_KERNELS = False  # TEMP: the compiled posture, off while the morphology refactor is checked
 _NO_POINTS = np.zeros((0, 3))
 _NO_POINTS.flags.writeable = False
 
@@ -68,7 +68,7 @@ class HybridController:
 
     def __init__(
         self,
-        creature: CreatureConfig,
+        morphology: Morphology,
         chains: LegChains,
         backend: Backend,
         control: Control,
@@ -77,27 +77,26 @@ class HybridController:
         gravity: float,
         command: Command,
     ) -> None:
-        law = similarity(creature)
-        self.params = params = StepParams.of(creature, chains, control_dt)
+        self.params = params = StepParams.of(morphology, chains, control_dt)
         self.backend = backend
         self.chains = chains
         self.control = control
         self.world_up = normalize(world_up)
         self.legs = LegState.standing(chains.n_legs)
-        offsets = np.array([creature.gait.phase_offsets[n] for n in chains.names])
+        offsets = np.array(morphology.gait.phase_offsets)
         self.clock = GaitClock(params.period, params.duty, offsets)
         self.walk = WalkCommand(command, params)
         self.landing = Landing(backend, chains, params)
         self.swings = Swings(backend, params, self.landing)
         self.stepper = Stepper(backend, control, params, self.clock, self.swings, self.landing)
         self.layout = FootLayout(chains.side, chains.pair)
-        self.smoothing = PostureFilter(law.per_tick(creature.posture.ema_factor))
+        self.smoothing = PostureFilter(morphology.posture.ema_per_tick)
         mass = backend.creature_mass
-        self.joints = JointDrive(creature, law, chains.n_legs, chains.n_joints)
+        self.joints = JointDrive(morphology.joints, chains.n_legs, chains.n_joints)
         self.follow = BodyFollow(
-            creature, law, mass, gravity, self.world_up, control.follow_vertical
+            morphology.body_pid, mass, gravity, self.world_up, control.follow_vertical
         )
-        self.grip = Grip(creature, law, mass, gravity, params.body_height, self.world_up)
+        self.grip = Grip(morphology.grip, mass, gravity, params.body_height, self.world_up)
         self.display = KinematicDisplay(backend, chains)
         self.body: KinematicBody | None = None  # set by place()
         self._ticks = 0
@@ -143,9 +142,9 @@ class HybridController:
         feet = self.swings.foot_targets(legs, body.target, anchors, progress, self._ticks)
         legs.feet = feet
         # 4. Posture follows the feet.
-        follow_feet(body, feet, planted, self.layout, self.smoothing, params.body_height)
+        follow_feet(body, feet, planted, self.layout, self.smoothing, params.body_height, _KERNELS)
         # 5. CCD IK poses the kinematic legs.
-        kin_feet = pose_legs(body, self.chains, feet, params.ik_tolerance)
+        kin_feet = pose_legs(body, self.chains, feet, params.ik_tolerance, _KERNELS)
         self.display.stale = True
         # 6. Drive the dynamic model: joints, body force, grip.
         self.joints.drive(backend, body.q, state, params.dt)

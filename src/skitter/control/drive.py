@@ -1,7 +1,7 @@
 """The dynamic model follows the kinematic one: joint targets, the body force, the grip.
 
-Gains are given per kg at scale 1 and scaled here by the creature's mass and the similarity
-time (per kg: kp × 1/T², ki × 1/T³, kd × 1/T; an integral limit in m·s × scale·T).
+The gains come at the creature's scale (morphology.py); the body force's and the grip's
+are multiplied here by the engine's mass of the creature.
 """
 
 from __future__ import annotations
@@ -11,11 +11,10 @@ import math
 import numpy as np
 
 from skitter.backend.interface import Backend, DynamicState
-from skitter.config.creature import CreatureConfig
 from skitter.filters import PID
 from skitter.geometry import cross
+from skitter.morphology import BodyGains, GripGains, JointGains
 from skitter.posture import Posture
-from skitter.similarity import Similarity
 
 __all__ = ["BodyFollow", "Grip", "JointDrive"]
 
@@ -28,14 +27,9 @@ class JointDrive:
     """Each dynamic joint is driven toward its kinematic angle; the engine's actuators are
     the P and D terms, the integral is added here to the target."""
 
-    def __init__(self, creature: CreatureConfig, law: Similarity, n_legs: int, n_joints: int):
-        jp = creature.joint_pid
-        T = law.time
-        kp = np.array(jp.kp)
-        self.i_ratio = np.broadcast_to(
-            np.divide(jp.ki, kp, out=np.zeros(n_joints), where=kp > 0) / T, (n_legs, n_joints)
-        )
-        self.integral = PID(0.0, 1.0, 0.0, jp.integral_limit * T, (n_legs, n_joints))
+    def __init__(self, gains: JointGains, n_legs: int, n_joints: int) -> None:
+        self.i_ratio = np.broadcast_to(np.array(gains.i_ratio), (n_legs, n_joints))
+        self.integral = PID(0.0, 1.0, 0.0, gains.integral_limit, (n_legs, n_joints))
 
     def drive(self, backend: Backend, q: np.ndarray, state: DynamicState, dt: float) -> None:
         integral = self.integral.update(q - state.joint_q, 0.0, dt)
@@ -47,22 +41,13 @@ class BodyFollow:
 
     def __init__(
         self,
-        creature: CreatureConfig,
-        law: Similarity,
+        gains: BodyGains,
         mass: float,
         gravity: float,
         world_up: np.ndarray,
         vertical: bool,
     ) -> None:
-        bp = creature.body_pid
-        T = law.time
-        self.pid = PID(
-            mass * bp.kp / T**2,
-            mass * bp.ki / T**3,
-            mass * bp.kd / T,
-            bp.integral_limit * creature.scale * T,
-            (3,),
-        )
+        self.pid = PID(*gains.for_mass(mass), gains.integral_limit, (3,))
         self.world_up = world_up
         self.vertical = vertical  # the ablation: a full 3-D position controller
         self.weight_feedforward = mass * gravity * world_up
@@ -108,15 +93,14 @@ class Grip:
 
     def __init__(
         self,
-        creature: CreatureConfig,
-        law: Similarity,
+        gains: GripGains,
         mass: float,
         gravity: float,
         body_height: float,
         world_up: np.ndarray,
     ) -> None:
         tipping = mass * gravity * body_height  # N·m: the weight's lever about the feet
-        self.gains = (tipping * creature.grip.kp, tipping * creature.grip.kd * law.time)
+        self.gains = gains.for_tipping(tipping)
         self.prev_kin_up = world_up
         self.gripping = False  # a grip torque is applied
 

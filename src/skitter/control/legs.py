@@ -11,7 +11,7 @@ from enum import IntEnum
 
 import numpy as np
 
-__all__ = ["LegMode", "LegState"]
+__all__ = ["HANGING", "PLANTED", "SEARCH", "SWING", "LegMode", "LegState"]
 
 
 class LegMode(IntEnum):
@@ -23,6 +23,11 @@ class LegMode(IntEnum):
     # still in the body's frame (`LegState.hold_rel`) until its next swing
     SWING = 2  # on the upper arc of its ellipse, from lift-off toward its foothold
     SEARCH = 3  # its swing ended above the support: reaching down along -up to touch it
+
+
+# The modes as plain ints, for the hot loop: reading an enum member goes through its
+# metaclass, about a microsecond each time.
+PLANTED, HANGING, SWING, SEARCH = (int(m) for m in LegMode)
 
 
 @dataclass
@@ -61,7 +66,7 @@ class LegState:
         """All legs in stance with no anchor yet: the state before placement."""
         L = n_legs
         return cls(
-            mode=np.full(L, int(LegMode.HANGING)),
+            mode=np.full(L, HANGING),
             feet=np.zeros((L, 3)),
             free_feet=np.zeros((L, 3)),
             anchor_body=np.zeros(L, dtype=int),
@@ -83,22 +88,22 @@ class LegState:
     @property
     def planted(self) -> np.ndarray:
         """(L,) bool: on a foothold."""
-        return self.mode == LegMode.PLANTED
+        return self.mode == PLANTED
 
     @property
     def hanging(self) -> np.ndarray:
-        return self.mode == LegMode.HANGING
+        return self.mode == HANGING
 
     @property
     def stance(self) -> np.ndarray:
         """(L,) bool: down (PLANTED or HANGING), on the flat half of the ellipse."""
-        return self.mode <= LegMode.HANGING
+        return self.mode <= HANGING
 
     @property
     def swinging(self) -> np.ndarray:
-        return self.mode == LegMode.SWING
+        return self.mode == SWING
 
     @property
     def airborne(self) -> np.ndarray:
         """(L,) bool: SWING or SEARCH."""
-        return self.mode >= LegMode.SWING
+        return self.mode >= SWING

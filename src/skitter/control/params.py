@@ -1,6 +1,7 @@
-"""The creature's gait and leg measures as the controller uses them, scaled once.
+"""The creature's gait and leg measures as the controller uses them, at its scale.
 
-Dynamic similarity (skitter/similarity.py): lengths × scale, times × √scale.
+They come resolved (morphology.py); the controller's own tolerances, written for scale 1,
+go × scale like every length (similarity.py).
 """
 
 from __future__ import annotations
@@ -9,9 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from skitter.config.creature import CreatureConfig
 from skitter.kinematics import LegChains
-from skitter.similarity import similarity
+from skitter.morphology import Morphology
 
 __all__ = ["IK_SWEEPS", "StepParams"]
 
@@ -43,26 +43,25 @@ class StepParams:
     clearance: float
 
     @classmethod
-    def of(cls, creature: CreatureConfig, chains: LegChains, control_dt: float) -> StepParams:
-        s = creature.scale
-        g = creature.gait
-        law = similarity(creature)
-        period = g.period * law.time
-        step_height = g.step_height * s
-        body_height = creature.posture.body_height * s
+    def of(cls, morphology: Morphology, chains: LegChains, control_dt: float) -> StepParams:
+        g = morphology.gait
+        period = g.period
+        step_height = g.step_height
+        body_height = morphology.posture.body_height
         footholds = chains.nominal_footholds(body_height)
-        max_stride = g.stride_length * s
+        max_stride = g.stride_length
         # The whole stride within one stance.
         max_speed = max_stride / (g.duty_factor * period)
         swing_seconds = (1.0 - g.duty_factor) * period
+        length = morphology.law.length  # for the tolerances, written for scale 1
         return cls(
             dt=control_dt,
             period=period,
             duty=g.duty_factor,
-            ik_tolerance=_IK_TOLERANCE * s,
+            ik_tolerance=_IK_TOLERANCE * length,
             step_height=step_height,
-            search_depth=g.search_depth * s,
-            search_seconds=g.search_seconds * law.time,
+            search_depth=g.search_depth,
+            search_seconds=g.search_seconds,
             body_height=body_height,
             footholds=footholds,
             reach=0.97 * chains.lengths.sum(axis=1),
@@ -71,6 +70,6 @@ class StepParams:
             # Turning in place, the outermost nominal foothold moves fastest.
             max_yaw_rate=max_speed / float(np.sqrt((footholds[:, :2] ** 2).sum(axis=1)).max()),
             search_step=2.0 * step_height / swing_seconds * control_dt,
-            touch_slack=1e-3 * s,
-            clearance=creature.foot_radius * s,
+            touch_slack=1e-3 * length,
+            clearance=morphology.foot_radius,
         )

@@ -12,7 +12,7 @@ import numpy as np
 from skitter.backend.interface import Backend
 from skitter.config.scene import Control
 from skitter.control.landing import Landing
-from skitter.control.legs import LegMode, LegState
+from skitter.control.legs import HANGING, PLANTED, SEARCH, SWING, LegState
 from skitter.control.params import StepParams
 from skitter.control.swing import Swings
 from skitter.footholds import first_entry
@@ -34,7 +34,7 @@ def plant(
 ) -> None:
     """Legs `which` stand on `points` (world) of `bodies`; the anchor is kept in the body's
     frame, so the foot moves with a support that bends or swings."""
-    legs.mode[which] = LegMode.PLANTED
+    legs.mode[which] = PLANTED
     legs.anchor_body[which] = bodies
     legs.anchor_local[which] = backend.to_local(bodies, points)
     legs.feet[which] = points
@@ -69,7 +69,7 @@ class Stepper:
         new_cycles = clock.cycles + params.dt / clock.period
         new = clock.phases(new_cycles)
         landing = legs.airborne & (
-            (legs.mode == LegMode.SEARCH) | (swing_progress(legs, clock, new_cycles) >= 1.0 - 1e-9)
+            (legs.mode == SEARCH) | (swing_progress(legs, clock, new_cycles) >= 1.0 - 1e-9)
         )
         if landing.any():
             self.touch_down(legs, np.nonzero(landing)[0], target, posture.up, tick)
@@ -107,7 +107,7 @@ class Stepper:
         legs.liftoff_offset[which] = self.swings.start_offset(legs, which, target)
         legs.swing_start[which] = self.clock.cycles
         self.landing.aim(legs, which, self.swings.end(legs, which, target), target)
-        legs.mode[which] = LegMode.SWING
+        legs.mode[which] = SWING
         if self.control.foot_constraints:
             self.backend.release_feet(which)
 
@@ -119,7 +119,7 @@ class Stepper:
         params = self.params
         h = params.step_height
         slack = max(0.5 * params.search_step, params.touch_slack)
-        ending = which[legs.mode[which] == LegMode.SWING]
+        ending = which[legs.mode[which] == SWING]
         if len(ending):
             # A swing that ends on the foothold found there (this tick: the search runs
             # every tick of a swing's last 15%) plants on it: that face was seen from the
@@ -136,7 +136,7 @@ class Stepper:
                     return
             if not on.all():
                 legs.feet[ending[~on]] = self.swings.clear_moves(legs, ending[~on], ends[~on])
-        legs.mode[which] = LegMode.SEARCH
+        legs.mode[which] = SEARCH
         feet = legs.feet[which]
         # The look starts h above the foot, or below the first face above it (an overhang,
         # a plate's underside): never from behind a support. A face right at the foot is
@@ -173,7 +173,7 @@ class Stepper:
     def give_up(self, legs: LegState, which: np.ndarray, target: Posture) -> None:
         """Legs `which` found nothing: they hang, held still in the body's frame."""
         legs.missed[which] += 1
-        legs.mode[which] = LegMode.HANGING
+        legs.mode[which] = HANGING
         legs.hold_rel[which] = (legs.feet[which] - target.position) @ target.rotation
 
     def _plant(

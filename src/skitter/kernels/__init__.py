@@ -1,5 +1,46 @@
 """Compiled kernels (numba) for the controller's hot loops.
 
 Each kernel mirrors a numpy reference kept next to its caller, and the tests hold the two
-equal. Kernels are loaded, and compiled or read from numba's cache, at first use.
+equal. Kernels are loaded, and compiled or read from numba's cache, at first use
+(`kernel`).
 """
+
+from __future__ import annotations
+
+import functools
+import importlib
+from collections.abc import Callable
+from importlib import metadata
+from typing import Any
+
+import numpy as np
+
+from skitter.errors import ConfigError
+
+__all__ = ["kernel"]
+
+
+@functools.cache
+def kernel(module: str, name: str) -> Callable[..., Any]:
+    """The compiled function `name` of `skitter.kernels.<module>`, built (or read from
+    numba's cache) and run once on the module's `warm_up` inputs.
+
+    Raises ConfigError in one line when numba is missing or cannot build it: a run stops
+    rather than fall back to numpy unannounced."""
+    try:
+        numba_version = metadata.version("numba")
+    except metadata.PackageNotFoundError:
+        numba_version = "not installed"
+    try:
+        mod = importlib.import_module(f"skitter.kernels.{module}")
+        mod.warm_up()
+        function: Callable[..., Any] = getattr(mod, name)
+    except Exception as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ConfigError(
+            "numba",
+            "",
+            f"the compiled kernel {module}.{name} could not be built: {reason} "
+            f"(numba {numba_version}, numpy {np.__version__})",
+        ) from exc
+    return function

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["solve_local"]
+__all__ = ["pose_legs", "solve_local", "warm_up"]
 
 
 @njit(nogil=True)
@@ -172,3 +172,81 @@ def solve_local(
     out_axes = np.empty((L, J, 3))
     _chain(axes, lengths, q, points, out_axes)
     return q, points, out_axes, error, it
+
+
+@njit(cache=True, nogil=True)
+def pose_legs(
+    root_pos: np.ndarray,
+    root_rot: np.ndarray,
+    attach: np.ndarray,
+    frame: np.ndarray,
+    axes: np.ndarray,
+    lengths: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    feet: np.ndarray,
+    q: np.ndarray,
+    q_before: np.ndarray,
+    max_iterations: int,
+    tolerance: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`control.body.pose_legs` for the body at `root_pos`, `root_rot` (3, 3): the legs'
+    bases (hips `attach` (L, 3) and leg frames `frame` (L, 3, 3), root frame), the world
+    `feet` (L, 3) taken into each leg's frame, CCD from the angles extrapolated from `q` and
+    `q_before` (clamped to the limits), and where the feet then reach (world).
+
+    Returns the angles (L, J), the chain's points (L, J+1, 3) and axes (L, J, 3), the bases'
+    positions (L, 3) and frames (L, 3, 3), and the feet reached (L, 3).
+    """
+    L, J = q.shape
+    base_pos = np.empty((L, 3))
+    base_rot = np.empty((L, 3, 3))
+    local = np.empty((L, 3))
+    guess = np.empty((L, J))
+    for l in range(L):  # noqa: E741
+        for i in range(3):
+            base_pos[l, i] = root_pos[i] + (
+                attach[l, 0] * root_rot[i, 0]
+                + attach[l, 1] * root_rot[i, 1]
+                + attach[l, 2] * root_rot[i, 2]
+            )
+            for j in range(3):
+                base_rot[l, i, j] = (
+                    root_rot[i, 0] * frame[l, 0, j]
+                    + root_rot[i, 1] * frame[l, 1, j]
+                    + root_rot[i, 2] * frame[l, 2, j]
+                )
+        d0 = feet[l, 0] - base_pos[l, 0]
+        d1 = feet[l, 1] - base_pos[l, 1]
+        d2 = feet[l, 2] - base_pos[l, 2]
+        for j in range(3):
+            local[l, j] = d0 * base_rot[l, 0, j] + d1 * base_rot[l, 1, j] + d2 * base_rot[l, 2, j]
+        for k in range(J):
+            guess[l, k] = min(max(2.0 * q[l, k] - q_before[l, k], lo[l, k]), hi[l, k])
+    no_points = np.zeros((L, J + 1, 3))
+    no_axes = np.zeros((L, J, 3))
+    q_new, points, joint_axes, _, _ = solve_local(
+        axes, lengths, lo, hi, local, guess, False, no_points, no_axes, max_iterations, tolerance
+    )
+    reached = np.empty((L, 3))
+    for l in range(L):  # noqa: E741
+        for i in range(3):
+            reached[l, i] = base_pos[l, i] + (
+                points[l, J, 0] * base_rot[l, i, 0]
+                + points[l, J, 1] * base_rot[l, i, 1]
+                + points[l, J, 2] * base_rot[l, i, 2]
+            )
+    return q_new, points, joint_axes, base_pos, base_rot, reached
+
+
+def warm_up() -> None:
+    """Build both kernels for the argument types every call passes, on a one-joint leg."""
+    one = np.ones((1, 1))
+    axes = np.ones((1, 1, 3)) / np.sqrt(3.0)
+    empty = (np.zeros((0, 1, 3)), np.zeros((0, 1, 3)))
+    solve_local(axes, one, -one, one, np.ones((1, 3)), np.zeros((1, 1)), False, *empty, 1, 1e-3)
+    eye = np.eye(3)
+    pose_legs(
+        np.zeros(3), eye, np.zeros((1, 3)), eye[None], axes, one, -one, one, np.ones((1, 3)),
+        np.zeros((1, 1)), np.zeros((1, 1)), 1, 1e-3,
+    )  # fmt: skip

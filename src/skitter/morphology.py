@@ -1,0 +1,299 @@
+"""The creature resolved once: every length, mass, gain, time and rate at its scale.
+
+A creature file (config/creature.py) is written for scale 1 and mass_scale 1; `resolve`
+applies the law of dynamic similarity (similarity.py states it) to every number in it, once,
+so that the model (backend/mjcf.py), the leg chains (kinematics.py) and the controller
+(control/) read quantities at the creature's own size and never multiply by the scale.
+
+The morphology is a tree. Its trunk is a tuple of segments, each with a parent (-1 for the
+root) and the indices of the legs attached to it; today there is one segment, the rigid
+trunk, holding every body part. Legs are listed L1..LP then R1..RP (the order of the leg
+chains and of the engine's joints), left legs as written and right legs their mirror image.
+
+Each product is formed by the same floating-point expression, in the same order, as the code
+that applied the law at each use did: the shipped walks amplify a last-bit difference.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from skitter.config.creature import CreatureConfig
+from skitter.geometry import normalize
+from skitter.similarity import Similarity, similarity
+
+__all__ = [
+    "BodyGains",
+    "GaitSpec",
+    "GripGains",
+    "JointGains",
+    "LegSpec",
+    "Morphology",
+    "PostureSpec",
+    "TrunkPart",
+    "TrunkSegment",
+    "resolve",
+]
+
+# The creature's joints in the engine, at scale 1 and mass_scale 1: passive damping
+# (N·m·s/rad) and armature (kg·m²). Foot attachments: time constant (s) and impedance width
+# (m) of the point constraint that holds a planted foot.
+JOINT_DAMPING = 0.002
+JOINT_ARMATURE = 2e-5
+FOOT_TIME_CONSTANT = 0.01
+FOOT_IMPEDANCE_WIDTH = 0.001
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True)
+class TrunkPart:
+    """A rigid part of a trunk segment, in the segment's frame."""
+
+    name: str
+    shape: str  # ellipsoid | sphere | capsule | box
+    size: tuple[float, ...]  # half-extents/radii, m
+    pos: tuple[float, ...]  # m
+    mass: float  # kg
+    rgba: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class TrunkSegment:
+    """One rigid segment of the trunk: its parts and the legs attached to it."""
+
+    name: str
+    parent: int  # index into Morphology.segments; -1 for the root
+    # The joint to the parent segment (yaw/pitch, for a multi-segment trunk); None for the
+    # root, the only segment there is today.
+    joint: None
+    parts: tuple[TrunkPart, ...]
+    legs: tuple[int, ...]  # indices into Morphology.legs
+
+
+@dataclass(frozen=True, eq=False)
+class LegSpec:
+    """One leg. Its frame has its origin at `attach`, x along the rest direction
+    (horizontal, `rest_yaw` from the segment's forward axis, positive to the left), z
+    along the segment's up. Joint k turns about `axes[k]`, in the frame of segment k-1
+    (the leg frame for k = 0); segment k runs along its own x axis."""
+
+    name: str  # "L1", "R1", ...
+    side: float  # +1 left, -1 right
+    pair: int  # index of the pair, 0 = front
+    segment: int  # the trunk segment it is attached to
+    attach: np.ndarray  # (3,) hip in the segment frame, m
+    rest_yaw: float  # rad
+    lengths: np.ndarray  # (J,) segment lengths, m
+    radii: np.ndarray  # (J,) segment radii, m
+    masses: np.ndarray  # (J,) segment masses, kg
+    axes: np.ndarray  # (J, 3) unit joint axes, mirrored for a right leg
+    limits: np.ndarray  # (J, 2) joint limits, rad
+    rest: np.ndarray  # (J,) rest angles, rad
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.lengths)
+
+
+@dataclass(frozen=True)
+class JointGains:
+    """The leg joints' PD actuators, the integral the controller adds to their targets, and
+    their passive dynamics; per joint index, the same for every leg."""
+
+    kp: tuple[float, ...]  # N·m/rad
+    ki: tuple[float, ...]  # N·m/(rad·s)
+    kd: tuple[float, ...]  # N·m·s/rad
+    integral_limit: float  # rad·s, anti-windup
+    # ki / kp (1/s): the weight of the angle error's integral added to a joint's target.
+    i_ratio: tuple[float, ...]
+    damping: float  # N·m·s/rad, passive
+    armature: float  # kg·m²
+
+
+@dataclass(frozen=True)
+class BodyGains:
+    """The PID force pulling the dynamic root after the kinematic one, per kg of the
+    creature. The engine's mass multiplies them (`for_mass`): its geoms carry the masses
+    as the model text writes them, and that product comes first, as it always has."""
+
+    kp: float  # (N/m)/kg at scale 1, divided by time² at this scale
+    ki: float  # (N/(m·s))/kg at scale 1, divided by time³
+    kd: float  # (N·s/m)/kg at scale 1, divided by time
+    time: float  # the similarity time factor √s
+    integral_limit: float  # m·s, at this scale
+
+    def for_mass(self, mass: float) -> tuple[float, float, float]:
+        """kp (N/m), ki (N/(m·s)), kd (N·s/m) of a creature of `mass` kg at this scale."""
+        T = self.time
+        return mass * self.kp / T**2, mass * self.ki / T**3, mass * self.kd / T
+
+
+@dataclass(frozen=True)
+class GripGains:
+    """The feet's grip on a line of footholds, in units of the tipping torque m·g·h."""
+
+    kp: float  # per radian
+    kd: float  # seconds at scale 1, times `time` at this scale
+    time: float  # the similarity time factor √s
+
+    def for_tipping(self, tipping: float) -> tuple[float, float]:
+        """kp (N·m/rad) and kd (N·m·s/rad) for a tipping torque of `tipping` N·m."""
+        return tipping * self.kp, tipping * self.kd * self.time
+
+
+@dataclass(frozen=True)
+class GaitSpec:
+    stride_length: float  # m, the foot ellipse's long axis
+    step_height: float  # m, its half minor axis
+    period: float  # s per cycle
+    duty_factor: float  # fraction of the cycle in stance
+    phase_offsets: tuple[float, ...]  # cycles, per leg (Morphology.legs order)
+    search_depth: float  # m a foot reaches down past its path
+    search_seconds: float  # s the gait waits for a searching foot
+
+
+@dataclass(frozen=True)
+class PostureSpec:
+    body_height: float  # m, root above the mean of the feet
+    # The posture filter's weight of the newest sample per control tick, at the run's
+    # control rate (the scene's × rate_factor) with its time constant × √s.
+    ema_per_tick: float
+
+
+@dataclass(frozen=True)
+class Morphology:
+    """A creature at its scale and mass_scale: a trunk tree with legs, gains, gait, posture."""
+
+    name: str
+    scale: float  # for reporting: nothing downstream multiplies by it
+    mass_scale: float
+    law: Similarity  # the factors, for constants outside the creature that follow its scale
+    rate_factor: int  # the physics and control rates × this (similarity.py)
+    segments: tuple[TrunkSegment, ...]
+    legs: tuple[LegSpec, ...]
+    foot_radius: float  # m
+    friction: float
+    leg_collision: str  # which leg parts collide: "feet" or "all"
+    body_length: float  # m, front-to-back extent of the trunk parts
+    joints: JointGains
+    body_pid: BodyGains
+    grip: GripGains
+    gait: GaitSpec
+    posture: PostureSpec
+    foot_time_constant: float  # s, of a planted foot's point constraint (solref)
+    foot_impedance_width: float  # m, of the same (solimp)
+
+    @property
+    def total_mass(self) -> float:
+        """kg: every trunk part and leg segment."""
+        parts = sum(p.mass for seg in self.segments for p in seg.parts)
+        return parts + sum(float(leg.masses.sum()) for leg in self.legs)
+
+
+def _legs(c: CreatureConfig, s: float, mass_k: float) -> tuple[LegSpec, ...]:
+    """Left legs as written, then right legs mirrored across the sagittal plane."""
+    left = [
+        LegSpec(
+            name=f"L{leg.name}",
+            side=1.0,
+            pair=p,
+            segment=0,
+            attach=_frozen(np.array(leg.attach) * s),
+            rest_yaw=float(np.radians(leg.rest_yaw_deg)),
+            lengths=_frozen(np.array(leg.segment_lengths) * s),
+            radii=_frozen(np.array(leg.segment_radii) * s),
+            masses=_frozen(np.array(leg.segment_masses) * mass_k),
+            axes=_frozen(normalize(np.array(leg.joint_axes, dtype=float))),
+            limits=_frozen(np.radians(np.array(leg.joint_limits_deg, float))),
+            rest=_frozen(np.radians(np.array(leg.rest_angles_deg, float))),
+        )
+        for p, leg in enumerate(c.legs)
+    ]
+    # A mirror image of a rotation about (ax, ay, az) in a right-handed leg frame on the
+    # other side is a rotation about (-ax, ay, -az) by the same angle.
+    right = [
+        replace(
+            leg,
+            name="R" + leg.name[1:],
+            side=-1.0,
+            attach=_frozen(leg.attach * np.array([1.0, -1.0, 1.0])),
+            rest_yaw=-leg.rest_yaw,
+            axes=_frozen(leg.axes * np.array([-1.0, 1.0, -1.0])),
+        )
+        for leg in left
+    ]
+    return (*left, *right)
+
+
+def resolve(c: CreatureConfig) -> Morphology:
+    """`c` at its scale and mass_scale (similarity.py's law applied to every number)."""
+    law = similarity(c)
+    s, T = law.length, law.time
+    mass_k = law.mass
+    damp_k = law.torque * law.time  # kd and damping: torque × time
+    legs = _legs(c, s, mass_k)
+    parts = tuple(
+        TrunkPart(
+            name=p.name,
+            shape=p.shape,
+            size=tuple((np.array(p.size) * s).tolist()),
+            pos=tuple((np.array(p.pos) * s).tolist()),
+            mass=p.mass * mass_k,
+            rgba=p.rgba,
+        )
+        for p in c.body
+    )
+    front = max(p.pos[0] + p.size[0] for p in c.body)
+    back = min(p.pos[0] - p.size[0] for p in c.body)
+    trunk = TrunkSegment(
+        name=c.body[0].name, parent=-1, joint=None, parts=parts, legs=tuple(range(len(legs)))
+    )
+    jp, bp, g = c.joint_pid, c.body_pid, c.gait
+    kp = np.array(jp.kp)
+    i_ratio = np.divide(jp.ki, kp, out=np.zeros(len(kp)), where=kp > 0) / T
+    joints = JointGains(
+        kp=tuple(k * law.torque for k in jp.kp),
+        ki=tuple(k * law.torque / law.time for k in jp.ki),
+        kd=tuple(k * damp_k for k in jp.kd),
+        integral_limit=jp.integral_limit * T,
+        i_ratio=tuple(i_ratio.tolist()),
+        damping=JOINT_DAMPING * damp_k,
+        armature=JOINT_ARMATURE * law.inertia,
+    )
+    return Morphology(
+        name=c.name,
+        scale=s,
+        mass_scale=c.mass_scale,
+        law=law,
+        rate_factor=law.rate_factor,
+        segments=(trunk,),
+        legs=legs,
+        foot_radius=c.foot_radius * s,
+        friction=c.friction,
+        leg_collision=c.leg_collision,
+        body_length=(front - back) * s,
+        joints=joints,
+        body_pid=BodyGains(bp.kp, bp.ki, bp.kd, T, bp.integral_limit * s * T),
+        grip=GripGains(c.grip.kp, c.grip.kd, T),
+        gait=GaitSpec(
+            stride_length=g.stride_length * s,
+            step_height=g.step_height * s,
+            period=g.period * T,
+            duty_factor=g.duty_factor,
+            phase_offsets=tuple(g.phase_offsets[leg.name] for leg in legs),
+            search_depth=g.search_depth * s,
+            search_seconds=g.search_seconds * T,
+        ),
+        posture=PostureSpec(
+            body_height=c.posture.body_height * s,
+            ema_per_tick=law.per_tick(c.posture.ema_factor),
+        ),
+        foot_time_constant=FOOT_TIME_CONSTANT * T,
+        foot_impedance_width=FOOT_IMPEDANCE_WIDTH * s,
+    )
