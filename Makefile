@@ -19,8 +19,8 @@ demo: setup
 	$(BIN)/skitter run bridge --out out/bridge
 
 lint: setup
-	$(BIN)/ruff check src tests bench
-	$(BIN)/ruff format --check src tests bench
+	$(BIN)/ruff check src tests bench scripts
+	$(BIN)/ruff format --check src tests bench scripts
 	$(BIN)/mypy src
 
 test: lint

@@ -1,14 +1,15 @@
 """The compiled CCD kernel (kernels/ccd.py) against its numpy reference, on the inputs real
 runs give it, and on its own: reachable targets reached, limits kept.
 
-The kernel is the default (`kinematics.COMPILED_CCD`); it differs from numpy by rounding only
+The kernel is the default (scene `sim.kernels`); it differs from numpy by rounding only
 (~1e-15: numpy's SIMD arctan2 and BLAS summation order). Some shipped scenes amplify such a
 difference (the thread's sag by up to 40%), so their recorded figures are the kernel's.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -16,7 +17,8 @@ import pytest
 
 from skitter.config.load import load_run
 from skitter.control import controller
-from skitter.control.body import KinematicBody, follow_feet
+from skitter.control.body import KinematicBody, follow_feet, pose_legs
+from skitter.control.params import IK_SWEEPS
 from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter
 from skitter.simulation import Simulation
@@ -33,14 +35,17 @@ class Recorded:
     scene: str
     ccd: list[tuple[Any, ...]] = field(default_factory=list)  # (chains, solve_local args)
     posture: list[tuple[Any, ...]] = field(default_factory=list)  # follow_feet's inputs
+    pose: list[tuple[Any, ...]] = field(default_factory=list)  # pose_legs' inputs
 
 
 @pytest.fixture(scope="module", params=SCENES)
 def recorded(request: pytest.FixtureRequest) -> Recorded:
-    """Every `LegChains.solve_local` and `follow_feet` call of a short run of a scene."""
+    """Every `LegChains.solve_local` (placement's), `follow_feet` and `pose_legs` call
+    of a short run of a scene; each tick's CCD inputs are worked out from `pose_legs`'."""
     out = Recorded(request.param)
     solve = LegChains.solve_local
     follow = controller.follow_feet
+    pose = controller.pose_legs
 
     def record_ccd(self: LegChains, *args: Any) -> Any:
         targets, q0, chain, max_iterations, tolerance = args
@@ -62,11 +67,43 @@ def recorded(request: pytest.FixtureRequest) -> Recorded:
         out.posture.append((*kept, *rest))
         follow(body, feet, planted, layout, smoothing, *rest)
 
+    def record_pose(body: KinematicBody, chains: LegChains, feet: np.ndarray, *rest: Any) -> Any:
+        posture = Posture(body.posture.position.copy(), body.posture.forward.copy(),
+                          body.posture.up.copy())  # fmt: skip
+        out.pose.append((chains, posture, body.q.copy(), body.q_before.copy(), feet.copy(), *rest))
+        # This tick's CCD call, as the numpy path makes it.
+        base_pos, base_rot = chains.bases(posture.position, posture.rotation)
+        local = ((feet - base_pos)[:, None] @ base_rot)[:, 0]
+        lo, hi = chains.limits[..., 0], chains.limits[..., 1]
+        guess = np.minimum(np.maximum(2.0 * body.q - body.q_before, lo), hi)
+        out.ccd.append((chains, local, guess, None, IK_SWEEPS, rest[0]))
+        return pose(body, chains, feet, *rest)
+
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(LegChains, "solve_local", record_ccd)
         patch.setattr(controller, "follow_feet", record_posture)
+        patch.setattr(controller, "pose_legs", record_pose)
         Simulation(load_run(request.param)).execute(SECONDS)
     return out
+
+
+def test_pose_kernel_equals_reference_on_recorded_calls(recorded: Recorded) -> None:
+    """kernels/ccd.py `pose_legs` against the numpy path (bases, targets into the leg
+    frames, the extrapolated start, CCD by `solve_local_reference`, the feet reached)."""
+    calls = recorded.pose
+    assert len(calls) > 250, len(calls)
+    worst = 0.0
+    for chains, posture, q, q_before, feet, tolerance, _ in calls:
+        results = []
+        for compiled in (True, False):
+            body = KinematicBody(posture, posture, q, q_before, *([np.zeros(0)] * 3), q)  # type: ignore[arg-type]
+            legs = replace(chains, compiled=compiled)
+            reached = pose_legs(body, legs, feet, tolerance, compiled=compiled)
+            results.append((reached, body.q, *body.chain, body.base_pos, body.base_rot))
+        for got, want in zip(*results, strict=True):
+            assert got.shape == want.shape
+            worst = max(worst, float(np.abs(got - want).max()))
+    assert worst <= TOLERANCE, worst
 
 
 def test_kernel_equals_reference_on_recorded_calls(recorded: Recorded) -> None:
@@ -166,22 +203,30 @@ def test_kernel_warm_start_on_target_runs_no_sweep(chains: LegChains) -> None:
 
 
 def test_kernel_that_cannot_be_built_stops_the_run_in_one_line(
-    chains: LegChains, monkeypatch: pytest.MonkeyPatch
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
-    """No silent fall-back to numpy: numba missing (or failing) is a one-line ConfigError."""
+    """No silent fall-back to numpy: numba missing (or failing) is one line and exit 2; the
+    numpy references (`sim.kernels = "numpy"`) still run without it."""
     import sys
 
-    from skitter import kinematics
-    from skitter.errors import ConfigError
+    from skitter.cli import main
+    from skitter.kernels import kernel
 
-    monkeypatch.setattr(kinematics, "_KERNEL", [])
+    kernel.cache_clear()
     monkeypatch.setitem(sys.modules, "numba", None)
-    monkeypatch.delitem(sys.modules, "skitter.kernels.ccd", raising=False)
-    with pytest.raises(ConfigError) as raised:
-        chains.solve_local_compiled(chains.rest_feet(), chains.rest, None, 5, 2e-4)
-    message = str(raised.value)
-    assert message.startswith("numba: the compiled kernel could not be built: ")
-    assert f"numpy {np.__version__}" in message and "\n" not in message
+    for name in ("ccd", "posture", "rays", "paths"):
+        monkeypatch.delitem(sys.modules, f"skitter.kernels.{name}", raising=False)
+    try:
+        run = ["run", "flat", "--seconds", "0.3", "--no-video", "--out"]
+        assert main([*run, str(tmp_path / "compiled")]) == 2
+        err = capsys.readouterr().err.splitlines()
+        assert len(err) == 1 and err[0].startswith("skitter: error: numba: the compiled kernel ")
+        assert f"numpy {np.__version__}" in err[0]
+        assert not (tmp_path / "compiled").exists()
+        assert main([*run, str(tmp_path / "numpy"), "--set", 'sim.kernels="numpy"']) == 0
+        assert (tmp_path / "numpy" / "metrics.json").exists()
+    finally:
+        kernel.cache_clear()  # the real kernels again, once numba is back
 
 
 # -- the compiled queries: rays and segment entries ---------------------------------------

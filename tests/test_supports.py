@@ -4,7 +4,6 @@ shipped scene runs to its end and renders."""
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -28,22 +27,26 @@ MIN_DISTANCE = {
     "bridge_slalom": 0.9,
     "thread_under": 0.48,
     "grass": 0.48,
-    "hammock": 0.45,  # the cloth's walk moves by 5-10% with rounding alone (469-511 mm seen)
+    "hammock": 0.42,  # the cloth's walk moves by 5-15% with rounding alone (453-523 mm seen)
     "thread": 0.48,
     "steps": 0.48,
 }
-# Median foot slip bound; a thin thread that swings under the feet lets them drift more.
-SLIP_LIMIT = {"thread_under": 0.012}
+# Median foot slip bound; a thin thread that swings under the feet lets them drift more
+# (on top of it, 4.5-5.3 mm with the start moved by a nanometre).
+SLIP_LIMIT = {"thread_under": 0.012, "thread": 0.007}
 # Footholds a leg may miss in the run: a swinging thread now and then slips from under one.
 MISS_LIMIT = {"thread_under": 3}
 
 
-# Each shipped scene's figures as recorded (SKITTER_RECORD_FIGURES=1 rewrites them): a change
-# that moves one by more than FIGURE_TOLERANCE is a change to the physics, to be made on
+# Each shipped scene's figures as recorded by scripts/record_figures.py, with their spread:
+# how far they moved when the start was moved 1 or 2 nm (some walks amplify rounding into
+# centimetres). A run that differs from them by more than FIGURE_TOLERANCE, or more than
+# SPREAD_FACTOR × that spread where it is larger, is a change to the physics, to be made on
 # purpose and said, not by accident.
 FIGURES = Path(__file__).parent / "data" / "scene_figures.json"
 FIGURE_TOLERANCE = 0.02  # relative
 FIGURE_FLOOR_M = 0.0002
+SPREAD_FACTOR = 1.5  # four nearby starts see most of the spread, not all of it
 
 
 def _figures(metrics: dict) -> dict:
@@ -57,12 +60,8 @@ def _figures(metrics: dict) -> dict:
 
 
 def _check_figures(scene: str, figures: dict) -> None:
-    recorded = json.loads(FIGURES.read_text()) if FIGURES.exists() else {}
-    if os.environ.get("SKITTER_RECORD_FIGURES"):
-        recorded[scene] = figures
-        FIGURES.write_text(json.dumps(recorded, indent=2, sort_keys=True) + "\n")
-        return
-    assert scene in recorded, f"no recorded figures for {scene}: run with SKITTER_RECORD_FIGURES=1"
+    recorded = json.loads(FIGURES.read_text())
+    assert scene in recorded, f"no recorded figures for {scene}: run scripts/record_figures.py"
     was = recorded[scene]
     assert figures["status"] == was["status"]
     for key in ("distance_m", "weight_support_ratio", "sag_m", "slip_m"):
@@ -71,8 +70,9 @@ def _check_figures(scene: str, figures: dict) -> None:
         floor = {"slip_m": FIGURE_FLOOR_M, "sag_m": FIGURE_FLOOR_M, "distance_m": 0.005}.get(
             key, 0.0
         )
-        allowed = max(FIGURE_TOLERANCE * abs(was[key]), floor)
-        assert abs(figures[key] - was[key]) <= allowed, (key, figures[key], was[key])
+        spread = SPREAD_FACTOR * was["spread"][key]
+        allowed = max(FIGURE_TOLERANCE * abs(was[key]), floor, spread)
+        assert abs(figures[key] - was[key]) <= allowed, (key, figures[key], was[key], allowed)
 
 
 def _run(scene: str, *overrides: str, seconds: float | None = None):
@@ -163,12 +163,14 @@ def test_branch_bends_like_the_cantilever_it_is() -> None:
     assert abs(standing - static) < 0.25 * static
 
 
-def _weight_and_sag(scene: str, more_sag: float, dent: float = 0.0):
+def _weight_and_sag(scene: str, more_sag: float, dent: float = 0.0, standing: bool = False):
     """Run `scene` at mass_scale 1 and 2: the supports carry 85-115% of the weight in both,
     the heavier spider sags them `more_sag` deeper (95th percentile of the depth over the
-    run), and the lighter one `dent` below rest."""
-    run, light, _ = _run(scene)
-    _, heavy, _ = _run(scene, "creature.mass_scale=2")
+    run), and the lighter one `dent` below rest. `standing`: for 3 s, standing still."""
+    still = ("command.forward=0",) if standing else ()
+    seconds = 3.0 if standing else None
+    run, light, _ = _run(scene, *still, seconds=seconds)
+    _, heavy, _ = _run(scene, "creature.mass_scale=2", *still, seconds=seconds)
     assert 0.85 <= light["weight_support_ratio"] <= 1.15
     assert 0.85 <= heavy["weight_support_ratio"] <= 1.15
     assert light["support_sag_m"]["loaded_max"] > light["support_sag_m"]["rest"] + dent
@@ -182,8 +184,12 @@ def test_branch_carries_the_weight_and_sags_more_under_more() -> None:
 
 
 def test_thread_carries_the_weight_and_sags_more_under_more() -> None:
-    """Hanging under a stretchy thread: the thread carries the weight and stretches."""
-    _weight_and_sag("thread_under", more_sag=0.015, dent=0.03)
+    """Hanging under a stretchy thread: the thread carries the weight and stretches, more
+    under a heavier spider (12 mm more at the 95th percentile). Standing still: walking, the
+    sag's spread from rounding alone (1 nm moved at the start) is wider than that difference
+    (95th percentile 49-68 mm at mass_scale 2 against 50-53 mm at 1), while standing it is
+    the same to the micrometre."""
+    _weight_and_sag("thread_under", more_sag=0.008, dent=0.02, standing=True)
 
 
 def test_grass_carries_the_spider_on_its_blades() -> None:

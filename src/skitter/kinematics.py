@@ -10,17 +10,15 @@ version here (`LegChains.solve_local_reference`) as its reference.
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
-from importlib import metadata
 from typing import Any
 
 import numpy as np
 
 from skitter.config.creature import CreatureConfig
-from skitter.errors import ConfigError
 from skitter.geometry import axis_angle_matrices, clamp, cross
+from skitter.kernels import kernel as compiled_kernel
 from skitter.morphology import Morphology, resolve
 
 __all__ = ["IKResult", "LegChains"]
@@ -150,56 +148,8 @@ def _workspace(L: int, J: int) -> _Workspace:
     return work
 
 
-# Whether `LegChains.solve_local` runs the compiled kernel (the default) or its numpy
-# reference. The two agree to ~1e-15 (numpy's SIMD arctan2 and BLAS summation order differ
-# in the last bits), but some shipped scenes amplify any rounding difference: a 1e-15 nudge
-# to the angles moves the thread's sag by up to 40%, so their recorded figures were taken
-# with the kernel (tests/data/scene_figures.json).
-COMPILED_CCD = True
 # `solve_local_compiled`'s chain when it has none: the kernel takes arrays of fixed rank.
 _NO_CHAIN = (np.zeros((0, 1, 3)), np.zeros((0, 1, 3)))
-_KERNEL: list[Callable[..., Any]] = []
-
-
-def _ccd_kernel() -> Callable[..., Any]:
-    """The compiled CCD kernel, built (or read from numba's cache) at first use.
-
-    Raises ConfigError in one line when numba is missing or cannot compile it: the run stops
-    rather than fall back to numpy unannounced.
-    """
-    if _KERNEL:
-        return _KERNEL[0]
-    try:
-        numba_version = metadata.version("numba")
-    except metadata.PackageNotFoundError:
-        numba_version = "not installed"
-    try:
-        from skitter.kernels.ccd import solve_local as kernel
-
-        # Compile for the argument types every call passes, on a one-joint leg.
-        one = np.ones((1, 1))
-        kernel(
-            np.ones((1, 1, 3)) / np.sqrt(3.0),
-            one,
-            -one,
-            one,
-            np.ones((1, 3)),
-            np.zeros((1, 1)),
-            False,
-            *_NO_CHAIN,
-            1,
-            1e-3,
-        )
-    except Exception as exc:
-        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ConfigError(
-            "numba",
-            "",
-            f"the compiled kernel could not be built: {reason} "
-            f"(numba {numba_version}, numpy {np.__version__})",
-        ) from exc
-    _KERNEL.append(kernel)
-    return kernel
 
 
 @dataclass(frozen=True)
@@ -221,6 +171,9 @@ class LegChains:
     lengths: np.ndarray  # (L, J) segment lengths, metres
     limits: np.ndarray  # (L, J, 2) joint limits, radians
     rest: np.ndarray  # (L, J) rest angles, radians
+    # CCD by the compiled kernel (kernels/ccd.py), or false by its numpy reference: per
+    # simulation (scene `sim.kernels`).
+    compiled: bool = True
 
     @property
     def n_legs(self) -> int:
@@ -324,10 +277,13 @@ class LegChains:
         Stops when every foot is within `tolerance`. Returns the angles, their chain (computed
         afresh from them), each foot's distance to its target, and the sweeps.
 
-        Runs `solve_local_reference` (numpy), or with `COMPILED_CCD` set the compiled kernel
-        `solve_local_compiled`, equal to it within rounding (the tests hold them within 1e-9).
+        Runs the compiled kernel `solve_local_compiled` (`compiled`, the default), or its
+        numpy reference `solve_local_reference`. They agree within rounding (~1e-15; the
+        tests hold them within 1e-9), but some shipped walks amplify any rounding difference
+        (a 1e-15 nudge moves the thread's sag by tens of percent), so the recorded scene
+        figures (tests/data/scene_figures.json) are the kernel's.
         """
-        if COMPILED_CCD:
+        if self.compiled:
             return self.solve_local_compiled(targets, q0, chain, max_iterations, tolerance)
         return self.solve_local_reference(targets, q0, chain, max_iterations, tolerance)
 
@@ -341,7 +297,7 @@ class LegChains:
     ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray, int]:
         """`solve_local` by the compiled kernel (kernels/ccd.py); ConfigError if numba cannot
         build it."""
-        kernel = _ccd_kernel()
+        kernel = compiled_kernel("ccd", "solve_local")
         axes, lengths, lo, hi = self.kernel_tables
         has_chain = chain is not None
         points, joint_axes = chain if chain is not None else _NO_CHAIN

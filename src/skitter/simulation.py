@@ -138,7 +138,8 @@ class Simulation:
         self.overlays = overlays
         # The creature at its scale, resolved once; the model and the controller read it.
         self.morphology = resolve(run.creature)
-        self.chains = LegChains.of(self.morphology)
+        compiled = run.scene.sim.kernels == "compiled"
+        self.chains = replace(LegChains.of(self.morphology), compiled=compiled)
         # Below scale 1 the physics and control rates both follow the creature's time scale
         # √s (skitter/similarity.py): multiplied by the whole number nearest 1/√s.
         k = self.morphology.rate_factor
@@ -166,6 +167,7 @@ class Simulation:
         empty.close()
         _check_bridge_gap(run, self.morphology, self.chains, self.rest_state)
         self.backend: Backend = self._build(engine, with_creature=True)
+        self.backend.compiled = compiled
         self.backend.load_support_state(self.rest_state)
         self.controller = HybridController(
             self.morphology,

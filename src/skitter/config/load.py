@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -292,7 +292,8 @@ def _check_creature(c: CreatureConfig, source: str) -> None:
     if missing:
         raise ConfigError(source, "gait.phase_offsets", f"missing legs {sorted(missing)}")
     m = resolve(c)
-    chains = LegChains.of(m)
+    # A one-off check: by the numpy reference, which needs no compiler (sim.kernels).
+    chains = replace(LegChains.of(m), compiled=False)
     reach = chains.stride_reach_error(m.gait.stride_length, m.posture.body_height)
     if reach is not None:
         # The posture rule stands the root part over the centre of the feet. A root far from

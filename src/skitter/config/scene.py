@@ -54,6 +54,9 @@ class Sim:
         0.5, ge=0.0, le=MAX_SETTLE_SECONDS
     )  # the creature stands before it walks
     gravity: tuple[float, ...] = spec([0.0, 0.0, -9.81], ge=-100.0, le=100.0, length=3)
+    # The controller's and the queries' arithmetic: the compiled kernels (skitter/kernels),
+    # or "numpy", their references (slower; equal within rounding).
+    kernels: str = spec("compiled", choices=("compiled", "numpy"))
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -44,7 +44,6 @@ from skitter.posture import FootLayout, Posture, PostureFilter
 
 __all__ = ["HybridController", "LegMode", "Tick"]
 
-_KERNELS = False  # TEMP: the compiled posture, off while the morphology refactor is checked
 _NO_POINTS = np.zeros((0, 3))
 _NO_POINTS.flags.writeable = False
 
@@ -80,6 +79,8 @@ class HybridController:
         self.params = params = StepParams.of(morphology, chains, control_dt)
         self.backend = backend
         self.chains = chains
+        # The compiled kernels or their numpy references, as the chains (scene `sim.kernels`).
+        self.compiled = chains.compiled
         self.control = control
         self.world_up = normalize(world_up)
         self.legs = LegState.standing(chains.n_legs)
@@ -142,9 +143,11 @@ class HybridController:
         feet = self.swings.foot_targets(legs, body.target, anchors, progress, self._ticks)
         legs.feet = feet
         # 4. Posture follows the feet.
-        follow_feet(body, feet, planted, self.layout, self.smoothing, params.body_height, _KERNELS)
+        follow_feet(
+            body, feet, planted, self.layout, self.smoothing, params.body_height, self.compiled
+        )
         # 5. CCD IK poses the kinematic legs.
-        kin_feet = pose_legs(body, self.chains, feet, params.ik_tolerance, _KERNELS)
+        kin_feet = pose_legs(body, self.chains, feet, params.ik_tolerance, self.compiled)
         self.display.stale = True
         # 6. Drive the dynamic model: joints, body force, grip.
         self.joints.drive(backend, body.q, state, params.dt)
