@@ -275,6 +275,11 @@ class MujocoBackend:
         self._geom_xpos, self._geom_xmat = d.geom_xpos, d.geom_xmat
         self._qpos, self._qvel, self._xmat = d.qpos, d.qvel, d.xmat
         self._site_xpos, self._xpos = d.site_xpos, d.xpos
+        # The compiled caster's geometry (kernels/rays.py `Tables`).
+        self._ray_tables = (
+            self._ray_geoms, self._ray_kinds, self._ray_body, self._ray_sizes,
+            self._geom_xpos, self._geom_xmat,
+        )  # fmt: skip
         self._renderer: mujoco.Renderer | None = None
         mujoco.mj_forward(m, self.data)
 
@@ -337,9 +342,8 @@ class MujocoBackend:
         directions = np.ascontiguousarray(directions, dtype=float)
         if self.compiled_rays and not (cloth and self._flex_vert_body):
             found, body, point, normal = kernel("rays", "hits")(
-                origins, directions, self._ray_geoms, self._ray_kinds, self._ray_body,
-                self._ray_sizes, self._geom_xpos, self._geom_xmat, max_distance,
-            )  # fmt: skip
+                origins, directions, self._ray_tables, max_distance
+            )
             return RayHits(found, body, point, normal)
         found, body, normal = self._rays(origins, directions, max_distance)
         miss = found < 0.0
@@ -367,7 +371,7 @@ class MujocoBackend:
         if not self.compiled_rays or (cloth and self._flex_vert_body):
             return None
         fields: tuple[np.ndarray, ...] = kernel("paths", "first_entry")(
-            starts, ends, tolerance, back, *self._ray_tables()
+            starts, ends, tolerance, back, self._ray_tables
         )
         return fields
 
@@ -385,19 +389,15 @@ class MujocoBackend:
         if not self.compiled_rays or self._flex_vert_body:
             return None
         origins, directions, length = rays
+        rays_in = (
+            np.ascontiguousarray(origins, dtype=float),
+            np.ascontiguousarray(directions, dtype=float),
+            float(length),
+        )
         path, extra = kernel("paths", "entries_and_rays")(
-            starts, ends, tolerance, back, np.ascontiguousarray(origins, dtype=float),
-            np.ascontiguousarray(directions, dtype=float), float(length), *self._ray_tables(),
-        )  # fmt: skip
+            starts, ends, tolerance, back, rays_in, self._ray_tables
+        )
         return path, RayHits(*extra)
-
-    def _ray_tables(self) -> tuple[np.ndarray, ...]:
-        """The caster's geometry: geoms, shapes, bodies, sizes, and the engine's geom
-        positions and frames (views)."""
-        return (
-            self._ray_geoms, self._ray_kinds, self._ray_body, self._ray_sizes,
-            self._geom_xpos, self._geom_xmat,
-        )  # fmt: skip
 
     def cast_fans(
         self, origins: np.ndarray, directions: np.ndarray, max_distance: float
@@ -423,9 +423,8 @@ class MujocoBackend:
         if self.compiled_rays:
             found: np.ndarray
             found, body, normal = kernel("rays", "cast")(
-                origins, directions, self._ray_geoms, self._ray_kinds, self._ray_body,
-                self._ray_sizes, self._geom_xpos, self._geom_xmat, max_distance,
-            )  # fmt: skip
+                origins, directions, self._ray_tables, max_distance
+            )
             return found, body, normal
         return self.engine_rays(origins, directions, max_distance)
 

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from skitter.kernels.rays import cast, hits
+from skitter.kernels.rays import Tables, cast, hits
 
 __all__ = ["entries", "entries_and_rays", "first_entry", "segments", "warm_up"]
 
@@ -82,24 +82,13 @@ def entries(
 
 @njit(cache=True, nogil=True)
 def first_entry(
-    starts: np.ndarray,
-    ends: np.ndarray,
-    tolerance: np.ndarray,
-    back: float,
-    geoms: np.ndarray,
-    kinds: np.ndarray,
-    bodies: np.ndarray,
-    sizes: np.ndarray,
-    positions: np.ndarray,
-    frames: np.ndarray,
+    starts: np.ndarray, ends: np.ndarray, tolerance: np.ndarray, back: float, tables: Tables
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """`segments`, the rays against the geoms (`rays.cast`, its arguments), then `entries`,
+    """`segments`, the rays against the geoms of `tables` (`rays.cast`), then `entries`,
     in one call: `footholds.first_entry` where no cloth is to be seen. Returns the fields
     of a `footholds.Path` in its order."""
     direction, length, origin, reach = segments(starts, ends, back)
-    dist, body, normal = cast(
-        origin, direction, geoms, kinds, bodies, sizes, positions, frames, reach
-    )
+    dist, body, normal = cast(origin, direction, tables, reach)
     for i in range(dist.shape[0]):
         if dist[i] < 0.0:
             dist[i] = np.inf
@@ -115,30 +104,21 @@ def entries_and_rays(
     ends: np.ndarray,
     tolerance: np.ndarray,
     back: float,
-    ray_origins: np.ndarray,
-    ray_directions: np.ndarray,
-    ray_length: float,
-    geoms: np.ndarray,
-    kinds: np.ndarray,
-    bodies: np.ndarray,
-    sizes: np.ndarray,
-    positions: np.ndarray,
-    frames: np.ndarray,
+    rays: tuple[np.ndarray, np.ndarray, float],
+    tables: Tables,
 ) -> tuple[
     tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
 ]:
-    """`first_entry`, and in the same cast the rays `ray_origins` + x `ray_directions`
-    (hits beyond `ray_length` are misses): `footholds._entry_and_rays` where no cloth is
-    to be seen. Returns the `Path` fields and the rays' `RayHits` fields."""
+    """`first_entry`, and in the same cast the `rays` (origins, directions, length; hits
+    beyond the length are misses): `footholds._entry_and_rays` where no cloth is to be
+    seen. Returns the `Path` fields and the rays' `RayHits` fields."""
+    ray_origins, ray_directions, ray_length = rays
     n = starts.shape[0]
     direction, length, origin, reach = segments(starts, ends, back)
     every_origin = np.concatenate((origin, ray_origins))
     every_direction = np.concatenate((direction, ray_directions))
-    dist, body, point, normal = hits(
-        every_origin, every_direction, geoms, kinds, bodies, sizes, positions, frames,
-        max(reach, ray_length),
-    )  # fmt: skip
+    dist, body, point, normal = hits(every_origin, every_direction, tables, max(reach, ray_length))
     blocked, distance, entry = entries(
         starts, ends, direction, length, tolerance, back, dist[:n], normal[:n]
     )
@@ -156,11 +136,9 @@ def warm_up() -> None:
     direction, length, _, _ = segments(start, end, 0.0)
     entries(start, end, direction, length, np.zeros(1), 0.0, np.full(1, np.inf), np.zeros((1, 3)))
     one = np.zeros(1, dtype=np.int64)
-    first_entry(
-        start, end, np.zeros(1), 0.0, one, np.zeros(1, dtype=np.int32), one, np.ones((1, 3)),
-        np.zeros((1, 3)), np.eye(3).reshape(1, 9),
+    tables = (
+        one, np.zeros(1, dtype=np.int32), one, np.ones((1, 3)), np.zeros((1, 3)),
+        np.eye(3).reshape(1, 9),
     )  # fmt: skip
-    entries_and_rays(
-        start, end, np.zeros(1), 0.0, start, end, 1.0, one, np.zeros(1, dtype=np.int32), one,
-        np.ones((1, 3)), np.zeros((1, 3)), np.eye(3).reshape(1, 9),
-    )  # fmt: skip
+    first_entry(start, end, np.zeros(1), 0.0, tables)
+    entries_and_rays(start, end, np.zeros(1), 0.0, (start, end, 1.0), tables)

@@ -19,11 +19,16 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["BOX", "CAPSULE", "CYLINDER", "PLANE", "SPHERE", "cast", "hits", "warm_up"]
+__all__ = ["BOX", "CAPSULE", "CYLINDER", "PLANE", "SPHERE", "Tables", "cast", "hits", "warm_up"]
 
 # MuJoCo's mjtGeom values for the shapes handled here.
 PLANE, SPHERE, CAPSULE, CYLINDER, BOX = 0, 2, 3, 5, 6
 _MINVAL = 1e-15  # mjMINVAL
+
+# The geometry a ray sees: the geoms' indices into the engine's arrays (G,), their shapes
+# (G,), bodies (G,) and sizes (G, 3), and the engine's geom positions (ngeom, 3) and
+# row-major frames (ngeom, 9), read in place (`MujocoBackend._ray_tables`).
+Tables = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 @njit(cache=True, nogil=True)
@@ -188,23 +193,14 @@ def _ray_geom(
 
 @njit(cache=True, nogil=True)
 def cast(
-    origins: np.ndarray,
-    directions: np.ndarray,
-    geoms: np.ndarray,
-    kinds: np.ndarray,
-    bodies: np.ndarray,
-    sizes: np.ndarray,
-    positions: np.ndarray,
-    frames: np.ndarray,
-    max_distance: float,
+    origins: np.ndarray, directions: np.ndarray, tables: Tables, max_distance: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Rays `origins` + x `directions` (N, 3, unit) against the geoms `geoms` (G,), of
-    `kinds`, on `bodies`, of `sizes` (G, 3), placed at rows `geoms` of the engine's
-    `positions` (ngeom, 3) and row-major `frames` (ngeom, 9).
+    """Rays `origins` + x `directions` (N, 3, unit) against the geoms of `tables`.
 
     Returns per ray the distance (-1 for a miss or beyond `max_distance`), the body hit (0
     for a miss) and the normal of the face hit (zero for a miss).
     """
+    geoms, kinds, bodies, sizes, positions, frames = tables
     n = origins.shape[0]
     dist = np.full(n, -1.0)
     body = np.zeros(n, dtype=np.int64)
@@ -229,21 +225,11 @@ def cast(
 
 @njit(cache=True, nogil=True)
 def hits(
-    origins: np.ndarray,
-    directions: np.ndarray,
-    geoms: np.ndarray,
-    kinds: np.ndarray,
-    bodies: np.ndarray,
-    sizes: np.ndarray,
-    positions: np.ndarray,
-    frames: np.ndarray,
-    max_distance: float,
+    origins: np.ndarray, directions: np.ndarray, tables: Tables, max_distance: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """`cast` as a `RayHits`: distance (inf for a miss), body, point (the origin for a
     miss) and normal."""
-    dist, body, normal = cast(
-        origins, directions, geoms, kinds, bodies, sizes, positions, frames, max_distance
-    )
+    dist, body, normal = cast(origins, directions, tables, max_distance)
     point = origins.copy()
     for r in range(dist.shape[0]):
         if dist[r] < 0.0:
@@ -263,5 +249,6 @@ def warm_up() -> None:
     sizes = np.full((5, 3), 0.1)
     down = np.array([[0.0, 0.0, -1.0]])
     start = np.array([[0.0, 0.0, 5.0]])
-    cast(start, down, geoms, kinds, geoms, sizes, positions, frames, 10.0)
-    hits(start, down, geoms, kinds, geoms, sizes, positions, frames, 10.0)
+    tables = (geoms, kinds, geoms, sizes, positions, frames)
+    cast(start, down, tables, 10.0)
+    hits(start, down, tables, 10.0)
