@@ -325,3 +325,31 @@ def test_ray_kernel_shape_codes_are_the_engines() -> None:
 
     for shape in ("PLANE", "SPHERE", "CAPSULE", "CYLINDER", "BOX"):
         assert getattr(rays, shape) == int(getattr(mujoco.mjtGeom, f"mjGEOM_{shape}"))
+
+
+@pytest.mark.parametrize("scene", ["bridge", "branch", "grass", "thread", "pole", "steps"])
+def test_compiled_foothold_search_equals_numpy_on_every_call(scene: str) -> None:
+    """kernels/footholds.py against footholds.find_footholds in numpy, on every search a
+    3 s run makes (lift-offs, late-swing aims, gap crossings), each compared on the spot
+    against the same state of the supports: every field equal, bit for bit."""
+    from skitter.control import landing
+    from skitter.footholds import find_footholds
+
+    searches = []
+
+    def both(backend: Any, *args: Any) -> Any:
+        got = find_footholds(backend, *args)
+        backend.compiled = False
+        try:
+            want = find_footholds(backend, *args)
+        finally:
+            backend.compiled = True
+        for name in ("found", "point", "body", "by_distance"):
+            assert np.array_equal(getattr(got, name), getattr(want, name)), name
+        searches.append(int(want.found.sum()))
+        return got
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(landing, "find_footholds", both)
+        Simulation(load_run(scene)).execute(SECONDS)
+    assert len(searches) > 30 and sum(searches) > 30, searches

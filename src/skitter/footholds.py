@@ -186,6 +186,18 @@ def find_footholds(
     nearest-support query within `span` of their point, before any ray.
     """
     n = len(nominal)
+    geometry = backend.foothold_tables() if backend.compiled else None
+    if geometry is not None:
+        f64 = np.float64
+        found, point, body, by_distance = kernel("footholds", "find")(
+            np.ascontiguousarray(nominal, f64), np.ascontiguousarray(up, f64),
+            np.ascontiguousarray(toward_body, f64), np.ascontiguousarray(hips, f64),
+            np.ascontiguousarray(reach, f64), float(span),
+            np.ascontiguousarray(preferred_bodies, np.int64),
+            np.zeros(n, bool) if distance_first is None else np.ascontiguousarray(distance_first),
+            float(clearance), _FAN, *geometry,
+        )  # fmt: skip
+        return Footholds(found, point, body, by_distance)
     out = Footholds(np.zeros(n, bool), nominal.copy(), np.zeros(n, int), np.zeros(n, bool))
     origin = nominal + up * span
     down = np.broadcast_to(-up, origin.shape)

@@ -156,6 +156,11 @@ class Backend(Protocol):
         compiled query, or None where the backend cannot."""
         ...
 
+    def foothold_tables(self) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]] | None:
+        """The supports' geometry for the compiled foothold search, or None where the
+        backend cannot give it."""
+        ...
+
     def cast_fans(
         self, origins: np.ndarray, directions: np.ndarray, max_distance: float
     ) -> RayHits:

@@ -275,6 +275,12 @@ class MujocoBackend:
         self._geom_xpos, self._geom_xmat = d.geom_xpos, d.geom_xmat
         self._qpos, self._qvel, self._xmat = d.qpos, d.qvel, d.xmat
         self._site_xpos, self._xpos = d.site_xpos, d.xpos
+        # The narrow supports' nearest-point geometry (kernels/footholds.py `Narrow`).
+        g = self._narrow
+        self._narrow_tables = (
+            g.astype(np.int64), m.geom_bodyid[g].astype(np.int64), m.geom_size[g, 1].copy(),
+            m.geom_size[g, 0].copy(), self._geom_xpos, self._geom_xmat,
+        )  # fmt: skip
         # The compiled caster's geometry (kernels/rays.py `Tables`).
         self._ray_tables = (
             self._ray_geoms, self._ray_kinds, self._ray_body, self._ray_sizes,
@@ -398,6 +404,14 @@ class MujocoBackend:
             starts, ends, tolerance, back, rays_in, self._ray_tables
         )
         return path, RayHits(*extra)
+
+    def foothold_tables(self) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]] | None:
+        """The geometry the compiled foothold search reads (kernels/footholds.py): the
+        caster's and the narrow supports'; None where it cannot run (kernels off, a shape
+        the caster does not take, or a cloth, which only the engine's rays see)."""
+        if not self.compiled_rays or self._flex_vert_body:
+            return None
+        return self._ray_tables, self._narrow_tables
 
     def cast_fans(
         self, origins: np.ndarray, directions: np.ndarray, max_distance: float
