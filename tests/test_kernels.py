@@ -353,3 +353,34 @@ def test_compiled_foothold_search_equals_numpy_on_every_call(scene: str) -> None
         patch.setattr(landing, "find_footholds", both)
         Simulation(load_run(scene)).execute(SECONDS)
     assert len(searches) > 30 and sum(searches) > 30, searches
+
+
+@pytest.mark.parametrize("scene", ["bridge", "steps", "slope", "pole", "hammock"])
+def test_compiled_clear_moves_equal_numpy_on_every_call(scene: str) -> None:
+    """kernels/swing.py against Swings.clear_moves in numpy, on every tick's feet in the
+    air of a 3 s run, compared on the spot: the targets and the free points, to the bit."""
+    from skitter.control.swing import Swings
+
+    clear = Swings.clear_moves
+    moves = []
+
+    def both(self: Swings, legs: Any, which: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        before = legs.free_feet.copy()
+        got = clear(self, legs, which, targets)
+        got_free = legs.free_feet.copy()
+        legs.free_feet[:] = before
+        self.backend.compiled = False
+        try:
+            want = clear(self, legs, which, targets)
+        finally:
+            self.backend.compiled = True
+        assert np.array_equal(got, want) and np.array_equal(got_free, legs.free_feet)
+        moves.append(int((np.abs(want - targets).sum(axis=1) > 0).sum()))
+        return got
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(Swings, "clear_moves", both)
+        Simulation(load_run(scene)).execute(SECONDS)
+    assert len(moves) > 100, len(moves)
+    if scene in ("steps", "slope"):
+        assert sum(moves) > 0  # some targets were put back onto a face

@@ -156,6 +156,11 @@ class Backend(Protocol):
         compiled query, or None where the backend cannot."""
         ...
 
+    def ray_tables(self, cloth: bool = True) -> tuple[np.ndarray, ...] | None:
+        """The supports' geometry for the compiled queries, or None where the backend
+        cannot give it (`cloth`: cloths must be seen)."""
+        ...
+
     def foothold_tables(self) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]] | None:
         """The supports' geometry for the compiled foothold search, or None where the
         backend cannot give it."""

@@ -374,10 +374,11 @@ class MujocoBackend:
         """`footholds.first_entry`'s path fields in one compiled call (kernels/paths.py),
         or None where that cannot be (kernels off, a shape the caster does not take, or a
         cloth to be seen, which only the engine's rays see)."""
-        if not self.compiled_rays or (cloth and self._flex_vert_body):
+        tables = self.ray_tables(cloth)
+        if tables is None:
             return None
         fields: tuple[np.ndarray, ...] = kernel("paths", "first_entry")(
-            starts, ends, tolerance, back, self._ray_tables
+            starts, ends, tolerance, back, tables
         )
         return fields
 
@@ -392,7 +393,8 @@ class MujocoBackend:
         """`segment_entries` (cloth seen), and in the same query the `rays` (origins,
         directions, length) as `cast_rays` gives them, hits beyond the length counted as
         misses; None where it cannot be one compiled call."""
-        if not self.compiled_rays or self._flex_vert_body:
+        tables = self.ray_tables()
+        if tables is None:
             return None
         origins, directions, length = rays
         rays_in = (
@@ -401,17 +403,23 @@ class MujocoBackend:
             float(length),
         )
         path, extra = kernel("paths", "entries_and_rays")(
-            starts, ends, tolerance, back, rays_in, self._ray_tables
+            starts, ends, tolerance, back, rays_in, tables
         )
         return path, RayHits(*extra)
 
+    def ray_tables(self, cloth: bool = True) -> tuple[np.ndarray, ...] | None:
+        """The supports' geometry the compiled queries read (kernels/rays.py `Tables`), or
+        None where they cannot answer: kernels off, a shape the caster does not take, or a
+        cloth to be seen (`cloth`), which only the engine's rays see."""
+        if not self.compiled_rays or (cloth and self._flex_vert_body):
+            return None
+        return self._ray_tables
+
     def foothold_tables(self) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]] | None:
         """The geometry the compiled foothold search reads (kernels/footholds.py): the
-        caster's and the narrow supports'; None where it cannot run (kernels off, a shape
-        the caster does not take, or a cloth, which only the engine's rays see)."""
-        if not self.compiled_rays or self._flex_vert_body:
-            return None
-        return self._ray_tables, self._narrow_tables
+        caster's (cloths seen) and the narrow supports'; None as `ray_tables`."""
+        tables = self.ray_tables()
+        return None if tables is None else (tables, self._narrow_tables)
 
     def cast_fans(
         self, origins: np.ndarray, directions: np.ndarray, max_distance: float

@@ -12,6 +12,7 @@ from skitter.control.params import StepParams
 from skitter.footholds import first_entry
 from skitter.gait import smoothstep, swing_arc
 from skitter.geometry import clamp
+from skitter.kernels import kernel
 from skitter.posture import Posture
 
 __all__ = ["Swings"]
@@ -118,6 +119,13 @@ class Swings:
         """
         slack, clearance = self.params.touch_slack, self.params.clearance
         start = legs.free_feet[which]
+        tables = self.backend.ray_tables(cloth=False) if self.backend.compiled else None
+        if tables is not None:  # the compiled kernel (kernels/swing.py)
+            out, free = kernel("swing", "clear_moves")(
+                start, np.ascontiguousarray(targets, np.float64), slack, clearance, tables
+            )
+            legs.free_feet[which[free]] = out[free]
+            return out
         path = first_entry(self.backend, start, targets, slack, clearance, cloth=False)
         free = ~path.blocked
         out = targets
