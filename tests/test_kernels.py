@@ -384,3 +384,23 @@ def test_compiled_clear_moves_equal_numpy_on_every_call(scene: str) -> None:
     assert len(moves) > 100, len(moves)
     if scene in ("steps", "slope"):
         assert sum(moves) > 0  # some targets were put back onto a face
+
+
+def test_compiled_nearest_support_points_equal_numpy(settled: Simulation) -> None:
+    """kernels/footholds.py `nearest` against the numpy query: the same verdicts, and where
+    found the same point and body, bit for bit (grass: only blades near the points are
+    looked at)."""
+    backend = settled.backend
+    points, _ = _random_rays(settled, 500, 13)
+    for reach in (0.01, 0.05, 0.3):
+        got = backend.nearest_support_points(points, reach)
+        backend.compiled = False
+        try:
+            want = backend.nearest_support_points(points, reach)
+        finally:
+            backend.compiled = True
+        assert np.array_equal(got[0], want[0])
+        assert np.array_equal(got[1][want[0]], want[1][want[0]])
+        assert np.array_equal(got[2][want[0]], want[2][want[0]])
+        if settled.run.scene.name != "bridge" and reach == 0.3:  # narrow supports near
+            assert want[0].any()

@@ -279,11 +279,14 @@ class MujocoBackend:
         g = self._narrow
         self._narrow_tables = (
             g.astype(np.int64), m.geom_bodyid[g].astype(np.int64), m.geom_size[g, 1].copy(),
-            m.geom_size[g, 0].copy(), self._geom_xpos, self._geom_xmat,
+            m.geom_size[g, 0].copy(), m.geom_size[g, 0] + m.geom_size[g, 1],
+            self._geom_xpos, self._geom_xmat,
         )  # fmt: skip
         # The compiled caster's geometry (kernels/rays.py `Tables`).
+        plane = self._ray_kinds == int(mujoco.mjtGeom.mjGEOM_PLANE)  # unbounded
+        bounds = np.where(plane, np.inf, m.geom_rbound[self._ray_geoms])
         self._ray_tables = (
-            self._ray_geoms, self._ray_kinds, self._ray_body, self._ray_sizes,
+            self._ray_geoms, self._ray_kinds, self._ray_body, self._ray_sizes, bounds,
             self._geom_xpos, self._geom_xmat,
         )  # fmt: skip
         self._renderer: mujoco.Renderer | None = None
@@ -505,10 +508,17 @@ class MujocoBackend:
         self, points: np.ndarray, max_distance: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Nearest surface points of narrow supports (capsules, cylinders: threads, rods,
-        blades) to `points` (N, 3): (found (N,), surface point (N, 3), body (N,))."""
+        blades) to `points` (N, 3): (found (N,), surface point (N, 3), body (N,)); the point
+        and body are meaningful where found (within `max_distance`). Compiled
+        (kernels/footholds.py `nearest`) with the kernels on."""
         n = len(points)
         if len(self._narrow) == 0:
             return np.zeros(n, bool), points.copy(), np.zeros(n, int)
+        if self.compiled:
+            found, surface, body = kernel("footholds", "nearest")(
+                np.ascontiguousarray(points, np.float64), float(max_distance), self._narrow_tables
+            )
+            return found, surface, body
         g = self._narrow
         d = self.data
         axis = d.geom_xmat[g].reshape(-1, 3, 3)[:, :, 2]

@@ -17,14 +17,14 @@ import numpy as np
 from numba import njit
 
 from skitter.kernels.paths import entries_and_rays, first_entry
-from skitter.kernels.rays import Tables, hits
+from skitter.kernels.rays import Tables, example_tables, hits, near_geoms
 
 __all__ = ["Narrow", "find", "nearest", "warm_up"]
 
 # The narrow supports for nearest-point queries: their geoms' indices into the engine's
-# arrays (M,), bodies (M,), half-lengths and radii (M,), and the engine's geom positions
-# (ngeom, 3) and row-major frames (ngeom, 9), read in place.
-Narrow = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+# arrays (M,), bodies (M,), half-lengths, radii and bounding radii (M,), and the engine's
+# geom positions (ngeom, 3) and row-major frames (ngeom, 9), read in place.
+Narrow = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 @njit(cache=True, nogil=True)
@@ -39,11 +39,17 @@ def nearest(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`MujocoBackend.nearest_support_points`: for each point the nearest surface point of
     a narrow support, whether it lies within `max_distance`, and its body."""
-    geoms, bodies, half, radius, positions, frames = narrow
-    n, m = points.shape[0], geoms.shape[0]
+    geoms_all, bodies_all, half_all, radius_all, bounds, positions, frames = narrow
+    n = points.shape[0]
     found = np.zeros(n, dtype=np.bool_)
     surface = points.copy()
     body = np.zeros(n, dtype=np.int64)
+    # Only supports within reach of some point can be one's nearest within reach (the
+    # nearest beyond it is not found either way, and its point is not used).
+    keep = near_geoms(points, max_distance, geoms_all, bounds, positions)
+    geoms, bodies = geoms_all[keep], bodies_all[keep]
+    half, radius = half_all[keep], radius_all[keep]
+    m = geoms.shape[0]
     if m == 0:
         return found, surface, body
     a = np.empty((m, 3))
@@ -313,19 +319,11 @@ def _by_rays(
 
 def warm_up() -> None:
     """Build the search for the argument types every call passes: one foot over a box."""
+    tables = example_tables()
     one = np.zeros(1, dtype=np.int64)
-    frames = np.eye(3).reshape(1, 9)
-    tables = (
-        one,
-        np.full(1, 6, dtype=np.int32),
-        one,
-        np.full((1, 3), 0.1),
-        np.zeros((1, 3)),
-        frames,
-    )
-    narrow = (one, one, np.full(1, 0.1), np.full(1, 0.01), np.zeros((1, 3)), frames)
+    narrow = (one, one, np.full(1, 0.1), np.full(1, 0.01), np.full(1, 0.11), *tables[-2:])
     up = np.array([0.0, 0.0, 1.0])
-    point = np.array([[0.0, 0.0, 0.1]])
+    point = np.array([[0.0, 0.0, 0.2]])
     find(
         point, up, np.array([[0.0, 1.0, 0.0]]), point + up * 0.05, np.ones(1), 0.02, one,
         np.ones(1, dtype=np.bool_), 0.005, np.array([[0.6, 0.8]]), tables, narrow,

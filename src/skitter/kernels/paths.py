@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from skitter.kernels.rays import Tables, cast, hits
+from skitter.kernels.rays import Tables, cast, example_tables, hits
 
 __all__ = ["entries", "entries_and_rays", "first_entry", "segments", "warm_up"]
 
@@ -135,10 +135,6 @@ def warm_up() -> None:
     start, end = np.zeros((1, 3)), np.ones((1, 3))
     direction, length, _, _ = segments(start, end, 0.0)
     entries(start, end, direction, length, np.zeros(1), 0.0, np.full(1, np.inf), np.zeros((1, 3)))
-    one = np.zeros(1, dtype=np.int64)
-    tables = (
-        one, np.zeros(1, dtype=np.int32), one, np.ones((1, 3)), np.zeros((1, 3)),
-        np.eye(3).reshape(1, 9),
-    )  # fmt: skip
+    tables = example_tables()
     first_entry(start, end, np.zeros(1), 0.0, tables)
     entries_and_rays(start, end, np.zeros(1), 0.0, (start, end, 1.0), tables)

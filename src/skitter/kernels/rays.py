@@ -19,16 +19,57 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["BOX", "CAPSULE", "CYLINDER", "PLANE", "SPHERE", "Tables", "cast", "hits", "warm_up"]
+__all__ = [
+    "BOX", "CAPSULE", "CYLINDER", "PLANE", "SPHERE", "Tables", "cast", "example_tables", "hits",
+    "near_geoms", "warm_up",
+]  # fmt: skip
 
 # MuJoCo's mjtGeom values for the shapes handled here.
 PLANE, SPHERE, CAPSULE, CYLINDER, BOX = 0, 2, 3, 5, 6
 _MINVAL = 1e-15  # mjMINVAL
 
 # The geometry a ray sees: the geoms' indices into the engine's arrays (G,), their shapes
-# (G,), bodies (G,) and sizes (G, 3), and the engine's geom positions (ngeom, 3) and
-# row-major frames (ngeom, 9), read in place (`MujocoBackend._ray_tables`).
-Tables = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+# (G,), bodies (G,), sizes (G, 3) and bounding radii (G,; inf for a plane), and the
+# engine's geom positions (ngeom, 3) and row-major frames (ngeom, 9), read in place
+# (`MujocoBackend._ray_tables`).
+Tables = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def example_tables() -> Tables:
+    """One box at the origin: the tables the kernels are built (warmed up) with."""
+    one = np.zeros(1, dtype=np.int64)
+    return (
+        one, np.full(1, BOX, dtype=np.int32), one, np.full((1, 3), 0.1), np.full(1, 0.2),
+        np.zeros((1, 3)), np.eye(3).reshape(1, 9),
+    )  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def near_geoms(
+    points: np.ndarray, reach: float, geoms: np.ndarray, bounds: np.ndarray, positions: np.ndarray
+) -> np.ndarray:
+    """Indices (into `geoms`) of the geoms whose bounding sphere (`bounds`, radii) reaches
+    the box around `points` (N, 3) grown by `reach`: the only ones a query that far from
+    those points can meet. In their order, so the first of equals stays the first."""
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    for i in range(points.shape[0]):
+        for c in range(3):
+            lo[c] = min(lo[c], points[i, c])
+            hi[c] = max(hi[c], points[i, c])
+    keep = np.zeros(geoms.shape[0], dtype=np.int64)
+    count = 0
+    for i in range(geoms.shape[0]):
+        g = geoms[i]
+        margin = bounds[i] + reach + 1e-9
+        inside = True
+        for c in range(3):
+            if positions[g, c] + margin < lo[c] or positions[g, c] - margin > hi[c]:
+                inside = False
+        if inside:
+            keep[count] = i
+            count += 1
+    return keep[:count]
 
 
 @njit(cache=True, nogil=True)
@@ -200,16 +241,19 @@ def cast(
     Returns per ray the distance (-1 for a miss or beyond `max_distance`), the body hit (0
     for a miss) and the normal of the face hit (zero for a miss).
     """
-    geoms, kinds, bodies, sizes, positions, frames = tables
+    geoms, kinds, bodies, sizes, bounds, positions, frames = tables
     n = origins.shape[0]
     dist = np.full(n, -1.0)
     body = np.zeros(n, dtype=np.int64)
     normal = np.zeros((n, 3))
     one = np.zeros(3)
+    # A geom beyond every ray's reach cannot be the nearest hit within it (grass: 400
+    # blades, a handful near the feet).
+    candidates = near_geoms(origins, max_distance, geoms, bounds, positions)
     for r in range(n):
         pnt, vec = origins[r], directions[r]
         best = -1.0
-        for i in range(geoms.shape[0]):
+        for i in candidates:
             g = geoms[i]
             x = _ray_geom(kinds[i], positions[g], frames[g], sizes[i], pnt, vec, one)
             if x >= 0.0 and (best < 0.0 or x < best):
@@ -249,6 +293,6 @@ def warm_up() -> None:
     sizes = np.full((5, 3), 0.1)
     down = np.array([[0.0, 0.0, -1.0]])
     start = np.array([[0.0, 0.0, 5.0]])
-    tables = (geoms, kinds, geoms, sizes, positions, frames)
+    tables = (geoms, kinds, geoms, sizes, np.full(5, np.inf), positions, frames)
     cast(start, down, tables, 10.0)
     hits(start, down, tables, 10.0)

@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from skitter.kernels.paths import first_entry
-from skitter.kernels.rays import Tables
+from skitter.kernels.rays import Tables, example_tables
 
 __all__ = ["clear_moves", "warm_up"]
 
@@ -64,7 +64,5 @@ def clear_moves(
 
 def warm_up() -> None:
     """Build it for the argument types every call passes: one foot over a box."""
-    one = np.zeros(1, dtype=np.int64)
-    box = np.full(1, 6, dtype=np.int32)
-    tables = (one, box, one, np.full((1, 3), 0.1), np.zeros((1, 3)), np.eye(3).reshape(1, 9))
+    tables = example_tables()
     clear_moves(np.array([[0.0, 0.0, 0.2]]), np.zeros((1, 3)), 1e-3, 5e-3, tables)
