@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from skitter.config.load import load_run
+from skitter.config.load import load_run, parse_overrides
 from skitter.control import controller
 from skitter.control.body import KinematicBody, follow_feet, pose_legs
 from skitter.control.params import IK_SWEEPS
@@ -404,3 +404,55 @@ def test_compiled_nearest_support_points_equal_numpy(settled: Simulation) -> Non
         assert np.array_equal(got[2][want[0]], want[2][want[0]])
         if settled.run.scene.name != "bridge" and reach == 0.3:  # narrow supports near
             assert want[0].any()
+
+
+@pytest.mark.parametrize("scene", ["bridge", "thread", "slope"])
+def test_compiled_drive_equals_numpy_on_every_tick(scene: str) -> None:
+    """kernels/drive.py against JointDrive.drive and BodyFollow.force in numpy, on every
+    tick of a 3 s run, compared on the spot from the same integrals: the joint targets,
+    the force and the integrals after, to the bit (slope: also with follow_vertical)."""
+    from skitter.control.drive import BodyFollow, JointDrive
+
+    drive, force = JointDrive.drive, BodyFollow.force
+    ticks = []
+
+    class Targets:
+        def __init__(self) -> None:
+            self.q = np.zeros(0)
+
+        def set_joint_targets(self, q: np.ndarray) -> None:
+            self.q = q.copy()
+
+        def apply_root_force(self, f: np.ndarray) -> None:
+            pass
+
+    def both_joints(
+        self: JointDrive, backend: Any, q: np.ndarray, state: Any, dt: float, *_: Any
+    ) -> None:
+        before = self.integral.integral.copy()
+        got, want = Targets(), Targets()
+        drive(self, got, q, state, dt, True)
+        after = self.integral.integral.copy()
+        self.integral.integral = before
+        drive(self, want, q, state, dt, False)
+        assert np.array_equal(got.q, want.q) and np.array_equal(after, self.integral.integral)
+        backend.set_joint_targets(want.q)
+
+    def both_force(
+        self: BodyFollow, backend: Any, kin_pos: np.ndarray, state: Any, dt: float, *_: Any
+    ) -> np.ndarray:
+        integral, prev = self.pid.integral.copy(), self.prev_kin_pos.copy()
+        got = force(self, Targets(), kin_pos, state, dt, True)
+        after = self.pid.integral.copy()
+        self.pid.integral, self.prev_kin_pos = integral, prev
+        want = force(self, backend, kin_pos, state, dt, False)
+        assert np.array_equal(got, want) and np.array_equal(after, self.pid.integral)
+        ticks.append(float(np.abs(want).max()))
+        return want
+
+    for overrides in ([], ["control.follow_vertical=true"]) if scene == "slope" else ([],):
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(JointDrive, "drive", both_joints)
+            patch.setattr(BodyFollow, "force", both_force)
+            Simulation(load_run(scene, overrides=parse_overrides(overrides))).execute(SECONDS)
+    assert len(ticks) > 250 and max(ticks) > 0.0

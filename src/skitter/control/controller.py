@@ -150,8 +150,9 @@ class HybridController:
         kin_feet = pose_legs(body, self.chains, feet, params.ik_tolerance, self.compiled)
         self.display.stale = True
         # 6. Drive the dynamic model: joints, body force, grip.
-        self.joints.drive(backend, body.q, state, params.dt)
-        force = self.follow.force(backend, body.posture.position, state, params.dt)
+        self.joints.drive(backend, body.q, state, params.dt, self.compiled)
+        position = body.posture.position
+        force = self.follow.force(backend, position, state, params.dt, self.compiled)
         if self.control.grip:
             held = legs.anchor_body[planted]
             weight = body.target.line_weight

@@ -13,6 +13,7 @@ import numpy as np
 from skitter.backend.interface import Backend, DynamicState
 from skitter.filters import PID
 from skitter.geometry import cross
+from skitter.kernels import kernel
 from skitter.morphology import BodyGains, GripGains, JointGains
 from skitter.posture import Posture
 
@@ -31,7 +32,23 @@ class JointDrive:
         self.i_ratio = np.broadcast_to(np.array(gains.i_ratio), (n_legs, n_joints))
         self.integral = PID(0.0, 1.0, 0.0, gains.integral_limit, (n_legs, n_joints))
 
-    def drive(self, backend: Backend, q: np.ndarray, state: DynamicState, dt: float) -> None:
+    def drive(
+        self,
+        backend: Backend,
+        q: np.ndarray,
+        state: DynamicState,
+        dt: float,
+        compiled: bool = True,
+    ) -> None:
+        """Set the joint targets toward the kinematic angles `q` (by kernels/drive.py, or
+        in numpy)."""
+        if compiled:
+            pid = self.integral
+            targets = kernel("drive", "joint_targets")(
+                q, state.joint_q, pid.integral, self.i_ratio, pid.limit, dt
+            )
+            backend.set_joint_targets(targets)
+            return
         integral = self.integral.update(q - state.joint_q, 0.0, dt)
         backend.set_joint_targets(q + self.i_ratio * integral)
 
@@ -48,6 +65,7 @@ class BodyFollow:
         vertical: bool,
     ) -> None:
         self.pid = PID(*gains.for_mass(mass), gains.integral_limit, (3,))
+        self.gains = np.array(gains.for_mass(mass))  # kp, ki, kd: the compiled kernel's
         self.world_up = world_up
         self.vertical = vertical  # the ablation: a full 3-D position controller
         self.weight_feedforward = mass * gravity * world_up
@@ -57,9 +75,24 @@ class BodyFollow:
         self.prev_kin_pos = kin_pos.copy()
 
     def force(
-        self, backend: Backend, kin_pos: np.ndarray, state: DynamicState, dt: float
+        self,
+        backend: Backend,
+        kin_pos: np.ndarray,
+        state: DynamicState,
+        dt: float,
+        compiled: bool = True,
     ) -> np.ndarray:
-        """Apply and return the force (3,) on the dynamic root toward `kin_pos`."""
+        """Apply and return the force (3,) on the dynamic root toward `kin_pos` (by
+        kernels/drive.py, or in numpy)."""
+        if compiled:
+            force: np.ndarray = kernel("drive", "body_force")(
+                kin_pos, self.prev_kin_pos, state.root_pos, state.root_vel, self.pid.integral,
+                self.gains, self.pid.limit, self.world_up, self.vertical,
+                self.weight_feedforward, dt,
+            )  # fmt: skip
+            self.prev_kin_pos = kin_pos.copy()
+            backend.apply_root_force(force)
+            return force
         pos = kin_pos
         error = pos - state.root_pos
         rate = (pos - self.prev_kin_pos) / dt - state.root_vel
