@@ -45,6 +45,59 @@ CASES = [
 ]
 REPEATS = 3
 SECONDS = 5.0
+# What skitter must reach (issue 9): (case, figure, at least or at most, value).
+TARGETS = [
+    ("bridge", "ratio_to_replay", ">=", 0.85),
+    ("bridge", "ratio_to_raw", ">=", 0.7),
+    ("bridge", "controller_share_of_wall", "<=", 0.12),
+    ("bridge", "controller_us_per_tick", "<=", 50.0),
+    ("thread", "ratio_to_replay", ">=", 0.85),
+    ("branch", "ratio_to_replay", ">=", 0.85),
+    ("grass", "ratio_to_replay", ">=", 0.85),
+]
+STARTUP_TARGET_S = 1.5  # `skitter run flat --seconds 0.5 --no-video` over `import mujoco`
+
+
+def startup_seconds() -> dict:
+    """Wall seconds of `skitter run flat --seconds 0.5 --no-video` after a first run (the
+    kernels cached) and of `python -c "import mujoco"`, best of three each."""
+    import subprocess
+    import tempfile
+
+    def best(command: list[str]) -> float:
+        times = []
+        for _ in range(3):
+            start = time.perf_counter()
+            subprocess.run(command, check=True, capture_output=True)
+            times.append(time.perf_counter() - start)
+        return min(times)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        run = [sys.executable, "-m", "skitter", "run", "flat", "--seconds", "0.5"]
+        run += ["--no-video", "--out", str(Path(tmp) / "run")]
+        subprocess.run(run, check=True, capture_output=True)  # the first run fills caches
+        skitter = best(run)
+    engine = best([sys.executable, "-c", "import mujoco"])
+    return {"skitter_run_s": skitter, "import_mujoco_s": engine, "more_s": skitter - engine}
+
+
+def judged(results: list[dict], startup: dict | None) -> list[dict]:
+    """Each target with the figure measured and whether it is met."""
+    out = []
+    for scene, key, how, value in TARGETS:
+        row = next((r for r in results if r["scene"] == scene and not r["overrides"]), None)
+        if row is None:
+            continue
+        got = row[key]
+        met = got >= value if how == ">=" else got <= value
+        out.append({"case": scene, "figure": key, "target": f"{how} {value:g}", "measured": got,
+                    "met": met})  # fmt: skip
+    if startup is not None:
+        more = startup["more_s"]
+        out.append({"case": "flat start-up", "figure": "seconds over import mujoco",
+                    "target": f"<= {STARTUP_TARGET_S:g}", "measured": more,
+                    "met": more <= STARTUP_TARGET_S})  # fmt: skip
+    return out
 
 
 def record_inputs(sim: Simulation, seconds: float) -> list[EngineInputs]:
@@ -145,22 +198,16 @@ def main(argv: list[str]) -> int:
     for r in results:
         ref = straight.get(baseline.get(r["scene"], r["scene"]), r["controller_us_per_tick"])
         r["controller_time_vs_straight"] = r["controller_us_per_tick"] / ref
+    startup = None if argv else startup_seconds()
+    targets = judged(results, startup)
     payload = {
         "machine": {
             "python": sys.version.split()[0],
             "platform": platform.platform(),
             "cpus": os.cpu_count(),
         },
-        "targets": {
-            "realtime_factor": 10.0,
-            "ratio_to_raw": 0.6,
-            "realtime_factor_by_scene": {
-                "hammock": 1.0,
-                "branch": 5.0,
-                "thread": 5.0,
-                "grass": 2.0,
-            },
-        },
+        "targets": targets,
+        "startup": startup,
         "columns": {
             "raw": "engine alone, creature standing, no controller",
             "replay": "engine alone, fed the walk's recorded inputs, no controller",
@@ -184,6 +231,9 @@ def main(argv: list[str]) -> int:
             f"{r['replay_engine_steps_per_s']:9.0f} {r['ratio_to_replay']:6.2f} "
             f"{r['controller_us_per_tick']:8.0f} {r['controller_time_vs_straight']:6.2f}"
         )
+    for t in targets:
+        verdict = "met" if t["met"] else "not met"
+        print(f"target {t['case']} {t['figure']} {t['target']}: {t['measured']:.3g} ({verdict})")
     if not argv:
         print(f"wrote {out}")
     return 0
