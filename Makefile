@@ -13,6 +13,7 @@ $(STAMP): pyproject.toml constraints.txt scripts/system-deps.sh
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "need $(PYTHON)"; exit 2; }
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade-strategy only-if-needed -c constraints.txt -e ".[test]"
+	$(BIN)/python -m skitter.kernels
 	touch $(STAMP)
 
 demo: setup

@@ -456,3 +456,20 @@ def test_compiled_drive_equals_numpy_on_every_tick(scene: str) -> None:
             patch.setattr(BodyFollow, "force", both_force)
             Simulation(load_run(scene, overrides=parse_overrides(overrides))).execute(SECONDS)
     assert len(ticks) > 250 and max(ticks) > 0.0
+
+
+def test_every_kernel_builds_from_the_command_line() -> None:
+    """`python -m skitter.kernels` (run by `make setup`) builds every kernel module, so a
+    first run compiles nothing more."""
+    import subprocess
+    import sys
+
+    from skitter.kernels import MODULES
+
+    done = subprocess.run(
+        [sys.executable, "-m", "skitter.kernels"], capture_output=True, text=True, timeout=600
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("skitter: compiled kernels ready")
+    names = {p.stem for p in (Path(__file__).parents[1] / "src/skitter/kernels").glob("*.py")}
+    assert set(MODULES) == names - {"__init__", "__main__"}

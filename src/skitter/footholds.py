@@ -14,6 +14,10 @@ to it), a hit counts only on a face that faces its ray (not the inside of a soli
 started in), and a nearest point reached only through another support is replaced by the
 face met on the way to it. So no foothold lies inside a support or on the far side of the
 surface the foot steps from — a 4 cm plate cannot be stepped through to the ground below.
+
+With the kernels on (scene `sim.kernels`), `find_footholds` and `first_entry` run compiled
+(kernels/footholds.py, kernels/paths.py) against the supports' geometry as the engine holds
+it; the numpy code here is their reference, and what a scene with a cloth runs.
 """
 
 from __future__ import annotations
@@ -113,7 +117,7 @@ def _entry_and_rays(
         fused = backend.segment_entries_and_rays(
             np.ascontiguousarray(starts, dtype=float),
             np.ascontiguousarray(ends, dtype=float),
-            np.ascontiguousarray(np.broadcast_to(np.asarray(tolerance, float), (n,))),
+            np.require(np.broadcast_to(np.asarray(tolerance, float), (n,)), None, ("C", "W")),
             float(back),
             rays,
         )
@@ -147,10 +151,11 @@ def _entry_and_rays(
         far = np.where(far <= rays[2], far, np.inf)
         extra = RayHits(far, both.body[n:], both.point[n:], both.normal[n:])
     if backend.compiled:
+        every = np.broadcast_to(np.asarray(tolerance, float), (n,))
+        tolerances = np.require(every, None, ("C", "W"))
         blocked, distance, point = kernel("paths", "entries")(
-            starts, ends, direction, length, np.broadcast_to(np.asarray(tolerance, float), (n,)),
-            float(back), hits.distance, hits.normal,
-        )  # fmt: skip
+            starts, ends, direction, length, tolerances, float(back), hits.distance, hits.normal
+        )
         return Path(blocked, distance, point, hits.body, hits.normal, direction, length), extra
     along = hits.distance - back
     # Entered (a face turned toward the ray) before the end; false for misses (inf) and

@@ -347,8 +347,10 @@ class MujocoBackend:
         """Rays that see supports only (groups 0 and 1), never the creature or its copy,
         and the cloths (flexes) unless `cloth` is false. All in one call of the compiled
         caster (kernels/rays.py), or one engine call per ray (`compiled_rays` false)."""
-        origins = np.ascontiguousarray(origins, dtype=float)
-        directions = np.ascontiguousarray(directions, dtype=float)
+        # C-ordered and writable, as the compiled caster was built for (a broadcast array
+        # of one ray is read-only: a type of its own, compiled anew).
+        origins = np.require(origins, np.float64, ("C", "W"))
+        directions = np.require(directions, np.float64, ("C", "W"))
         if self.compiled_rays and not (cloth and self._flex_vert_body):
             found, body, point, normal = kernel("rays", "hits")(
                 origins, directions, self._ray_tables, max_distance

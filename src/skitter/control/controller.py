@@ -14,8 +14,10 @@ Each control tick (`HybridController.tick`), in the method's six steps:
    (normal to gravity) pulls the dynamic root after the kinematic one, and on a line of
    footholds (a thread) the planted feet grip (`control.grip`) — drive.py.
 
-Plain numpy, vectorised over legs (legs.py holds their state); the engine is reached only
-through `Backend`.
+Numpy, vectorised over legs (legs.py holds their state), with the hot steps compiled
+(skitter/kernels: the foothold queries, clear swing moves, posture, IK, drive) unless the
+scene asks for the numpy references (`sim.kernels`); the engine is reached only through
+`Backend`.
 """
 
 from __future__ import annotations

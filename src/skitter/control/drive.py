@@ -29,7 +29,7 @@ class JointDrive:
     the P and D terms, the integral is added here to the target."""
 
     def __init__(self, gains: JointGains, n_legs: int, n_joints: int) -> None:
-        self.i_ratio = np.broadcast_to(np.array(gains.i_ratio), (n_legs, n_joints))
+        self.i_ratio = np.tile(np.asarray(gains.i_ratio, float), (n_legs, 1))  # (L, J)
         self.integral = PID(0.0, 1.0, 0.0, gains.integral_limit, (n_legs, n_joints))
 
     def drive(

@@ -1,7 +1,8 @@
 """Where a swing comes down: the foothold found near its end, or, past a gap, along its stride.
 
-Every function here asks the engine (through `footholds.find_footholds` and ray casts); the
-results land in the leg state (`hold_*`, `held_by_distance`, `touch_adjust`).
+Every function here queries the supports (through `footholds.find_footholds` and ray casts,
+compiled or by the engine); the results land in the leg state (`hold_*`, `held_by_distance`,
+`touch_adjust`).
 """
 
 from __future__ import annotations

@@ -17,7 +17,10 @@ import numpy as np
 
 from skitter.errors import ConfigError
 
-__all__ = ["kernel"]
+__all__ = ["MODULES", "kernel"]
+
+# Every kernel module (each has a `warm_up`); `python -m skitter.kernels` builds them all.
+MODULES = ("ccd", "posture", "rays", "paths", "footholds", "swing", "drive")
 
 
 @functools.cache

@@ -328,3 +328,4 @@ def warm_up() -> None:
         point, up, np.array([[0.0, 1.0, 0.0]]), point + up * 0.05, np.ones(1), 0.02, one,
         np.ones(1, dtype=np.bool_), 0.005, np.array([[0.6, 0.8]]), tables, narrow,
     )  # fmt: skip
+    nearest(point, 0.1, narrow)  # called from Python too (the backend's nearest points)
