@@ -473,3 +473,38 @@ def test_every_kernel_builds_from_the_command_line() -> None:
     assert done.stdout.startswith("skitter: compiled kernels ready")
     names = {p.stem for p in (Path(__file__).parents[1] / "src/skitter/kernels").glob("*.py")}
     assert set(MODULES) == names - {"__init__", "__main__"}
+
+
+@pytest.mark.parametrize("scene", ["bridge", "thread", "steps"])
+def test_compiled_arc_points_equal_numpy_on_every_call(scene: str) -> None:
+    """kernels/swing.py `arc_points` against the numpy arcs of Swings.targets, on every
+    call of a 3 s run: within 1e-9 (numpy's product with the body frame is BLAS's)."""
+    from skitter.control import swing as swing_module
+    from skitter.gait import smoothstep, swing_arc
+
+    real = swing_module.kernel
+    calls = []
+
+    def recording(module: str, name: str) -> Any:
+        function = real(module, name)
+        if name != "arc_points":
+            return function
+
+        def record(*args: Any) -> np.ndarray:
+            out = function(*args)
+            calls.append(([a.copy() if isinstance(a, np.ndarray) else a for a in args], out))
+            return out
+
+        return record
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(swing_module, "kernel", recording)
+        Simulation(load_run(scene)).execute(SECONDS)
+    assert len(calls) > 150, len(calls)
+    worst = 0.0
+    for (position, R, which, u, holds, stride, direction, h, lift, adjust), got in calls:
+        rel = holds[which] + swing_arc(u, stride[which], h, direction[which], np.array([0, 0, 1.0]))
+        w = smoothstep(u)[:, None]
+        want = position + (rel + (1.0 - w) * lift[which]) @ R.T + w * adjust[which]
+        worst = max(worst, float(np.abs(got - want).max()))
+    assert worst <= TOLERANCE, worst

@@ -65,10 +65,6 @@ class Swings:
         p = target
         R = p.rotation
         u = clamp(u, 0.0, 1.0)
-        rel = self.params.footholds[which] + swing_arc(
-            u, legs.stride[which], self.params.step_height, legs.direction[which], _BODY_UP
-        )
-        w = smoothstep(u)[:, None]
         # The support under the end point moves; look again in the swing's second half, when
         # the bend toward it carries most weight (the first look is at lift-off): every
         # third tick, then every tick over the last 15%, so that the foot comes down on the
@@ -78,6 +74,17 @@ class Swings:
         late = (u >= 0.85) | ((u >= 0.5) & (tick % 3 == 0))
         if late.any():
             self.landing.aim(legs, which[late], self.end(legs, which[late], p), p)
+        if self.backend.compiled:  # the compiled kernel (kernels/swing.py)
+            points: np.ndarray = kernel("swing", "arc_points")(
+                p.position, R, np.ascontiguousarray(which, np.int64), u, self.params.footholds,
+                legs.stride, legs.direction, self.params.step_height, legs.liftoff_offset,
+                legs.touch_adjust,
+            )  # fmt: skip
+            return points
+        rel = self.params.footholds[which] + swing_arc(
+            u, legs.stride[which], self.params.step_height, legs.direction[which], _BODY_UP
+        )
+        w = smoothstep(u)[:, None]
         return (
             p.position
             + (rel + (1.0 - w) * legs.liftoff_offset[which]) @ R.T

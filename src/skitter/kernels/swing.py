@@ -1,11 +1,15 @@
-"""Feet in the air kept out of solids, compiled: `Swings.clear_moves` in one call, its two
-segment queries against the supports' geometry (kernels/paths.py).
+"""Swinging feet, compiled: the points on their arcs (`Swings.targets` after its aim), and
+feet in the air kept out of solids (`Swings.clear_moves`, its two segment queries against
+the supports' geometry, kernels/paths.py).
 
-The numpy reference is `Swings.clear_moves` with the kernels off, which this mirrors
-operation for operation; the tests hold the two equal to the bit.
+The numpy references are those two methods with the kernels off, which this mirrors
+operation for operation: `clear_moves` to the bit, `arc_points` to rounding (numpy's
+product with the body's frame is BLAS's).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
@@ -13,7 +17,7 @@ from numba import njit
 from skitter.kernels.paths import first_entry
 from skitter.kernels.rays import Tables, example_tables
 
-__all__ = ["clear_moves", "warm_up"]
+__all__ = ["arc_points", "clear_moves", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -62,7 +66,45 @@ def clear_moves(
     return out, free
 
 
+@njit(cache=True, nogil=True)
+def arc_points(
+    position: np.ndarray,
+    rotation: np.ndarray,
+    which: np.ndarray,
+    u: np.ndarray,
+    footholds: np.ndarray,
+    stride: np.ndarray,
+    direction: np.ndarray,
+    step_height: float,
+    liftoff_offset: np.ndarray,
+    touch_adjust: np.ndarray,
+) -> np.ndarray:
+    """World points (n, 3) of legs `which` at swing progress `u` (n,): on the upper half
+    of each leg's ellipse about its nominal foothold (body frame, `footholds` (L, 3),
+    `stride` (L,), `direction` (L, 3)), bent from its lift-off point (`liftoff_offset`,
+    body frame) toward its foothold (`touch_adjust`, world) by smoothstep(u), in the body
+    frame `rotation` at `position`."""
+    n = which.shape[0]
+    out = np.empty((n, 3))
+    v = np.empty(3)
+    for k in range(n):
+        leg = which[k]
+        t = min(max(u[k], 0.0), 1.0)
+        along = -0.5 * math.cos(math.pi * t) * stride[leg]
+        lift = math.sin(math.pi * t) * step_height
+        w = t * t * (3.0 - 2.0 * t)
+        for c in range(3):
+            arc = along * direction[leg, c] + lift * (1.0 if c == 2 else 0.0)
+            v[c] = (footholds[leg, c] + arc) + (1.0 - w) * liftoff_offset[leg, c]
+        for j in range(3):
+            turned = rotation[j, 0] * v[0] + rotation[j, 1] * v[1] + rotation[j, 2] * v[2]
+            out[k, j] = (position[j] + turned) + w * touch_adjust[leg, j]
+    return out
+
+
 def warm_up() -> None:
     """Build it for the argument types every call passes: one foot over a box."""
     tables = example_tables()
     clear_moves(np.array([[0.0, 0.0, 0.2]]), np.zeros((1, 3)), 1e-3, 5e-3, tables)
+    one, leg = np.zeros((1, 3)), np.zeros(1, dtype=np.int64)
+    arc_points(np.zeros(3), np.eye(3), leg, np.ones(1), one, np.ones(1), one, 0.01, one, one)
