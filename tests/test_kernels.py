@@ -508,3 +508,54 @@ def test_compiled_arc_points_equal_numpy_on_every_call(scene: str) -> None:
         want = position + (rel + (1.0 - w) * lift[which]) @ R.T + w * adjust[which]
         worst = max(worst, float(np.abs(got - want).max()))
     assert worst <= TOLERANCE, worst
+
+
+@pytest.mark.parametrize("scene", ["bridge", "square", "thread"])
+def test_compiled_lift_off_equals_numpy_on_every_tick(scene: str) -> None:
+    """kernels/stepping.py against stepping.lift_off in numpy, on every tick of a 3 s run:
+    the same legs lift."""
+    from skitter.control import stepping
+
+    real = stepping.kernel
+    decisions = []
+
+    def recording(module: str, name: str) -> Any:
+        function = real(module, name)
+
+        def both(*args: Any) -> np.ndarray:
+            got = function(*args)
+            want = stepping.lift_off(*args)
+            assert np.array_equal(got, want)
+            decisions.append(int(want.sum()))
+            return got
+
+        return both if name == "lift_off" else function
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(stepping, "kernel", recording)
+        Simulation(load_run(scene)).execute(SECONDS)
+    assert len(decisions) >= 200 and sum(decisions) > 10, (len(decisions), sum(decisions))
+
+
+def test_compiled_lift_off_equals_numpy_when_legs_lift_early() -> None:
+    """The early lifts (a foot carried out of reach while half the legs stay down), which
+    the shipped walks rarely need: random stances, phases and drifts, the same legs lift."""
+    from skitter.control.stepping import lift_off
+    from skitter.kernels import kernel
+
+    compiled = kernel("stepping", "lift_off")
+    rng = np.random.default_rng(4)
+    early = 0
+    for _ in range(2000):
+        n = int(rng.integers(2, 12))
+        stance = rng.uniform(size=n) < 0.8
+        old, new = rng.uniform(size=n), rng.uniform(size=n)
+        holds = rng.normal(0.0, 0.1, (n, 3))
+        feet = holds + rng.normal(0.0, 0.06, (n, 3))
+        stride = rng.uniform(0.0, 0.1, n) * (rng.uniform(size=n) < 0.5)
+        R = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        args = (stance, old, new, 0.6, feet @ R.T, np.zeros(3), R, holds, stride, 0.1)
+        got, want = compiled(*args), lift_off(*args)
+        assert np.array_equal(got, want)
+        early += int((want & ~(stance & (old < 0.6) & (new >= 0.6))).sum())
+    assert early > 100, early

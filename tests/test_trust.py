@@ -320,3 +320,31 @@ def test_a_run_too_large_for_memory_is_refused(
     monkeypatch.setattr("skitter.simulation.available_memory", lambda: 64 * 2**20)
     code, _, err = cli(capsys, "run", "flat", "--seconds", "3000", "--out", str(tmp_path / "o"))
     assert_one_line(err, code, "--seconds", "GiB")
+
+
+@pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_inside_a_compiled_kernel_is_still_that_signal(
+    signum: int, code: int, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A signal whose handler runs inside a callback from C (a compiled kernel boxing its
+    result) surfaces as a SystemError, not as the handler's exception: the run still ends
+    as that signal, in one line, its stage removed, not as an internal error."""
+    from skitter.cli import main
+    from skitter.control import controller
+
+    real = controller.pose_legs
+
+    def caught_in_c(*args: object) -> object:
+        try:
+            signal.raise_signal(signum)  # the handler raises here, as it would in C
+        except BaseException as exc:
+            raise SystemError("<kernel> returned a result with an exception set") from exc
+        return real(*args)  # type: ignore[arg-type]
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(controller, "pose_legs", caught_in_c)
+        out = tmp_path / "run"
+        assert main(["run", "flat", "--seconds", "1", "--no-video", "--out", str(out)]) == code
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].endswith("earlier outputs are untouched"), err
+    assert list(tmp_path.iterdir()) == []

@@ -250,17 +250,20 @@ def main(argv: list[str] | None = None) -> int:
         warnings.simplefilter("always")
         try:
             return _main(argv, signals.check)
-        except KeyboardInterrupt:
-            sys.stderr.write("skitter: interrupted; earlier outputs are untouched\n")
-            return EXIT_INTERRUPTED
-        except _Terminated:
-            sys.stderr.write("skitter: terminated; earlier outputs are untouched\n")
-            return EXIT_TERMINATED
-        except MemoryError:
-            sys.stderr.write("skitter: error: out of memory; earlier outputs are untouched\n")
-            return EXIT_INTERNAL
-        except Exception as exc:
-            if os.environ.get("SKITTER_DEBUG"):
+        except BaseException as exc:
+            # A signal's raise that lands inside a callback from C (a compiled kernel boxing
+            # its result, say) comes out as another error (a SystemError): what was
+            # received decides.
+            if signals.received == signal.SIGTERM or isinstance(exc, _Terminated):
+                sys.stderr.write("skitter: terminated; earlier outputs are untouched\n")
+                return EXIT_TERMINATED
+            if signals.received == signal.SIGINT or isinstance(exc, KeyboardInterrupt):
+                sys.stderr.write("skitter: interrupted; earlier outputs are untouched\n")
+                return EXIT_INTERRUPTED
+            if isinstance(exc, MemoryError):
+                sys.stderr.write("skitter: error: out of memory; earlier outputs are untouched\n")
+                return EXIT_INTERNAL
+            if not isinstance(exc, Exception) or os.environ.get("SKITTER_DEBUG"):
                 raise
             sys.stderr.write(
                 f"skitter: internal error: {type(exc).__name__}: {_one_line(exc)} "

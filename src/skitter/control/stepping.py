@@ -17,9 +17,10 @@ from skitter.control.params import StepParams
 from skitter.control.swing import Swings
 from skitter.footholds import first_entry
 from skitter.gait import GaitClock
+from skitter.kernels import kernel
 from skitter.posture import Posture
 
-__all__ = ["Stepper", "plant", "swing_progress"]
+__all__ = ["Stepper", "lift_off", "plant", "swing_progress"]
 
 
 def swing_progress(
@@ -39,6 +40,42 @@ def plant(
     legs.anchor_local[which] = backend.to_local(bodies, points)
     legs.feet[which] = points
     legs.free_feet[which] = points
+
+
+def lift_off(
+    stance: np.ndarray,
+    old_phase: np.ndarray,
+    new_phase: np.ndarray,
+    duty: float,
+    feet: np.ndarray,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    footholds: np.ndarray,
+    stride: np.ndarray,
+    max_stride: float,
+) -> np.ndarray:
+    """(L,) bool: the standing legs (`stance`) that lift off this tick, the clock having
+    moved their phases from `old_phase` to `new_phase`; `feet` (L, 3) world, `footholds`
+    (L, 3) nominal in the body frame at `position`, `rotation`. The numpy reference of
+    kernels/stepping.py."""
+    due = stance & (old_phase < duty) & (new_phase >= duty)
+    lift = np.zeros(len(stance), dtype=bool)
+    if not (due.any() or stance.all()):
+        return lift
+    # How far each standing foot has been carried from its nominal foothold.
+    off = (feet - position) @ rotation - footholds
+    drift = np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2)
+    # A leg steps on schedule when it has somewhere to go: the command moves it, or it
+    # was left off-centre. A leg carried out of its comfortable reach steps early, as
+    # long as half the legs stay down.
+    moving = stride > 0.05 * max_stride
+    lift = due & (moving | (drift > 0.15 * max_stride))
+    early = stance & ~due & (drift > 0.65 * max_stride)
+    if early.any():
+        room = len(stance) // 2 - int((~stance).sum() + lift.sum())
+        order = np.argsort(-np.where(early, drift, -1.0))[: max(room, 0)]
+        lift[order[early[order]]] = True
+    return lift
 
 
 class Stepper:
@@ -81,23 +118,11 @@ class Stepper:
                 self.give_up(legs, np.nonzero(waiting)[0], target)
         self.stalled = 0.0
         clock.cycles = new_cycles
-        stance = legs.stance
-        due = stance & (old < clock.duty) & (new >= clock.duty)
-        if not (due.any() or stance.all()):
-            return
-        # How far each standing foot has been carried from its nominal foothold.
-        off = (legs.feet - target.position) @ target.rotation - params.footholds
-        drift = np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2)
-        # A leg steps on schedule when it has somewhere to go: the command moves it, or it
-        # was left off-centre. A leg carried out of its comfortable reach steps early, as
-        # long as half the legs stay down.
-        moving = legs.stride > 0.05 * params.max_stride
-        lift = due & (moving | (drift > 0.15 * params.max_stride))
-        early = stance & ~due & (drift > 0.65 * params.max_stride)
-        if early.any():
-            room = legs.n_legs // 2 - int((~stance).sum() + lift.sum())
-            order = np.argsort(-np.where(early, drift, -1.0))[: max(room, 0)]
-            lift[order[early[order]]] = True
+        decide = kernel("stepping", "lift_off") if self.backend.compiled else lift_off
+        lift = decide(
+            legs.stance, old, new, clock.duty, legs.feet, target.position, target.rotation,
+            params.footholds, legs.stride, params.max_stride,
+        )  # fmt: skip
         if lift.any():
             self.lift(legs, np.nonzero(lift)[0], target)
 

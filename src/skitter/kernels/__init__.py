@@ -20,7 +20,7 @@ from skitter.errors import ConfigError
 __all__ = ["MODULES", "kernel"]
 
 # Every kernel module (each has a `warm_up`); `python -m skitter.kernels` builds them all.
-MODULES = ("ccd", "posture", "rays", "paths", "footholds", "swing", "drive")
+MODULES = ("ccd", "posture", "rays", "paths", "footholds", "swing", "drive", "stepping")
 
 
 @functools.cache

@@ -1,0 +1,80 @@
+"""The gait's lift-off decision, compiled: which standing legs start their swing this tick
+(`Stepper.advance` after its touch-downs).
+
+The numpy reference is `Stepper.advance` with the kernels off, which this mirrors step for
+step: legs due by the clock lift if they have somewhere to go (the command moves them, or
+they were left off-centre), and a leg carried out of its comfortable reach lifts early
+while half the legs stay down. Only rounding differs (numpy's product with the body frame
+is BLAS's); its only use is in comparisons.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["lift_off", "warm_up"]
+
+
+@njit(cache=True, nogil=True)
+def lift_off(
+    stance: np.ndarray,
+    old_phase: np.ndarray,
+    new_phase: np.ndarray,
+    duty: float,
+    feet: np.ndarray,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    footholds: np.ndarray,
+    stride: np.ndarray,
+    max_stride: float,
+) -> np.ndarray:
+    """(L,) bool: the legs that lift off. `stance` (L,) bool: down now; the phases before
+    and after this tick's advance; `feet` (L, 3) world; the body's `position` and
+    `rotation` (3, 3) in which `footholds` (L, 3) are the nominal ones."""
+    n = stance.shape[0]
+    lift = np.zeros(n, dtype=np.bool_)
+    due = np.zeros(n, dtype=np.bool_)
+    any_due, all_stance = False, True
+    for i in range(n):
+        due[i] = stance[i] and old_phase[i] < duty and new_phase[i] >= duty
+        any_due = any_due or due[i]
+        all_stance = all_stance and stance[i]
+    if not (any_due or all_stance):
+        return lift
+    drift = np.empty(n)
+    for i in range(n):
+        d0 = feet[i, 0] - position[0]
+        d1 = feet[i, 1] - position[1]
+        d2 = feet[i, 2] - position[2]
+        # How far each standing foot has been carried from its nominal foothold.
+        x = d0 * rotation[0, 0] + d1 * rotation[1, 0] + d2 * rotation[2, 0] - footholds[i, 0]
+        y = d0 * rotation[0, 1] + d1 * rotation[1, 1] + d2 * rotation[2, 1] - footholds[i, 1]
+        drift[i] = math.sqrt(x * x + y * y)
+    early = np.zeros(n, dtype=np.bool_)
+    lifting, down = 0, 0
+    for i in range(n):
+        moving = stride[i] > 0.05 * max_stride
+        lift[i] = due[i] and (moving or drift[i] > 0.15 * max_stride)
+        early[i] = stance[i] and not due[i] and drift[i] > 0.65 * max_stride
+        lifting += lift[i]
+        down += not stance[i]
+    if early.any():
+        room = n // 2 - (down + lifting)
+        key = np.where(early, -drift, 1.0)  # the farthest carried first
+        order = np.argsort(key)[: max(room, 0)]
+        for i in order:
+            if early[i]:
+                lift[i] = True
+    return lift
+
+
+def warm_up() -> None:
+    """Build it for the argument types every call passes, on two legs."""
+    yes = np.ones(2, dtype=np.bool_)
+    lift_off(
+        yes, np.zeros(2), np.ones(2), 0.5, np.zeros((2, 3)), np.zeros(3), np.eye(3),
+        np.ones((2, 3)), np.ones(2), 0.1,
+    )  # fmt: skip
