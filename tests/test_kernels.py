@@ -559,3 +559,17 @@ def test_compiled_lift_off_equals_numpy_when_legs_lift_early() -> None:
         assert np.array_equal(got, want)
         early += int((want & ~(stance & (old < 0.6) & (new >= 0.6))).sum())
     assert early > 100, early
+
+
+def test_a_whole_run_with_the_kernels_equals_the_numpy_run() -> None:
+    """The bridge walked 3 s with every kernel on and with `sim.kernels = "numpy"`: the same
+    footholds at the same ticks, and the bodies within a micrometre (the bridge is a walk
+    that does not amplify rounding; its figures' spread is under a millimetre)."""
+    runs = []
+    for kernels in ("compiled", "numpy"):
+        run = load_run("bridge", overrides={"sim.kernels": kernels})
+        runs.append(Simulation(run).execute(SECONDS).arrays)
+    compiled, numpy_run = runs
+    assert np.array_equal(compiled["foot_attached"], numpy_run["foot_attached"])
+    for key in ("body_pos", "kin_body_pos", "kin_foot_pos", "support_pos"):
+        assert float(np.abs(compiled[key] - numpy_run[key]).max()) < 1e-6, key
