@@ -87,16 +87,17 @@ def first_entry(
     start lying on a surface (a foot just lifting off it) still sees that surface if the
     segment goes into it. A ray whose first face is one it leaves (it starts inside a
     solid) is not blocked. `cloth=False` looks past cloths."""
-    if backend.compiled:
-        fields = backend.segment_entries(
-            np.ascontiguousarray(starts, dtype=float),
-            np.ascontiguousarray(ends, dtype=float),
-            np.full(len(starts), float(tolerance)),
-            float(back),
-            cloth,
+    tables = backend.ray_tables(cloth)
+    if tables is not None:  # the compiled query (kernels/paths.py)
+        return Path(
+            *kernel("paths", "first_entry")(
+                np.ascontiguousarray(starts, dtype=float),
+                np.ascontiguousarray(ends, dtype=float),
+                np.full(len(starts), float(tolerance)),
+                float(back),
+                tables,
+            )
         )
-        if fields is not None:
-            return Path(*fields)
     return _entry_and_rays(backend, starts, ends, tolerance, back, cloth=cloth)[0]
 
 
@@ -113,29 +114,26 @@ def _entry_and_rays(
     the `rays` (origins, directions, length), whose hits come back as `cast_rays` gives
     them, hits beyond the length counted as misses."""
     n = len(starts)
-    if backend.compiled and rays is not None:
-        fused = backend.segment_entries_and_rays(
+    tables = None if rays is None else backend.ray_tables(cloth)
+    if rays is not None and tables is not None:  # the compiled query (kernels/paths.py)
+        every = np.broadcast_to(np.asarray(tolerance, float), (n,))
+        cast = (np.require(rays[0], float, ("C", "W")), np.require(rays[1], float, ("C", "W")))
+        path, extra_hits = kernel("paths", "entries_and_rays")(
             np.ascontiguousarray(starts, dtype=float),
             np.ascontiguousarray(ends, dtype=float),
-            np.require(np.broadcast_to(np.asarray(tolerance, float), (n,)), None, ("C", "W")),
+            np.require(every, None, ("C", "W")),
             float(back),
-            rays,
+            (*cast, float(rays[2])),
+            tables,
         )
-        if fused is not None:
-            return Path(*fused[0]), fused[1]
-    if backend.compiled:
-        direction, length, origin, reach = kernel("paths", "segments")(
-            np.ascontiguousarray(starts, dtype=float), np.ascontiguousarray(ends, dtype=float),
-            float(back),
-        )  # fmt: skip
-    else:
-        v = ends - starts
-        length = np.sqrt((v * v).sum(axis=1))
-        direction = v / np.maximum(length, 1e-12)[:, None]
-        if length.min() <= 1e-12:
-            direction[length <= 1e-12] = (0.0, 0.0, 1.0)
-        origin = starts - back * direction if back else starts
-        reach = float(length.max()) + back
+        return Path(*path), RayHits(*extra_hits)
+    v = ends - starts
+    length = np.sqrt((v * v).sum(axis=1))
+    direction = v / np.maximum(length, 1e-12)[:, None]
+    if length.min() <= 1e-12:
+        direction[length <= 1e-12] = (0.0, 0.0, 1.0)
+    origin = starts - back * direction if back else starts
+    reach = float(length.max()) + back
     extra = None
     if rays is None:
         hits = backend.cast_rays(origin, direction, reach, cloth)
@@ -150,13 +148,6 @@ def _entry_and_rays(
         far = both.distance[n:]
         far = np.where(far <= rays[2], far, np.inf)
         extra = RayHits(far, both.body[n:], both.point[n:], both.normal[n:])
-    if backend.compiled:
-        every = np.broadcast_to(np.asarray(tolerance, float), (n,))
-        tolerances = np.require(every, None, ("C", "W"))
-        blocked, distance, point = kernel("paths", "entries")(
-            starts, ends, direction, length, tolerances, float(back), hits.distance, hits.normal
-        )
-        return Path(blocked, distance, point, hits.body, hits.normal, direction, length), extra
     along = hits.distance - back
     # Entered (a face turned toward the ray) before the end; false for misses (inf) and
     # for segments of no length.
@@ -191,7 +182,7 @@ def find_footholds(
     nearest-support query within `span` of their point, before any ray.
     """
     n = len(nominal)
-    geometry = backend.foothold_tables() if backend.compiled else None
+    geometry = backend.foothold_tables()
     if geometry is not None:
         f64 = np.float64
         found, point, body, by_distance = kernel("footholds", "find")(

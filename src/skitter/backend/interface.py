@@ -132,30 +132,6 @@ class Backend(Protocol):
         presses aside rather than passes through."""
         ...
 
-    def segment_entries(
-        self,
-        starts: np.ndarray,
-        ends: np.ndarray,
-        tolerance: np.ndarray,
-        back: float,
-        cloth: bool,
-    ) -> tuple[np.ndarray, ...] | None:
-        """Where segments first enter a support (`footholds.first_entry`, its `Path`'s
-        fields in order) in one compiled query, or None where the backend cannot."""
-        ...
-
-    def segment_entries_and_rays(
-        self,
-        starts: np.ndarray,
-        ends: np.ndarray,
-        tolerance: np.ndarray,
-        back: float,
-        rays: tuple[np.ndarray, np.ndarray, float],
-    ) -> tuple[tuple[np.ndarray, ...], RayHits] | None:
-        """`segment_entries`, and the `rays` (origins, directions, length) in the same
-        compiled query, or None where the backend cannot."""
-        ...
-
     def ray_tables(self, cloth: bool = True) -> tuple[np.ndarray, ...] | None:
         """The supports' geometry for the compiled queries, or None where the backend
         cannot give it (`cloth`: cloths must be seen)."""

@@ -31,6 +31,7 @@ from skitter.errors import EngineError
 from skitter.geometry import clamp
 from skitter.kernels import kernel
 from skitter.kinematics import LegChains
+from skitter.morphology import Morphology
 from skitter.overlays import Overlay
 
 __all__ = ["MujocoBackend"]
@@ -175,7 +176,7 @@ class MujocoBackend:
     def __init__(
         self,
         scene: SceneConfig,
-        creature: CreatureConfig | None = None,
+        creature: Morphology | CreatureConfig | None = None,  # a file is resolved by compose
         chains: LegChains | None = None,
     ) -> None:
         xml, names = compose(scene, creature, chains)
@@ -260,15 +261,11 @@ class MujocoBackend:
         self._warnings_seen = np.zeros(len(_BAD_WARNINGS), dtype=int)
         self._gripped = np.zeros(0, dtype=int)  # support bodies holding a grip's reaction
         self._geom_body = m.geom_bodyid.copy()
-        self._ray_geoms = _ray_geoms(m)
+        seen = _ray_geoms(m).astype(np.int64)
         # The compiled caster (kernels/rays.py) takes the primitive shapes; a support of
         # another shape (a mesh, a height field) leaves every ray to the engine.
-        self._ray_shapes_known = bool(np.isin(m.geom_type[self._ray_geoms], _RAY_SHAPES).all())
+        self._ray_shapes_known = bool(np.isin(m.geom_type[seen], _RAY_SHAPES).all())
         self.compiled = True
-        self._ray_kinds = m.geom_type[self._ray_geoms].astype(np.int32)
-        self._ray_geoms = self._ray_geoms.astype(np.int64)
-        self._ray_sizes = m.geom_size[self._ray_geoms].copy()
-        self._ray_body = m.geom_bodyid[self._ray_geoms].astype(np.int64)
         # Views into the engine's state (its buffers stay put): each attribute read of
         # MjData makes a new array object, a few hundred ns that the hot loop would pay.
         d = self.data
@@ -283,11 +280,11 @@ class MujocoBackend:
             self._geom_xpos, self._geom_xmat,
         )  # fmt: skip
         # The compiled caster's geometry (kernels/rays.py `Tables`).
-        plane = self._ray_kinds == int(mujoco.mjtGeom.mjGEOM_PLANE)  # unbounded
-        bounds = np.where(plane, np.inf, m.geom_rbound[self._ray_geoms])
+        kinds = m.geom_type[seen].astype(np.int32)
+        plane = kinds == int(mujoco.mjtGeom.mjGEOM_PLANE)  # unbounded
         self._ray_tables = (
-            self._ray_geoms, self._ray_kinds, self._ray_body, self._ray_sizes, bounds,
-            self._geom_xpos, self._geom_xmat,
+            seen, kinds, m.geom_bodyid[seen].astype(np.int64), m.geom_size[seen].copy(),
+            np.where(plane, np.inf, m.geom_rbound[seen]), self._geom_xpos, self._geom_xmat,
         )  # fmt: skip
         self._renderer: mujoco.Renderer | None = None
         mujoco.mj_forward(m, self.data)
@@ -351,9 +348,10 @@ class MujocoBackend:
         # of one ray is read-only: a type of its own, compiled anew).
         origins = np.require(origins, np.float64, ("C", "W"))
         directions = np.require(directions, np.float64, ("C", "W"))
-        if self.compiled_rays and not (cloth and self._flex_vert_body):
+        tables = self.ray_tables(cloth)
+        if tables is not None:
             found, body, point, normal = kernel("rays", "hits")(
-                origins, directions, self._ray_tables, max_distance
+                origins, directions, tables, max_distance
             )
             return RayHits(found, body, point, normal)
         found, body, normal = self._rays(origins, directions, max_distance)
@@ -367,50 +365,6 @@ class MujocoBackend:
             miss = ~np.isfinite(found)
         point = origins + directions * np.where(miss, 0.0, found)[:, None]
         return RayHits(found, body, point, normal)
-
-    def segment_entries(
-        self,
-        starts: np.ndarray,
-        ends: np.ndarray,
-        tolerance: np.ndarray,
-        back: float,
-        cloth: bool,
-    ) -> tuple[np.ndarray, ...] | None:
-        """`footholds.first_entry`'s path fields in one compiled call (kernels/paths.py),
-        or None where that cannot be (kernels off, a shape the caster does not take, or a
-        cloth to be seen, which only the engine's rays see)."""
-        tables = self.ray_tables(cloth)
-        if tables is None:
-            return None
-        fields: tuple[np.ndarray, ...] = kernel("paths", "first_entry")(
-            starts, ends, tolerance, back, tables
-        )
-        return fields
-
-    def segment_entries_and_rays(
-        self,
-        starts: np.ndarray,
-        ends: np.ndarray,
-        tolerance: np.ndarray,
-        back: float,
-        rays: tuple[np.ndarray, np.ndarray, float],
-    ) -> tuple[tuple[np.ndarray, ...], RayHits] | None:
-        """`segment_entries` (cloth seen), and in the same query the `rays` (origins,
-        directions, length) as `cast_rays` gives them, hits beyond the length counted as
-        misses; None where it cannot be one compiled call."""
-        tables = self.ray_tables()
-        if tables is None:
-            return None
-        origins, directions, length = rays
-        rays_in = (
-            np.ascontiguousarray(origins, dtype=float),
-            np.ascontiguousarray(directions, dtype=float),
-            float(length),
-        )
-        path, extra = kernel("paths", "entries_and_rays")(
-            starts, ends, tolerance, back, rays_in, tables
-        )
-        return path, RayHits(*extra)
 
     def ray_tables(self, cloth: bool = True) -> tuple[np.ndarray, ...] | None:
         """The supports' geometry the compiled queries read (kernels/rays.py `Tables`), or
@@ -447,11 +401,10 @@ class MujocoBackend:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Rays against the supports' geoms: distance (-1 for a miss, or beyond
         `max_distance`), body hit (0 for a miss) and face normal (zero for a miss)."""
-        if self.compiled_rays:
+        tables = self.ray_tables(cloth=False)  # a cloth's rays are added by the caller
+        if tables is not None:
             found: np.ndarray
-            found, body, normal = kernel("rays", "cast")(
-                origins, directions, self._ray_tables, max_distance
-            )
+            found, body, normal = kernel("rays", "cast")(origins, directions, tables, max_distance)
             return found, body, normal
         return self.engine_rays(origins, directions, max_distance)
 

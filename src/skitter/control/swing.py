@@ -126,7 +126,7 @@ class Swings:
         """
         slack, clearance = self.params.touch_slack, self.params.clearance
         start = legs.free_feet[which]
-        tables = self.backend.ray_tables(cloth=False) if self.backend.compiled else None
+        tables = self.backend.ray_tables(cloth=False)
         if tables is not None:  # the compiled kernel (kernels/swing.py)
             out, free = kernel("swing", "clear_moves")(
                 start, np.ascontiguousarray(targets, np.float64), slack, clearance, tables

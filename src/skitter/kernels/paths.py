@@ -1,8 +1,9 @@
-"""Where straight segments first enter a support, compiled: the arithmetic of
-`footholds._entry_and_rays` around its one engine query, before it (`segments`) and after
-it (`entries`).
+"""Where straight segments first enter a support, compiled: `footholds.first_entry` and
+`footholds._entry_and_rays` in one call each, the rays cast against the supports' geometry
+(kernels/rays.py) between the arithmetic before the cast (`segments`) and after it
+(`entries`).
 
-The numpy reference is `footholds._entry_and_rays` with `compiled` false, which this
+The numpy reference is `footholds._entry_and_rays` with the kernels off, which this
 mirrors operation for operation (the same sums in the same order), so the two agree to
 the last bit on every input the tests give them.
 """
@@ -131,10 +132,8 @@ def entries_and_rays(
 
 
 def warm_up() -> None:
-    """Build all three for the argument types every call passes, on one segment."""
+    """Build both queries for the argument types every call passes, on one segment."""
     start, end = np.zeros((1, 3)), np.ones((1, 3))
-    direction, length, _, _ = segments(start, end, 0.0)
-    entries(start, end, direction, length, np.zeros(1), 0.0, np.full(1, np.inf), np.zeros((1, 3)))
     tables = example_tables()
     first_entry(start, end, np.zeros(1), 0.0, tables)
     entries_and_rays(start, end, np.zeros(1), 0.0, (start, end, 1.0), tables)
