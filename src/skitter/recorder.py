@@ -84,8 +84,9 @@ class Recorder:
         self.capacity = capacity
 
     def observe(self, sim: Simulation, state: DynamicState, tick: Tick, walking: bool) -> None:
-        """Record a control tick: a `Simulation.hooks.after_tick` hook."""
-        self.add(state, tick, sim.backend.creature_momentum(), walking)
+        """Record a control tick of the creature ticking (`Simulation.ticking`): a
+        `Simulation.hooks.after_tick` hook."""
+        self.add(state, tick, sim.ticking.backend.creature_momentum(), walking)
 
     def add(self, state: DynamicState, tick: Tick, momentum: np.ndarray, walking: bool) -> None:
         i = self.n

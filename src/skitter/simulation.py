@@ -25,9 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from skitter.backend import Backend, Camera, make_backend
+from skitter.backend import Backend, Camera, World, make_backend
 from skitter.backend.interface import DynamicState
-from skitter.config.load import LoadedRun
+from skitter.config.load import LoadedRun, Member
 from skitter.config.names import field_of
 from skitter.config.scene import MAX_PHYSICS_STEPS
 from skitter.controller import HybridController, Tick
@@ -41,7 +41,15 @@ from skitter.recorder import Recorder
 from skitter.steering import CommandSchedule, HeadingHold, PurePursuit
 from skitter.units import length
 
-__all__ = ["Hooks", "RunResult", "Simulation"]
+__all__ = [
+    "SHARED_ARRAYS",
+    "Hooks",
+    "RunResult",
+    "Simulation",
+    "Walker",
+    "creature_arrays",
+    "crowd_arrays",
+]
 
 FrameSink = Callable[[np.ndarray], None]
 # Hook signatures: the simulation, then what that moment has.
@@ -107,6 +115,7 @@ def _check_bridge_gap(run: LoadedRun, morph: Morphology, chains: LegChains, rest
     its side, the way it walks)."""
     s = run.scene
     b = s.bridge
+    assert s.start is not None  # a creature's run has its start
     if b is None or b.rope_stiffness <= 0 or s.start.position[0] >= b.start[0]:
         return
     if s.start.direction[0] <= 0:
@@ -131,20 +140,62 @@ def _check_bridge_gap(run: LoadedRun, morph: Morphology, chains: LegChains, rest
         )
 
 
+@dataclass
+class Walker:
+    """One creature of a simulation: what it is, its own view of the engine, its controller
+    and steering, where it started, and how its run stands."""
+
+    name: str  # its [[creatures]] name; "" for a scene's lone creature
+    run: LoadedRun  # the scene as it sees it (its start, command, goal) and its creature
+    morphology: Morphology
+    chains: LegChains
+    backend: Backend  # its view of the world (the supports and queries are shared)
+    controller: HybridController
+    schedule: CommandSchedule
+    start_up: np.ndarray
+    walk_dir: np.ndarray
+    start_delay: float  # it stands this long after `sim.stand_seconds`
+    walk_from: float  # the time it starts walking
+    pursuit: PurePursuit | None = None
+    heading_hold: HeadingHold | None = None
+    tick: Tick | None = None  # its last
+    status: str = "ok"  # ok | arrived | fell | penetrated | diverged
+    reason: str = ""
+    last_root: np.ndarray | None = None  # where its root was at the last check
+
+    @property
+    def body_length(self) -> float:
+        return self.morphology.body_length
+
+
 class Simulation:
-    """One scene with one creature. Holds its own engine state: several can coexist."""
+    """One scene with its creature, or its creatures (`[[creatures]]`), in one engine model.
+    Holds its own engine state: several can coexist.
+
+    Each creature has its own controller, steering and view of the engine (`walkers`); all
+    are ticked in turn each control tick, then the engine steps once for all. The run ends
+    at the first creature that falls, sinks into a support or leaves the scene (its status
+    is the run's, and the reason names it), on any engine instability, when the time is
+    up, or when every creature has arrived at its goal (a creature that arrives stands
+    until the others do). The attributes of one creature (`controller`, `morphology`,
+    `chains`, `walk_dir`, `pursuit`, ...) are the first one's."""
 
     def __init__(
         self, run: LoadedRun, engine: str = "mujoco", overlays: frozenset[str] = frozenset()
     ) -> None:
         self.run = run
         self.overlays = overlays
-        # The creature at its scale, resolved once; the model and the controller read it.
-        self.morphology = resolve(run.creature)
+        members = run.members or (Member("", run, 0.0, ""),)
+        # Each creature at its scale, resolved once; the model and its controller read it.
         compiled = run.scene.sim.kernels == "compiled"
-        self.chains = replace(LegChains.of(self.morphology), compiled=compiled)
+        bodies = []
+        for member in members:
+            morph = resolve(member.run.creature)
+            bodies.append((morph, replace(LegChains.of(morph), compiled=compiled)))
+        self.morphology, self.chains = bodies[0]
         # Below scale 1 the physics and control rates both follow the creature's time scale
-        # √s (skitter/similarity.py): multiplied by the whole number nearest 1/√s.
+        # √s (skitter/similarity.py): multiplied by the whole number nearest 1/√s. The
+        # creatures of one scene share a scale (config.load).
         k = self.morphology.rate_factor
         sim = run.scene.sim
         if k > 1:
@@ -156,6 +207,11 @@ class Simulation:
         self.world_up = -np.asarray(scene.sim.gravity, float) / max(
             np.linalg.norm(scene.sim.gravity), 1e-12
         )
+        self._crowd = [
+            (f"{m.name}_", morph, chains)
+            for m, (morph, chains) in zip(members, bodies, strict=True)
+            if len(members) > 1
+        ]
         empty = self._build(engine)
         empty.step(round(scene.sim.settle_seconds * scene.sim.physics_hz))
         problem = empty.instability()
@@ -168,45 +224,23 @@ class Simulation:
             )
         self.rest_state = empty.support_state()
         empty.close()
-        _check_bridge_gap(run, self.morphology, self.chains, self.rest_state)
-        self.backend: Backend = self._build(engine, with_creature=True)
+        for member, (morph, chains) in zip(members, bodies, strict=True):
+            _check_bridge_gap(member.run, morph, chains, self.rest_state)
+        self.backend: World = self._build(engine, with_creature=True)
         self.backend.compiled = compiled
         self.backend.load_support_state(self.rest_state)
-        self.controller = HybridController(
-            self.morphology,
-            self.chains,
-            self.backend,
-            scene.control,
-            self.control_dt,
-            self.world_up,
-            float(np.linalg.norm(scene.sim.gravity)),
-            scene.command,
-        )
-        c = self.controller
-        self.schedule = CommandSchedule(scene.command, c.max_speed)
-        self.pursuit: PurePursuit | None = None
-        start_up = self.world_up if scene.start.up is None else np.asarray(scene.start.up, float)
-        self.start_up = start_up / np.linalg.norm(start_up)
-        self.walk_dir = np.zeros(3)
-        self.walk_dir[: len(scene.start.direction)] = scene.start.direction
-        self.walk_dir /= np.linalg.norm(self.walk_dir)
-        try:
-            self.controller.place(np.asarray(scene.start.position), self.walk_dir, start_up)
-        except ValueError as exc:
-            raise ConfigError(run.scene_source, "start.position", str(exc)) from None
-        self.body_length = self.morphology.body_length
-        assert c.posture is not None and c.walk_forward is not None  # placed above
-        self.heading_hold: HeadingHold | None = None
-        if scene.control.hold_heading:
-            # The walking plane of the steering metrics (metrics.walking_plane).
-            plane = plane_axes(self.walk_dir, self.start_up)
-            self.heading_hold = HeadingHold(
-                plane, c.walk_forward, scene.control.heading_gain, c.max_yaw_rate, self.control_dt
+        self.walkers = [
+            self._walker(member, morph, chains, view)
+            for member, (morph, chains), view in zip(
+                members, bodies, self.backend.creatures, strict=True
             )
-        if scene.goal is not None:
-            self.pursuit = PurePursuit(
-                scene.goal, c.posture.position, c.max_speed, 0.8 * c.max_yaw_rate
-            )
+        ]
+        first = self.walkers[0]
+        self.controller = first.controller
+        self.schedule, self.pursuit = first.schedule, first.pursuit
+        self.heading_hold = first.heading_hold
+        self.start_up, self.walk_dir = first.start_up, first.walk_dir
+        self.body_length = first.body_length
         # The height the supports are pinned at: the reference their sag is measured from.
         if scene.bridge is not None:
             self.anchor_height = scene.bridge.height
@@ -222,15 +256,72 @@ class Simulation:
         self.controller_seconds = 0.0
         self.physics_seconds = 0.0
         self.render_seconds = 0.0
-        self.manual_command: np.ndarray | None = None
-        self._last_root: np.ndarray | None = None  # where the root was at the last check
+        self.manual_command: np.ndarray | None = None  # steers the first creature
         self.hooks = Hooks()
+        self.ticking = first  # the creature whose control tick runs (the hooks' subject)
 
-    def _build(self, engine: str, with_creature: bool = False) -> Backend:
-        """The engine model of the scene (with the creature, or the supports alone). An
+    def _walker(
+        self, member: Member, morph: Morphology, chains: LegChains, view: Backend
+    ) -> Walker:
+        """One creature's controller and steering, the creature placed on its start."""
+        own = member.run.scene
+        scene = replace(own, sim=self.scene.sim) if own.sim is not self.scene.sim else own
+        source = member.run.scene_source
+        controller = HybridController(
+            morph,
+            chains,
+            view,
+            scene.control,
+            self.control_dt,
+            self.world_up,
+            float(np.linalg.norm(scene.sim.gravity)),
+            scene.command,
+        )
+        c = controller
+        start = scene.start
+        assert start is not None  # one creature's scene, or a member's, has its start
+        start_up = self.world_up if start.up is None else np.asarray(start.up, float)
+        walk_dir = np.zeros(3)
+        walk_dir[: len(start.direction)] = start.direction
+        walk_dir /= np.linalg.norm(walk_dir)
+        walker = Walker(
+            name=member.name,
+            run=member.run,
+            morphology=morph,
+            chains=chains,
+            backend=view,
+            controller=controller,
+            schedule=CommandSchedule(scene.command, c.max_speed),
+            start_up=start_up / np.linalg.norm(start_up),
+            walk_dir=walk_dir,
+            start_delay=member.start_delay,
+            walk_from=scene.sim.stand_seconds + member.start_delay,
+        )
+        where = f"{member.entry}.start.position" if member.entry else "start.position"
+        try:
+            controller.place(np.asarray(start.position), walk_dir, start_up)
+        except ValueError as exc:
+            raise ConfigError(source, where, str(exc)) from None
+        assert c.posture is not None and c.walk_forward is not None  # placed above
+        if scene.control.hold_heading:
+            # The walking plane of the steering metrics (metrics.walking_plane).
+            plane = plane_axes(walk_dir, walker.start_up)
+            walker.heading_hold = HeadingHold(
+                plane, c.walk_forward, scene.control.heading_gain, c.max_yaw_rate, self.control_dt
+            )
+        if scene.goal is not None:
+            walker.pursuit = PurePursuit(
+                scene.goal, c.posture.position, c.max_speed, 0.8 * c.max_yaw_rate
+            )
+        return walker
+
+    def _build(self, engine: str, with_creature: bool = False) -> World:
+        """The engine model of the scene (with the creatures, or the supports alone). An
         engine refusal is bad input: reported against the field it came from."""
         run = self.run
         try:
+            if with_creature and self._crowd:
+                return make_backend(engine, self.scene, crowd=self._crowd)
             if with_creature:
                 return make_backend(engine, self.scene, self.morphology, self.chains)
             return make_backend(engine, self.scene)
@@ -264,7 +355,8 @@ class Simulation:
                 f"{steps:.3g} physics steps, over the limit of {MAX_PHYSICS_STEPS:.3g}",
             )
         ticks = round(seconds * self.control_hz)
-        need = ticks * Recorder.bytes_per_tick(*self._record_shape())
+        per_tick = sum(Recorder.bytes_per_tick(*self._record_shape(w)) for w in self.walkers)
+        need = ticks * per_tick
         # The record, its trimmed copy and the compressed write's buffers.
         need *= 3
         free = available_memory()
@@ -276,10 +368,11 @@ class Simulation:
                 f"{free / 2**30:.1f} GiB of memory free; run shorter or at a lower control_hz",
             )
 
-    def _record_shape(self) -> tuple[int, int, int, int, int]:
+    def _record_shape(self, walker: Walker | None = None) -> tuple[int, int, int, int, int]:
         """Legs, supports, joints (the most of any leg), appendage joints and trunk
-        segments, as recorded."""
-        c, m = self.chains, self.morphology
+        segments, as recorded (of `walker`, default the first)."""
+        w = walker if walker is not None else self.walkers[0]
+        c, m = w.chains, w.morphology
         appendage_joints = sum(a.n_joints for a in m.appendages)
         return (
             c.n_legs,
@@ -302,19 +395,22 @@ class Simulation:
     ) -> RunResult:
         scene = self.scene
         ticks = round(seconds * scene.sim.control_hz)
-        rec = Recorder(ticks, *self._record_shape())
+        recorders = {id(w): Recorder(ticks, *self._record_shape(w)) for w in self.walkers}
+
+        def record(sim: Simulation, state: DynamicState, tick: Tick, walking: bool) -> None:
+            recorders[id(sim.ticking)].observe(sim, state, tick, walking)
+
         status, reason = "ok", ""
         next_frame = 0.0
         frame_dt = 1.0 / scene.video.fps
         cam_target: np.ndarray | None = None
-        record = rec.observe
         self.hooks.after_tick.append(record)
         wall_start = time.perf_counter()
         try:
             for i in range(ticks):
                 state, tick, _ = self.control_tick()
                 if frame_sink is not None and state.time >= next_frame - 1e-9:
-                    cam_target = self._draw(frame_sink, tick.kin_root_pos, cam_target)
+                    cam_target = self._draw(frame_sink, self._look(), cam_target)
                     next_frame += frame_dt
                 status, reason = self.physics_steps(tick)
                 if progress is not None:
@@ -324,35 +420,7 @@ class Simulation:
         finally:
             self.hooks.after_tick.remove(record)
         wall = time.perf_counter() - wall_start
-        arrays = rec.arrays(
-            self.backend.creature_momentum(),
-            self.backend.creature_mass,
-            np.asarray(scene.sim.gravity, float),
-            self.control_dt,
-        )
-        # Joint slots a shorter leg does not have (its padding) are NaN, not angles.
-        padding = self.chains.lengths == 0.0
-        arrays["kin_q"][:, padding] = np.nan
-        arrays["q"][:, padding] = np.nan
-        arrays.update(
-            leg_names=np.array(self.chains.names),
-            appendage_joint_names=np.array(self.backend.appendage_joint_names),
-            trunk_names=np.array([seg.name for seg in self.morphology.segments]),
-            support_names=np.array(self.backend.support_names),
-            support_rest_pos=self.rest_state.support_pos,
-            walk_dir=self.walk_dir,
-            support_anchor_height=np.array(self.anchor_height),
-            world_up=self.world_up,
-            path=self.pursuit.path if self.pursuit is not None else np.zeros((0, 3)),
-            gait_period=np.array(self.controller.clock.period),
-            start_up=self.start_up,
-            control_dt=np.array(self.control_dt),
-            # The gait declared, and the body length: the gait metrics need nothing else.
-            gait_phase_offsets=np.array(self.controller.clock.offsets, float),
-            gait_duty=np.array(self.controller.clock.duty),
-            gait_pattern=np.array(self.morphology.gait.pattern),
-            body_length=np.array(self.body_length),
-        )
+        each = [self._arrays(w, recorders[id(w)]) for w in self.walkers]
         info = {
             "status": status,
             "wall_seconds": wall,
@@ -367,59 +435,148 @@ class Simulation:
             "engine": {"name": self.backend.engine, "version": self.backend.engine_version},
             "gravity": float(np.linalg.norm(scene.sim.gravity)),
         }
-        return RunResult(status, reason, arrays, info)
+        if not self.run.members:
+            return RunResult(status, reason, each[0], info)
+        info["creatures"] = [
+            {
+                "name": w.name,
+                "creature": w.run.creature.name,
+                "status": w.status,
+                "reason": w.reason,
+                "start_delay_s": w.start_delay,
+                "creature_mass_kg": w.backend.creature_mass,
+                "body_length_m": w.body_length,
+                "footholds_missed": dict(
+                    zip(w.chains.names, w.controller.missed.tolist(), strict=True)
+                ),
+            }
+            for w in self.walkers
+        ]
+        info["creature_mass_kg"] = sum(w.backend.creature_mass for w in self.walkers)
+        return RunResult(status, reason, crowd_arrays([w.name for w in self.walkers], each), info)
+
+    def _arrays(self, w: Walker, rec: Recorder) -> dict[str, np.ndarray]:
+        """One creature's trajectory arrays, as a scene with it alone records them."""
+        arrays = rec.arrays(
+            w.backend.creature_momentum(),
+            w.backend.creature_mass,
+            np.asarray(self.scene.sim.gravity, float),
+            self.control_dt,
+        )
+        # Joint slots a shorter leg does not have (its padding) are NaN, not angles.
+        padding = w.chains.lengths == 0.0
+        arrays["kin_q"][:, padding] = np.nan
+        arrays["q"][:, padding] = np.nan
+        arrays.update(
+            leg_names=np.array(w.chains.names),
+            appendage_joint_names=np.array(w.backend.appendage_joint_names),
+            trunk_names=np.array([seg.name for seg in w.morphology.segments]),
+            support_names=np.array(self.backend.support_names),
+            support_rest_pos=self.rest_state.support_pos,
+            walk_dir=w.walk_dir,
+            support_anchor_height=np.array(self.anchor_height),
+            world_up=self.world_up,
+            path=w.pursuit.path if w.pursuit is not None else np.zeros((0, 3)),
+            gait_period=np.array(w.controller.clock.period),
+            start_up=w.start_up,
+            control_dt=np.array(self.control_dt),
+            # The gait declared, and the body length: the gait metrics need nothing else.
+            gait_phase_offsets=np.array(w.controller.clock.offsets, float),
+            gait_duty=np.array(w.controller.clock.duty),
+            gait_pattern=np.array(w.morphology.gait.pattern),
+            body_length=np.array(w.body_length),
+        )
+        return arrays
 
     def control_tick(self) -> tuple[DynamicState, Tick, bool]:
-        """One control tick: read the state, steer, run the controller. No physics yet."""
+        """One control tick: for each creature in turn, read its state, steer it, run its
+        controller (the after_tick hooks see each one: `ticking` is it). No physics yet.
+        Returns the first creature's state, tick and whether it walks."""
         for before in self.hooks.before_tick:
             before(self)
-        start = time.perf_counter()
-        state = self.backend.read_state()
-        walking = state.time >= self.run.scene.sim.stand_seconds - 1e-9
-        self._steer(state.time, walking)
-        tick = self.controller.tick(state, walking)
-        self.controller_seconds += time.perf_counter() - start
-        for after in self.hooks.after_tick:
-            after(self, state, tick, walking)
-        return state, tick, walking
+        first: tuple[DynamicState, Tick, bool] | None = None
+        for w in self.walkers:
+            start = time.perf_counter()
+            state = w.backend.read_state()
+            walking = state.time >= w.walk_from - 1e-9
+            self._steer(w, state.time, walking)
+            tick = w.tick = w.controller.tick(state, walking)
+            self.controller_seconds += time.perf_counter() - start
+            self.ticking = w
+            for after in self.hooks.after_tick:
+                after(self, state, tick, walking)
+            if first is None:
+                first = (state, tick, walking)
+        self.ticking = self.walkers[0]
+        assert first is not None
+        return first
 
     def physics_steps(self, tick: Tick) -> tuple[str, str]:
-        """The physics steps of one control period, then the run's status and its reason."""
+        """The physics steps of one control period (for every creature at once), then the
+        run's status and its reason. `tick` is the first creature's, for the hooks."""
         for before in self.hooks.before_physics:
             before(self, tick)
         start = time.perf_counter()
         self.backend.step(self.substeps)
         self.physics_seconds += time.perf_counter() - start
-        status, reason = self._status(tick.kin_root_pos, tick.kin_root_rot[:, 2])
-        if status == "ok" and self.pursuit is not None and self.pursuit.state.arrived:
-            status = "arrived"
+        status, reason = self._run_status()
         for after in self.hooks.after_physics:
             after(self, tick, status, reason)
         return status, reason
 
-    def _steer(self, time_s: float, walking: bool) -> None:
-        """Hand the controller this tick's command: the manual one when set (a viewer's
-        keyboard), else from the path, else from the time table."""
-        c = self.controller
-        if self.manual_command is not None:
+    def _run_status(self) -> tuple[str, str]:
+        """The run's status after a control period's steps: the engine's instability, else
+        the first creature's that failed (the reason names it, where the scene names its
+        creatures), else `arrived` once every creature has, else ok."""
+        problem = self.backend.instability()
+        if problem:
+            for w in self.walkers:
+                w.status, w.reason = "diverged", problem
+            return "diverged", problem
+        arrived = True
+        for w in self.walkers:
+            assert w.tick is not None  # ticked before the steps
+            # An arrived creature stands, and is watched as before.
+            status, reason = self._status(w, w.tick.kin_root_pos, w.tick.kin_root_rot[:, 2])
+            if status != "ok":
+                w.status, w.reason = status, reason
+                named = f"{w.name}: {w.reason}" if self.run.members else w.reason
+                return w.status, named
+            if w.status == "ok" and w.pursuit is not None and w.pursuit.state.arrived:
+                w.status = "arrived"
+            arrived &= w.status == "arrived"
+        return ("arrived", "") if arrived else ("ok", "")
+
+    def _steer(self, w: Walker, time_s: float, walking: bool) -> None:
+        """Hand a creature's controller this tick's command: the manual one when set (a
+        viewer's keyboard, for the first creature), else from its path, else from its time
+        table."""
+        c = w.controller
+        if self.manual_command is not None and w is self.walkers[0]:
             c.set_command(self.manual_command)
-        elif self.pursuit is not None:
+        elif w.pursuit is not None:
             forward = c.walk_forward
             assert c.posture is not None and forward is not None
-            c.set_command(self.pursuit.update(c.posture.position, forward))
-        elif self.heading_hold is not None:
+            c.set_command(w.pursuit.update(c.posture.position, forward))
+        elif w.heading_hold is not None:
             forward = c.walk_forward
             assert forward is not None
-            c.set_command(self.heading_hold.update(self.schedule.at(time_s), forward, walking))
+            c.set_command(w.heading_hold.update(w.schedule.at(time_s), forward, walking))
         else:
-            c.set_command(self.schedule.at(time_s))
+            c.set_command(w.schedule.at(time_s))
+
+    def _look(self) -> np.ndarray:
+        """Where the camera looks: the kinematic root, or the middle of the creatures'."""
+        roots = [w.tick.kin_root_pos for w in self.walkers if w.tick is not None]
+        return roots[0] if len(roots) == 1 else np.mean(roots, axis=0)
 
     def _draw(
         self, frame_sink: FrameSink, look: np.ndarray, cam_target: np.ndarray | None
     ) -> np.ndarray:
         """Render one frame; the camera eases after the creature so the video does not jitter."""
         start = time.perf_counter()
-        self.controller.pose_display()
+        for w in self.walkers:
+            w.controller.pose_display()
         cam_target = look.copy() if cam_target is None else cam_target + 0.15 * (look - cam_target)
         v = self.run.scene.video
         frame_sink(
@@ -429,23 +586,33 @@ class Simulation:
         return cam_target
 
     def overlay(self, names: frozenset[str] | None = None) -> Overlay | None:
-        """This moment's debug drawings (`names`, else the run's), or None if there are none."""
+        """This moment's debug drawings (`names`, else the run's), or None if there are none:
+        every creature's."""
         names = self.overlays if names is None else names
         if not names:
             return None
-        path = self.pursuit.path if self.pursuit is not None else None
-        feet = self.backend.read_state().foot_pos
-        return build_overlay(names, self.controller, feet, path)
+        drawn = Overlay()
+        for w in self.walkers:
+            path = w.pursuit.path if w.pursuit is not None else None
+            feet = w.backend.read_state().foot_pos
+            one = build_overlay(names, w.controller, feet, path)
+            if len(self.walkers) == 1:
+                return one
+            drawn.ghost |= one.ghost
+            drawn.lines += one.lines
+            drawn.dots += one.dots
+        return drawn
 
-    def _root_crossing(self, root: np.ndarray) -> str:
-        """Why the dynamic root went through a support since the last check, else "". The
-        contact check sees only what is inside a support now; a part dragged clean through
-        a thin one within one control period would slip past it, so the root's path is
-        checked too (one ray)."""
-        last, self._last_root = self._last_root, root.copy()
+    def _root_crossing(self, root: np.ndarray, walker: Walker | None = None) -> str:
+        """Why a creature's (default the first's) dynamic root went through a support since
+        the last check, else "". The contact check sees only what is inside a support now; a
+        part dragged clean through a thin one within one control period would slip past it,
+        so the root's path is checked too (one ray)."""
+        w = walker if walker is not None else self.walkers[0]
+        last, w.last_root = w.last_root, root.copy()
         if last is None:
             return ""
-        path = first_entry(self.backend, last[None], root[None], 0.0)
+        path = first_entry(w.backend, last[None], root[None], 0.0)
         if not path.blocked[0]:
             return ""
         t = self.backend.time
@@ -454,25 +621,58 @@ class Simulation:
             f"between t={t - self.control_dt:.2f} s and t={t:.2f} s"
         )
 
-    def _status(self, kin_root: np.ndarray, kin_up: np.ndarray) -> tuple[str, str]:
-        problem = self.backend.instability()
-        if problem:
-            return "diverged", problem
-        root = self.backend.root_position()
+    def _status(self, w: Walker, kin_root: np.ndarray, kin_up: np.ndarray) -> tuple[str, str]:
+        """One creature's status after the steps (the engine's instability is the run's)."""
+        b = w.backend
+        root = b.root_position()
         if float(np.abs(root).max()) > self.extent:
             return "diverged", f"the creature left the scene (root at {np.round(root, 2).tolist()})"
-        sunk = self.backend.penetration()
+        sunk = b.penetration()
         if sunk is not None:
             return "penetrated", sunk.reason
-        crossed = self._root_crossing(root)
+        crossed = self._root_crossing(root, w)
         if crossed:
             return "penetrated", crossed
         off = root - kin_root
         gap = math.sqrt(float(off @ off))
-        if gap > self.body_length:
+        if gap > w.body_length:
             return "fell", f"the body dropped {length(gap)} away from its footing"
-        tilt = float(self.backend.root_up() @ kin_up)
+        tilt = float(b.root_up() @ kin_up)
         if tilt < 0.0:
             angle = math.degrees(math.acos(max(tilt, -1.0)))
             return "fell", f"the body rolled over, its up {angle:.0f} deg from the kinematic up"
         return "ok", ""
+
+
+# The arrays of a scene with several creatures that all share: the times, the supports and
+# the world. Every other array is a creature's own, under `<name>.<key>`.
+SHARED_ARRAYS = (
+    "t",
+    "support_pos",
+    "support_rest_pos",
+    "support_names",
+    "support_anchor_height",
+    "world_up",
+    "control_dt",
+)
+
+
+def crowd_arrays(names: list[str], each: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """The arrays of several creatures as trajectory.npz holds them: the shared ones once,
+    each creature's own under `<name>.<key>`, `creature_names`, and the whole crowd's
+    `support_force`, `walking` (any of them walks) and `creature_mass`."""
+    out = {key: each[0][key] for key in SHARED_ARRAYS}
+    for name, arrays in zip(names, each, strict=True):
+        out.update({f"{name}.{k}": v for k, v in arrays.items() if k not in SHARED_ARRAYS})
+    out["creature_names"] = np.array(names)
+    out["support_force"] = np.sum([a["support_force"] for a in each], axis=0)
+    out["walking"] = np.any([a["walking"] for a in each], axis=0)
+    return out
+
+
+def creature_arrays(arrays: dict[str, np.ndarray], name: str) -> dict[str, np.ndarray]:
+    """One creature's arrays out of a crowd's (`crowd_arrays`, trajectory.npz), keyed as a
+    scene with it alone records them: what `metrics.compute_metrics` reads."""
+    prefix = f"{name}."
+    own = {k.removeprefix(prefix): v for k, v in arrays.items() if k.startswith(prefix)}
+    return {**{key: arrays[key] for key in SHARED_ARRAYS}, **own}

@@ -7,6 +7,7 @@ from skitter.backend.interface import (
     EngineInputs,
     RayHits,
     SupportState,
+    World,
 )
 
 __all__ = [
@@ -16,11 +17,12 @@ __all__ = [
     "EngineInputs",
     "RayHits",
     "SupportState",
+    "World",
     "make_backend",
 ]
 
 
-def make_backend(engine: str, *args, **kwargs) -> Backend:
+def make_backend(engine: str, *args, **kwargs) -> World:
     """Build the named engine's backend; the engine module is imported only here."""
     if engine == "mujoco":
         from skitter.backend.mujoco_backend import MujocoBackend

@@ -22,6 +22,7 @@ __all__ = [
     "Penetration",
     "RayHits",
     "SupportState",
+    "World",
 ]
 
 
@@ -248,3 +249,13 @@ class Backend(Protocol):
     def close(self) -> None: ...
 
     def raw_step_rate(self, steps: int) -> float: ...
+
+
+class World(Backend, Protocol):
+    """A backend holding a scene's supports and all its creatures. `creatures` are their
+    own views of it, one per controller: the creature-facing methods of each act on that
+    creature, the supports, queries and stepping are the world's. The creature-facing
+    methods of the world itself act on the first creature."""
+
+    @property
+    def creatures(self) -> tuple[Backend, ...]: ...

@@ -4,12 +4,18 @@ Collision bits: creature geoms collide only with supports (contype 2, conaffinit
 support geoms only with the creature (contype 1, conaffinity 2), and the kinematic copy
 with nothing. Geom groups: 0 supports, 1 decoration, 2 kinematic creature (shown),
 3 dynamic creature (hidden in videos), 5 scenery that collides but offers no footholds.
-Ray casts see groups 0 and 1 only.
+Ray casts see groups 0 and 1 only. Several creatures in one scene share those bits, so
+they never touch one another: each walks through the others as through air (their
+controllers see only the supports), and they meet only through the supports they load.
+Each one's elements are then prefixed with its name (`ant3_L1_seg0`); a lone creature's are
+not.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -57,6 +63,10 @@ class ModelNames:
     appendage_joints: tuple[str, ...] = ()
     appendage_segments: tuple[str, ...] = ()
     trunk_segments: tuple[str, ...] = ()  # the segments behind the root, front to back
+    prefix: str = ""  # of every element of this creature ("ant3_"), where there are several
+    # Several creatures: each one's names (its creature fields and prefix); the creature
+    # fields above are then empty.
+    crowd: tuple[ModelNames, ...] = ()
 
 
 def hanging_angles(n: int, link: float, slack: float) -> np.ndarray:
@@ -534,6 +544,24 @@ def _appendages_xml(m: Morphology) -> tuple[str, str, str]:
     return "".join(dynamic), "".join(kinematic), "".join(actuators)
 
 
+def _creature_names(morph: Morphology, chains: LegChains) -> ModelNames:
+    """The names of one creature's elements the backend resolves (no supports')."""
+    chain_joints = [(a.name, k) for a in morph.appendages for k in range(a.n_joints)]
+    return ModelNames(
+        support_bodies=(),
+        support_sites=(),
+        support_point_bodies=(),
+        support_joints=(),
+        leg_names=chains.names,
+        n_joints=chains.n_joints,
+        body_parts=tuple(p.name for seg in morph.segments for p in seg.parts),
+        leg_joints=tuple(leg.n_joints for leg in morph.legs),
+        appendage_joints=tuple(f"{name}_a{k}" for name, k in chain_joints),
+        appendage_segments=tuple(f"{name}_seg{k}" for name, k in chain_joints),
+        trunk_segments=tuple(seg.name for seg in morph.segments[1:]),
+    )
+
+
 ASSETS = """
 <asset>
   <texture name="sky" type="skybox" builtin="gradient" rgb1="0.62 0.75 0.88" rgb2="0.95 0.96 0.98"
@@ -549,14 +577,32 @@ ASSETS = """
 """
 
 
+# The attributes of a creature's elements that give or take a name.
+_NAMED = re.compile(r'\b(name|joint|body1|body2|site)="([^"]*)"')
+
+
+def _prefixed(xml: str, prefix: str) -> str:
+    """`xml` (one creature's elements) with every name it gives and every name it refers
+    to prefixed, the world's excepted."""
+
+    def one(m: re.Match[str]) -> str:
+        key, value = m.group(1), m.group(2)
+        return m.group(0) if value == "world" else f'{key}="{prefix}{value}"'
+
+    return _NAMED.sub(one, xml)
+
+
 def compose(
     scene: SceneConfig,
     creature: Morphology | CreatureConfig | None,
     chains: LegChains | None,
+    crowd: Sequence[tuple[str, Morphology, LegChains]] = (),
 ) -> tuple[str, ModelNames]:
     """The MJCF text of `scene`, with `creature` in it unless it is None (empty supports).
     A creature file not yet resolved (`CreatureConfig`) is resolved here; `chains` are its
-    legs (`LegChains.of`)."""
+    legs (`LegChains.of`). Several creatures come as `crowd` instead (creature None): (name
+    prefix, morphology, chains) each, all at one scale (their contacts' softness follows
+    it)."""
     # jacobian="sparse": these models (a few dozen dofs, most in separate leg chains) step
     # 20-30% faster with sparse constraint Jacobians than with the dense ones MuJoCo's
     # "auto" picks below 60 dofs (bench, same walking states stepped both ways).
@@ -568,6 +614,9 @@ def compose(
     # none, and the cloth's own). A foot then sinks by the same fraction of the creature at
     # every scale. At scale 1 nothing is written and the engine's defaults stand.
     morph = resolve(creature) if isinstance(creature, CreatureConfig) else creature
+    if crowd:
+        assert morph is None, "one creature, or a crowd"
+        morph = crowd[0][1]
     contact_time, contact_length = 1.0, 1.0
     defaults = ""
     if morph is not None and morph.law.length != 1.0:
@@ -614,23 +663,17 @@ def compose(
     if scene.cloth is not None:
         cxml, point_bodies = _cloth_xml(scene.cloth, contact_time, contact_length)
         world.append(cxml)
-    leg_names: tuple[str, ...] = ()
-    n_joints = 0
-    leg_joints: tuple[int, ...] = ()
-    parts: tuple[str, ...] = ()
-    app_joints: tuple[str, ...] = ()
-    app_segments: tuple[str, ...] = ()
-    if morph is not None and chains is not None:
-        cx, ceq, cact = _creature_xml(morph, chains)
+    members: list[ModelNames] = []
+    if morph is not None and chains is not None and not crowd:
+        crowd = [("", morph, chains)]
+    for prefix, member, member_chains in crowd:
+        cx, ceq, cact = _creature_xml(member, member_chains)
+        if prefix:
+            cx, ceq, cact = _prefixed(cx, prefix), _prefixed(ceq, prefix), _prefixed(cact, prefix)
         world.append(cx)
         equality.append(ceq)
         actuators.append(cact)
-        leg_names, n_joints = chains.names, chains.n_joints
-        leg_joints = tuple(leg.n_joints for leg in morph.legs)
-        parts = tuple(p.name for seg in morph.segments for p in seg.parts)
-        chain_joints = [(a.name, k) for a in morph.appendages for k in range(a.n_joints)]
-        app_joints = tuple(f"{name}_a{k}" for name, k in chain_joints)
-        app_segments = tuple(f"{name}_seg{k}" for name, k in chain_joints)
+        members.append(replace(_creature_names(member, member_chains), prefix=prefix))
     xml = f"""<mujoco model="skitter_{scene.name}">
 <compiler angle="radian" autolimits="true" inertiafromgeom="true" boundinertia="{MIN_INERTIA:g}"/>
 <option timestep="{dt:.6g}" integrator="implicitfast" cone="elliptic" jacobian="sparse"
@@ -655,12 +698,18 @@ def compose(
         support_sites=tuple(f"{b}_ref" for b in support_bodies),
         support_point_bodies=tuple(point_bodies),
         support_joints=tuple(support_joints),
-        leg_names=leg_names,
-        n_joints=n_joints,
-        body_parts=parts,
-        leg_joints=leg_joints,
-        appendage_joints=app_joints,
-        trunk_segments=tuple(seg.name for seg in morph.segments[1:]) if morph else (),
-        appendage_segments=app_segments,
+        leg_names=(),
+        n_joints=0,
+        body_parts=(),
     )
+    if len(members) == 1 and not members[0].prefix:  # one creature, as named in it
+        names = replace(
+            members[0],
+            support_bodies=names.support_bodies,
+            support_sites=names.support_sites,
+            support_point_bodies=names.support_point_bodies,
+            support_joints=names.support_joints,
+        )
+    elif members:
+        names = replace(names, crowd=tuple(members))
     return xml, names

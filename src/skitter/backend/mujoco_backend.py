@@ -9,6 +9,8 @@ from __future__ import annotations
 import os
 import re
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 # The GL backend is read when mujoco is imported; headless machines need EGL or OSMesa.
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -24,7 +26,13 @@ from skitter.backend.interface import (
     RayHits,
     SupportState,
 )
-from skitter.backend.mjcf import GROUP_DYNAMIC, GROUP_KINEMATIC, GROUP_SCENERY, compose
+from skitter.backend.mjcf import (
+    GROUP_DYNAMIC,
+    GROUP_KINEMATIC,
+    GROUP_SCENERY,
+    ModelNames,
+    compose,
+)
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import SceneConfig
 from skitter.errors import EngineError
@@ -34,7 +42,7 @@ from skitter.kinematics import LegChains
 from skitter.morphology import Morphology
 from skitter.overlays import Overlay
 
-__all__ = ["MujocoBackend"]
+__all__ = ["CreatureHandle", "MujocoBackend", "MujocoCreature"]
 
 _RAY_GROUPS = np.array([1, 1, 0, 0, 0, 0], dtype=np.uint8)
 # The shapes the compiled caster takes (kernels/rays.py holds the same numbers).
@@ -136,8 +144,9 @@ TRUNK_DEPTH = 1.0  # of a trunk part's smallest half-extent
 LEG_DEPTH = 0.6  # of a leg segment's length (a foot: of its segment's)
 
 
-def _allowed_depths(m: mujoco.MjModel, creature_geom: np.ndarray) -> np.ndarray:
-    """Per geom: the depth (m) a creature geom may sink into a support; inf elsewhere."""
+def _allowed_depths(m: mujoco.MjModel, creature_geom: np.ndarray, prefix: str = "") -> np.ndarray:
+    """Per geom: the depth (m) a creature geom (its name after `prefix`) may sink into a
+    support; inf elsewhere."""
     allowed = np.full(m.ngeom, np.inf)
     round_kinds = {
         int(mujoco.mjtGeom.mjGEOM_SPHERE),
@@ -145,7 +154,7 @@ def _allowed_depths(m: mujoco.MjModel, creature_geom: np.ndarray) -> np.ndarray:
         int(mujoco.mjtGeom.mjGEOM_CYLINDER),
     }
     for g in np.nonzero(creature_geom & (m.geom_contype > 0))[0]:
-        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g)) or ""
+        name = (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g)) or "").removeprefix(prefix)
         size = m.geom_size[g]
         # Its smallest half-extent: a radius, or the least of a box's or ellipsoid's three.
         least = float(size[0]) if int(m.geom_type[g]) in round_kinds else float(size.min())
@@ -169,7 +178,381 @@ def _part_name(name: str) -> str:
     return f"the {name}"
 
 
+@dataclass(frozen=True)
+class CreatureHandle:
+    """One creature's ids in the compiled model, resolved once when it is built."""
+
+    prefix: str  # of its element names ("ant3_"), "" for a lone creature
+    root_body: int
+    root_qpos: int
+    root_dof: int
+    # Joint-indexed arrays are (L, J), J the most joints of any leg. Where every leg has J
+    # joints the engine's indices are (L, J) too; otherwise they are flat, over the joints
+    # that exist, and `joint_mask` (L, J) says which slots those are.
+    joint_mask: np.ndarray | None
+    joint_qpos: np.ndarray
+    joint_dof: np.ndarray
+    actuators: np.ndarray
+    foot_sites: np.ndarray
+    foot_eqs: np.ndarray
+    kin_root: int  # mocap ids
+    kin_segments: np.ndarray
+    app_actuators: np.ndarray  # appendages, flat: every joint of every chain
+    app_qpos: np.ndarray
+    app_dof: np.ndarray
+    seg_bodies: np.ndarray  # trunk segments behind the root
+    trunk_actuators: np.ndarray  # (B-1, 2): yaw, pitch
+    kin_trunk: np.ndarray
+    kin_appendages: np.ndarray
+    in_creature: np.ndarray  # (nbody,) bool: the root body and everything under it
+    creature_geom: np.ndarray  # (ngeom,) bool
+    is_foot_eq: np.ndarray  # (neq,) bool
+    allowed_depth: np.ndarray  # (ngeom,) see `_allowed_depths`
+    least_allowed: float
+    mass: float
+    appendage_joint_names: tuple[str, ...]
+
+
+def _creature_handle(m: mujoco.MjModel, names: ModelNames) -> CreatureHandle:
+    """Resolve one creature's names (`names.prefix` before each) to ids."""
+    p = names.prefix
+
+    def ids(kind: mujoco.mjtObj, labels: list[str] | tuple[str, ...]) -> np.ndarray:
+        return np.array([mujoco.mj_name2id(m, kind, p + n) for n in labels], dtype=int)
+
+    def one(kind: mujoco.mjtObj, label: str) -> int:
+        return int(mujoco.mj_name2id(m, kind, p + label))
+
+    L, J = len(names.leg_names), names.n_joints
+    legs = names.leg_names
+    root_body = one(mujoco.mjtObj.mjOBJ_BODY, "creature")
+    root_joint = one(mujoco.mjtObj.mjOBJ_JOINT, "creature_root")
+    real = [(n, k) for n, count in zip(legs, names.leg_joints, strict=True) for k in range(count)]
+    shape = (L, J) if len(real) == L * J else (len(real),)
+    joint_mask: np.ndarray | None = None
+    if len(real) != L * J:
+        joint_mask = np.arange(J)[None, :] < np.array(names.leg_joints)[:, None]
+    joints = ids(mujoco.mjtObj.mjOBJ_JOINT, [f"{n}_j{k}" for n, k in real])
+    seg_bodies = ids(mujoco.mjtObj.mjOBJ_BODY, [f"kin_{n}_seg{k}" for n, k in real])
+    app_joints = ids(mujoco.mjtObj.mjOBJ_JOINT, names.appendage_joints)
+    trunk = names.trunk_segments
+    trunk_joints = [f"{n}_{kind}" for n in trunk for kind in ("yaw", "pitch")]
+    kin_trunk = ids(mujoco.mjtObj.mjOBJ_BODY, [f"kin_seg_{n}" for n in trunk])
+    kin_app = ids(mujoco.mjtObj.mjOBJ_BODY, [f"kin_{n}" for n in names.appendage_segments])
+    in_creature = np.zeros(m.nbody, dtype=bool)
+    in_creature[root_body] = True
+    for b in range(root_body + 1, m.nbody):
+        in_creature[b] = in_creature[m.body_parentid[b]]
+    creature_geom = in_creature[m.geom_bodyid]
+    foot_eqs = ids(mujoco.mjtObj.mjOBJ_EQUALITY, [f"attach_{n}" for n in legs])
+    is_foot_eq = np.zeros(m.neq, dtype=bool)
+    is_foot_eq[foot_eqs] = True
+    allowed = _allowed_depths(m, creature_geom, p)
+    return CreatureHandle(
+        prefix=p,
+        root_body=root_body,
+        root_qpos=int(m.jnt_qposadr[root_joint]),
+        root_dof=int(m.jnt_dofadr[root_joint]),
+        joint_mask=joint_mask,
+        joint_qpos=m.jnt_qposadr[joints].reshape(shape),
+        joint_dof=m.jnt_dofadr[joints].reshape(shape),
+        actuators=ids(mujoco.mjtObj.mjOBJ_ACTUATOR, [f"{n}_j{k}" for n, k in real]).reshape(shape),
+        foot_sites=ids(mujoco.mjtObj.mjOBJ_SITE, [f"{n}_foot" for n in legs]),
+        foot_eqs=foot_eqs,
+        kin_root=int(m.body_mocapid[one(mujoco.mjtObj.mjOBJ_BODY, "kin_root")]),
+        kin_segments=m.body_mocapid[seg_bodies].reshape(shape),
+        app_actuators=ids(mujoco.mjtObj.mjOBJ_ACTUATOR, names.appendage_joints),
+        app_qpos=m.jnt_qposadr[app_joints],
+        app_dof=m.jnt_dofadr[app_joints],
+        seg_bodies=ids(mujoco.mjtObj.mjOBJ_BODY, [f"seg_{n}" for n in trunk]),
+        trunk_actuators=ids(mujoco.mjtObj.mjOBJ_ACTUATOR, trunk_joints).reshape(-1, 2),
+        kin_trunk=m.body_mocapid[kin_trunk],
+        kin_appendages=m.body_mocapid[kin_app],
+        in_creature=in_creature,
+        creature_geom=creature_geom,
+        is_foot_eq=is_foot_eq,
+        allowed_depth=allowed,
+        least_allowed=float(allowed.min()),
+        mass=float(m.body_mass[in_creature].sum()),
+        appendage_joint_names=names.appendage_joints,
+    )
+
+
+class MujocoCreature:
+    """One creature of a MuJoCo world, as its controller sees the engine: the creature-facing
+    part of the `Backend` protocol acts on this creature's ids (`CreatureHandle`), while the
+    supports, the queries (rays, nearest points), stepping and rendering are the world's,
+    shared with every other creature. Several can sit in one world, one per controller."""
+
+    engine = "mujoco"
+    engine_version = mujoco.__version__
+
+    def __init__(self, world: MujocoBackend, handle: CreatureHandle, index: int) -> None:
+        self.world = world
+        self.handle = handle
+        self.index = index  # among the world's creatures
+        self.model, self.data = world.model, world.data
+        self.timestep = world.timestep
+        self.creature_mass = handle.mass
+        self.support_names = world.support_names
+        self.appendage_joint_names = handle.appendage_joint_names
+        # The world's queries and state, shared (bound once: no extra call in the hot loop).
+        self.step = world.step
+        self.cast_rays = world.cast_rays
+        self.ray_tables = world.ray_tables
+        self.foothold_tables = world.foothold_tables
+        self.cast_fans = world.cast_fans
+        self.nearest_support_points = world.nearest_support_points
+        self.to_world = world.to_world
+        self.to_local = world.to_local
+        self.instability = world.instability
+        self.support_state = world.support_state
+        self.load_support_state = world.load_support_state
+        self.render = world.render
+        self.raw_step_rate = world.raw_step_rate
+        d = self.data
+        self._qpos, self._qvel, self._xmat = d.qpos, d.qvel, d.xmat
+        self._site_xpos, self._xpos = d.site_xpos, d.xpos
+
+    @property
+    def compiled(self) -> bool:
+        return self.world.compiled
+
+    @compiled.setter
+    def compiled(self, value: bool) -> None:
+        self.world.compiled = value
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def close(self) -> None:
+        """The world is closed by its owner."""
+
+    # -- state ---------------------------------------------------------------------------
+    def read_state(self) -> DynamicState:
+        d, qpos, qvel, h = self.data, self._qpos, self._qvel, self.handle
+        r, v = h.root_qpos, h.root_dof
+        return DynamicState(
+            time=float(d.time),
+            root_pos=qpos[r : r + 3].copy(),
+            root_quat=qpos[r + 3 : r + 7].copy(),
+            root_vel=qvel[v : v + 3].copy(),
+            # A free joint's angular velocity is in the body frame.
+            root_angvel=self._xmat[h.root_body].reshape(3, 3) @ qvel[v + 3 : v + 6],
+            root_up=self.root_up(),
+            joint_q=self._per_leg(qpos[h.joint_qpos]),
+            foot_pos=self._site_xpos[h.foot_sites],
+            support_pos=self.world.support_positions(),
+            segment_pos=self._xpos[h.seg_bodies],
+        )
+
+    def root_position(self) -> np.ndarray:
+        r = self.handle.root_qpos
+        return self.data.qpos[r : r + 3].copy()
+
+    def root_up(self) -> np.ndarray:
+        # From the free joint's quaternion: xmat is one step behind it after mj_step.
+        r = self.handle.root_qpos + 3
+        w, x, y, z = self._qpos[r : r + 4].tolist()
+        return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+
+    # -- actions -------------------------------------------------------------------------
+    def attach_feet(self, legs: np.ndarray, bodies: np.ndarray, local_points: np.ndarray) -> None:
+        eqs = self.handle.foot_eqs[legs]
+        self.model.eq_obj2id[eqs] = bodies
+        self.model.eq_data[eqs, 3:6] = local_points
+        self.data.eq_active[eqs] = 1
+
+    def release_feet(self, legs: np.ndarray) -> None:
+        self.data.eq_active[self.handle.foot_eqs[legs]] = 0
+
+    def apply_root_force(self, force: np.ndarray) -> None:
+        self.data.xfrc_applied[self.handle.root_body, :3] = force
+
+    def apply_grip_torque(self, torque: np.ndarray, bodies: np.ndarray) -> None:
+        held = bodies[bodies > 0]
+        # Creatures may grip the same support: the world sums every creature's reactions.
+        reaction = -torque / len(bodies) if len(held) else torque
+        self.world.grip(self.handle.root_body, torque, self.index, held, reaction)
+
+    def _per_leg(self, values: np.ndarray) -> np.ndarray:
+        """Values read at joint indices, as (L, J) (zero where a leg has fewer joints)."""
+        if self.handle.joint_mask is None:
+            return values
+        out = np.zeros(self.handle.joint_mask.shape + values.shape[1:])
+        out[self.handle.joint_mask] = values
+        return out
+
+    def _real(self, per_leg: np.ndarray) -> np.ndarray:
+        """(L, J, ...) values at the joints that exist, shaped as the joint indices."""
+        return per_leg if self.handle.joint_mask is None else per_leg[self.handle.joint_mask]
+
+    def set_joint_targets(self, q: np.ndarray) -> None:
+        self.data.ctrl[self.handle.actuators] = self._real(q)
+
+    def set_appendage_targets(self, q: np.ndarray) -> None:
+        self.data.ctrl[self.handle.app_actuators] = q
+
+    def inputs(self) -> EngineInputs:
+        d, eqs = self.data, self.handle.foot_eqs
+        return EngineInputs(
+            joint_targets=self._per_leg(d.ctrl[self.handle.actuators]),
+            appendage_targets=d.ctrl[self.handle.app_actuators],
+            trunk_targets=d.ctrl[self.handle.trunk_actuators],
+            wrenches=d.xfrc_applied.copy(),
+            feet_attached=d.eq_active[eqs].astype(bool),
+            feet_body=self.model.eq_obj2id[eqs],
+            feet_local=self.model.eq_data[eqs, 3:6],
+        )
+
+    def load_inputs(self, inputs: EngineInputs) -> None:
+        d, eqs = self.data, self.handle.foot_eqs
+        d.ctrl[self.handle.actuators] = self._real(inputs.joint_targets)
+        d.ctrl[self.handle.app_actuators] = inputs.appendage_targets
+        d.ctrl[self.handle.trunk_actuators] = inputs.trunk_targets
+        d.xfrc_applied[:] = inputs.wrenches
+        torqued = np.flatnonzero(np.any(inputs.wrenches[:, 3:] != 0.0, axis=1))
+        self.world.gripped_as_loaded(torqued)
+        self.model.eq_obj2id[eqs] = inputs.feet_body
+        self.model.eq_data[eqs, 3:6] = inputs.feet_local
+        d.eq_active[eqs] = inputs.feet_attached
+
+    def set_creature_pose(
+        self,
+        root_pos: np.ndarray,
+        root_quat: np.ndarray,
+        q: np.ndarray,
+        appendage_q: np.ndarray | None = None,
+    ) -> None:
+        d, r = self.data, self.handle.root_qpos
+        d.qpos[r : r + 3] = root_pos
+        d.qpos[r + 3 : r + 7] = root_quat
+        d.qpos[self.handle.joint_qpos] = self._real(q)
+        d.qvel[self.handle.root_dof : self.handle.root_dof + 6] = 0.0
+        d.qvel[self.handle.joint_dof] = 0.0
+        d.ctrl[self.handle.actuators] = self._real(q)
+        if appendage_q is not None:
+            d.qpos[self.handle.app_qpos] = appendage_q
+            d.qvel[self.handle.app_dof] = 0.0
+            d.ctrl[self.handle.app_actuators] = appendage_q
+        mujoco.mj_forward(self.model, d)
+
+    def set_kinematic_pose(
+        self,
+        root_pos: np.ndarray,
+        root_quat: np.ndarray,
+        segment_pos: np.ndarray,
+        segment_quat: np.ndarray,
+    ) -> None:
+        d = self.data
+        d.mocap_pos[self.handle.kin_root] = root_pos
+        d.mocap_quat[self.handle.kin_root] = root_quat
+        d.mocap_pos[self.handle.kin_segments] = self._real(segment_pos)
+        d.mocap_quat[self.handle.kin_segments] = self._real(segment_quat)
+
+    def set_kinematic_appendages(self, segment_pos: np.ndarray, segment_quat: np.ndarray) -> None:
+        d = self.data
+        d.mocap_pos[self.handle.kin_appendages] = segment_pos
+        d.mocap_quat[self.handle.kin_appendages] = segment_quat
+
+    def set_trunk_targets(self, q: np.ndarray) -> None:
+        self.data.ctrl[self.handle.trunk_actuators] = q
+
+    def apply_segment_forces(self, forces: np.ndarray) -> None:
+        self.data.xfrc_applied[self.handle.seg_bodies, :3] = forces
+
+    def set_kinematic_trunk(self, pos: np.ndarray, quat: np.ndarray) -> None:
+        d = self.data
+        d.mocap_pos[self.handle.kin_trunk] = pos
+        d.mocap_quat[self.handle.kin_trunk] = quat
+
+    # -- measurements --------------------------------------------------------------------
+    def support_force(self) -> np.ndarray:
+        """Total force (3,) that supports exert on the creature through contacts and feet."""
+        d = self.data
+        total = np.zeros(3)
+        nc = d.ncon
+        if nc:
+            geoms = d.contact.geom[:nc]
+            on1 = self.handle.creature_geom[geoms[:, 0]]
+            on2 = self.handle.creature_geom[geoms[:, 1]]
+            mine = on1 ^ on2
+            if mine.any():
+                adr = d.contact.efc_address[:nc][mine]
+                frame = d.contact.frame[:nc][mine].reshape(-1, 3, 3)
+                local = np.stack([d.efc_force[adr], d.efc_force[adr + 1], d.efc_force[adr + 2]], -1)
+                world = (local[:, None] @ frame)[:, 0]  # force geom1 exerts on geom2
+                sign = np.where(on2[mine], 1.0, -1.0)
+                total += (world * sign[:, None]).sum(axis=0)
+        rows = np.nonzero(d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)[0]
+        rows = rows[self.handle.is_foot_eq[d.efc_id[rows]]]
+        if len(rows):
+            # A connect adds three world-frame rows (x, y, z); the foot is body1.
+            total += d.efc_force[rows].reshape(-1, 3).sum(axis=0)
+        return total
+
+    def creature_momentum(self) -> np.ndarray:
+        """Linear momentum (3,) of the whole creature: mass × centre-of-mass velocity."""
+        mujoco.mj_subtreeVel(self.model, self.data)
+        return self.creature_mass * self.data.subtree_linvel[self.handle.root_body].copy()
+
+    def penetration(self) -> Penetration | None:
+        """The creature part sunk deepest into a support relative to its allowed depth
+        (`_allowed_depths`), if that is exceeded; from this step's contacts, so cheap."""
+        worst = self.deepest_contact()
+        if worst is None or worst.depth <= worst.threshold:
+            return None
+        return worst
+
+    def deepest_contact(self, floor: float | None = None) -> Penetration | None:
+        """The contact between a creature part and a support sunk deepest relative to its
+        part's allowed depth, among those deeper than `floor` (default: the least allowed
+        depth of any part); None if there is none."""
+        d = self.data
+        nc = d.ncon
+        if not nc:
+            return None
+        dist = d.contact.dist[:nc]
+        least = self.handle.least_allowed if floor is None else floor
+        deep = np.nonzero(dist < -least)[0]
+        if not len(deep):
+            return None
+        geom = d.contact.geom[:nc][deep]
+        mine = (geom >= 0) & self.handle.creature_geom[np.maximum(geom, 0)]
+        own = mine[:, 0] ^ mine[:, 1]  # the creature on one side, a support on the other
+        if not own.any():
+            return None
+        side = np.where(mine[:, 0], 0, 1)
+        rows = np.arange(len(deep))
+        part = geom[rows, side]
+        depth = -dist[deep]
+        allowed = self.handle.allowed_depth[part].copy()
+        flex = d.contact.flex[:nc][deep][rows, 1 - side]
+        on_cloth = (geom[rows, 1 - side] < 0) & (flex >= 0)
+        allowed[on_cloth] += self.model.flex_radius[flex[on_cloth]]
+        ratio = np.where(own, depth / allowed, -np.inf)
+        k = int(np.argmax(ratio))
+        other = 1 - int(side[k])
+        return Penetration(
+            self._geom_label(int(part[k])),
+            self.world.support_label(int(geom[k, other]), int(flex[k])),
+            float(depth[k]),
+            float(allowed[k]),
+            float(d.time),
+        )
+
+    def _geom_label(self, g: int) -> str:
+        name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"#{g}"
+        return _part_name(name.removeprefix(self.handle.prefix))
+
+
 class MujocoBackend:
+    """A MuJoCo world: the supports, the queries on them, stepping and rendering, and its
+    creatures (`creatures`, one `MujocoCreature` each, for their controllers). The
+    creature-facing methods here act on the first creature: the whole `Backend` of a
+    scene with one."""
+
     engine = "mujoco"
     engine_version = mujoco.__version__
 
@@ -178,8 +561,9 @@ class MujocoBackend:
         scene: SceneConfig,
         creature: Morphology | CreatureConfig | None = None,  # a file is resolved by compose
         chains: LegChains | None = None,
+        crowd: Sequence[tuple[str, Morphology, LegChains]] = (),  # several: mjcf.compose
     ) -> None:
-        xml, names = compose(scene, creature, chains)
+        xml, names = compose(scene, creature, chains, crowd)
         self.xml = xml
         try:
             self.model = mujoco.MjModel.from_xml_string(xml)
@@ -197,71 +581,21 @@ class MujocoBackend:
         self._support_sites = ids(mujoco.mjtObj.mjOBJ_SITE, names.support_sites)
         self._support_xbodies = ids(mujoco.mjtObj.mjOBJ_BODY, names.support_point_bodies)
         self.support_names = (*names.support_bodies, *names.support_point_bodies)
-        self.appendage_joint_names = names.appendage_joints
         self._flex_vert_body = [
             m.flex_vertbodyid[m.flex_vertadr[f] : m.flex_vertadr[f] + m.flex_vertnum[f]]
             for f in range(m.nflex)
         ]
-        self.has_creature = creature is not None
-        self.creature_mass = 0.0
-        if creature is not None:
-            L, J = len(names.leg_names), names.n_joints
-            legs = names.leg_names
-            self._root_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "creature")
-            root_joint = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "creature_root")
-            self._root_qpos = int(m.jnt_qposadr[root_joint])
-            self._root_dof = int(m.jnt_dofadr[root_joint])
-            # Joint-indexed arrays are (L, J), J the most joints of any leg. Where every leg
-            # has J joints the engine's indices are (L, J) too; otherwise they are flat, over
-            # the joints that exist, and `_joint_mask` (L, J) says which slots those are.
-            real = [
-                (n, k)
-                for n, count in zip(legs, names.leg_joints, strict=True)
-                for k in range(count)
-            ]
-            shape = (L, J) if len(real) == L * J else (len(real),)
-            self._joint_mask: np.ndarray | None = None
-            if len(real) != L * J:
-                self._joint_mask = np.arange(J)[None, :] < np.array(names.leg_joints)[:, None]
-            joints = ids(mujoco.mjtObj.mjOBJ_JOINT, [f"{n}_j{k}" for n, k in real])
-            self._joint_qpos = m.jnt_qposadr[joints].reshape(shape)
-            self._joint_dof = m.jnt_dofadr[joints].reshape(shape)
-            self._actuators = ids(
-                mujoco.mjtObj.mjOBJ_ACTUATOR, [f"{n}_j{k}" for n, k in real]
-            ).reshape(shape)
-            self._foot_sites = ids(mujoco.mjtObj.mjOBJ_SITE, [f"{n}_foot" for n in legs])
-            self._foot_eqs = ids(mujoco.mjtObj.mjOBJ_EQUALITY, [f"attach_{n}" for n in legs])
-            self._kin_root = int(
-                m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "kin_root")]
-            )
-            seg_bodies = ids(mujoco.mjtObj.mjOBJ_BODY, [f"kin_{n}_seg{k}" for n, k in real])
-            self._kin_segments = m.body_mocapid[seg_bodies].reshape(shape)
-            # Appendages, flat: every joint of every chain, in ModelNames' order.
-            self._app_actuators = ids(mujoco.mjtObj.mjOBJ_ACTUATOR, names.appendage_joints)
-            app_joints = ids(mujoco.mjtObj.mjOBJ_JOINT, names.appendage_joints)
-            self._app_qpos = m.jnt_qposadr[app_joints]
-            self._app_dof = m.jnt_dofadr[app_joints]
-            # Trunk segments behind the root: their bodies, joints, servos, kinematic copies.
-            trunk = names.trunk_segments
-            self._seg_bodies = ids(mujoco.mjtObj.mjOBJ_BODY, [f"seg_{n}" for n in trunk])
-            trunk_joints = [f"{n}_{kind}" for n in trunk for kind in ("yaw", "pitch")]
-            self._trunk_actuators = ids(mujoco.mjtObj.mjOBJ_ACTUATOR, trunk_joints).reshape(-1, 2)
-            kin_trunk = ids(mujoco.mjtObj.mjOBJ_BODY, [f"kin_seg_{n}" for n in trunk])
-            self._kin_trunk = m.body_mocapid[kin_trunk]
-            kin_app = [f"kin_{n}" for n in names.appendage_segments]
-            self._kin_appendages = m.body_mocapid[ids(mujoco.mjtObj.mjOBJ_BODY, kin_app)]
-            # The creature: the root body and everything under it.
-            in_creature = np.zeros(m.nbody, dtype=bool)
-            in_creature[self._root_body] = True
-            for b in range(self._root_body + 1, m.nbody):
-                in_creature[b] = in_creature[m.body_parentid[b]]
-            self._creature_geom = in_creature[m.geom_bodyid]
-            self._in_creature = in_creature
-            self.creature_mass = float(m.body_mass[in_creature].sum())
-            self._is_foot_eq = np.zeros(m.neq, dtype=bool)
-            self._is_foot_eq[self._foot_eqs] = True
-            self._allowed_depth = _allowed_depths(m, self._creature_geom)
-            self._least_allowed = float(self._allowed_depth.min())
+        # Each creature's ids, resolved once; one creature's names are unprefixed.
+        members = names.crowd or ((names,) if names.leg_names else ())
+        handles = [_creature_handle(m, member) for member in members]
+        self.creatures = tuple(MujocoCreature(self, h, i) for i, h in enumerate(handles))
+        self.has_creature = bool(self.creatures)
+        self.creature_mass = float(sum(h.mass for h in handles))  # of them all
+        self.appendage_joint_names = handles[0].appendage_joint_names if handles else ()
+        in_any = np.zeros(m.nbody, dtype=bool)
+        for h in handles:
+            in_any |= h.in_creature
+        self._in_any_creature = in_any
         # Narrow supports (capsules, cylinders) for nearest-point foothold queries.
         narrow = np.isin(
             m.geom_type, [mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER]
@@ -270,9 +604,7 @@ class MujocoBackend:
         self._narrow = np.nonzero(narrow & support)[0]
         # The supports' own joints (every joint outside the creature), keyed so that the
         # same joint is found in the model built without the creature.
-        creature_body = np.zeros(m.nbody, dtype=bool)
-        if creature is not None:
-            creature_body = self._in_creature
+        creature_body = self._in_any_creature
         self._support_joints = {}
         for j in range(m.njnt):
             body = int(m.jnt_bodyid[j])
@@ -285,6 +617,8 @@ class MujocoBackend:
             self._support_joints[name] = j
         self._warnings_seen = np.zeros(len(_BAD_WARNINGS), dtype=int)
         self._gripped = np.zeros(0, dtype=int)  # support bodies holding a grip's reaction
+        # Each creature's grip reaction: the support bodies holding it and its share each.
+        self._reactions = [(self._gripped, np.zeros(3)) for _ in self.creatures]
         self._geom_body = m.geom_bodyid.copy()
         seen = _ray_geoms(m).astype(np.int64)
         # The compiled caster (kernels/rays.py) takes the primitive shapes; a support of
@@ -295,7 +629,6 @@ class MujocoBackend:
         # MjData makes a new array object, a few hundred ns that the hot loop would pay.
         d = self.data
         self._geom_xpos, self._geom_xmat = d.geom_xpos, d.geom_xmat
-        self._qpos, self._qvel, self._xmat = d.qpos, d.qvel, d.xmat
         self._site_xpos, self._xpos = d.site_xpos, d.xpos
         # The narrow supports' nearest-point geometry (kernels/footholds.py `Narrow`).
         g = self._narrow
@@ -321,33 +654,6 @@ class MujocoBackend:
     @property
     def time(self) -> float:
         return float(self.data.time)
-
-    def read_state(self) -> DynamicState:
-        d, qpos, qvel = self.data, self._qpos, self._qvel
-        r, v = self._root_qpos, self._root_dof
-        return DynamicState(
-            time=float(d.time),
-            root_pos=qpos[r : r + 3].copy(),
-            root_quat=qpos[r + 3 : r + 7].copy(),
-            root_vel=qvel[v : v + 3].copy(),
-            # A free joint's angular velocity is in the body frame.
-            root_angvel=self._xmat[self._root_body].reshape(3, 3) @ qvel[v + 3 : v + 6],
-            root_up=self.root_up(),
-            joint_q=self._per_leg(qpos[self._joint_qpos]),
-            foot_pos=self._site_xpos[self._foot_sites],
-            support_pos=self.support_positions(),
-            segment_pos=self._xpos[self._seg_bodies],
-        )
-
-    def root_position(self) -> np.ndarray:
-        r = self._root_qpos
-        return self.data.qpos[r : r + 3].copy()
-
-    def root_up(self) -> np.ndarray:
-        # From the free joint's quaternion: xmat is one step behind it after mj_step.
-        r = self._root_qpos + 3
-        w, x, y, z = self._qpos[r : r + 4].tolist()
-        return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
 
     def support_positions(self) -> np.ndarray:
         return np.concatenate(
@@ -530,69 +836,39 @@ class MujocoBackend:
         R = d.xmat[bodies].reshape(-1, 3, 3)
         return ((world_points - d.xpos[bodies])[:, None] @ R)[:, 0]
 
-    # -- actions -------------------------------------------------------------------------
+    # -- the first creature's, for a scene with one (`creatures` for each) ---------------
+    def read_state(self) -> DynamicState:
+        return self.creatures[0].read_state()
+
+    def root_position(self) -> np.ndarray:
+        return self.creatures[0].root_position()
+
+    def root_up(self) -> np.ndarray:
+        return self.creatures[0].root_up()
+
     def attach_feet(self, legs: np.ndarray, bodies: np.ndarray, local_points: np.ndarray) -> None:
-        eqs = self._foot_eqs[legs]
-        self.model.eq_obj2id[eqs] = bodies
-        self.model.eq_data[eqs, 3:6] = local_points
-        self.data.eq_active[eqs] = 1
+        self.creatures[0].attach_feet(legs, bodies, local_points)
 
     def release_feet(self, legs: np.ndarray) -> None:
-        self.data.eq_active[self._foot_eqs[legs]] = 0
+        self.creatures[0].release_feet(legs)
 
     def apply_root_force(self, force: np.ndarray) -> None:
-        self.data.xfrc_applied[self._root_body, :3] = force
+        self.creatures[0].apply_root_force(force)
 
     def apply_grip_torque(self, torque: np.ndarray, bodies: np.ndarray) -> None:
-        torques = self.data.xfrc_applied[:, 3:]
-        torques[self._gripped] = 0.0
-        torques[self._root_body] = torque
-        self._gripped = bodies[bodies > 0]
-        if len(self._gripped):
-            # np.add.at: two feet may grip the same body.
-            np.add.at(torques, self._gripped, -torque / len(bodies))
-
-    def _per_leg(self, values: np.ndarray) -> np.ndarray:
-        """Values read at joint indices, as (L, J) (zero where a leg has fewer joints)."""
-        if self._joint_mask is None:
-            return values
-        out = np.zeros(self._joint_mask.shape + values.shape[1:])
-        out[self._joint_mask] = values
-        return out
-
-    def _real(self, per_leg: np.ndarray) -> np.ndarray:
-        """(L, J, ...) values at the joints that exist, shaped as the joint indices."""
-        return per_leg if self._joint_mask is None else per_leg[self._joint_mask]
+        self.creatures[0].apply_grip_torque(torque, bodies)
 
     def set_joint_targets(self, q: np.ndarray) -> None:
-        self.data.ctrl[self._actuators] = self._real(q)
+        self.creatures[0].set_joint_targets(q)
 
     def set_appendage_targets(self, q: np.ndarray) -> None:
-        self.data.ctrl[self._app_actuators] = q
+        self.creatures[0].set_appendage_targets(q)
 
     def inputs(self) -> EngineInputs:
-        d, eqs = self.data, self._foot_eqs
-        return EngineInputs(
-            joint_targets=self._per_leg(d.ctrl[self._actuators]),
-            appendage_targets=d.ctrl[self._app_actuators],
-            trunk_targets=d.ctrl[self._trunk_actuators],
-            wrenches=d.xfrc_applied.copy(),
-            feet_attached=d.eq_active[eqs].astype(bool),
-            feet_body=self.model.eq_obj2id[eqs],
-            feet_local=self.model.eq_data[eqs, 3:6],
-        )
+        return self.creatures[0].inputs()
 
     def load_inputs(self, inputs: EngineInputs) -> None:
-        d, eqs = self.data, self._foot_eqs
-        d.ctrl[self._actuators] = self._real(inputs.joint_targets)
-        d.ctrl[self._app_actuators] = inputs.appendage_targets
-        d.ctrl[self._trunk_actuators] = inputs.trunk_targets
-        d.xfrc_applied[:] = inputs.wrenches
-        torqued = np.flatnonzero(np.any(inputs.wrenches[:, 3:] != 0.0, axis=1))
-        self._gripped = torqued[torqued != self._root_body]
-        self.model.eq_obj2id[eqs] = inputs.feet_body
-        self.model.eq_data[eqs, 3:6] = inputs.feet_local
-        d.eq_active[eqs] = inputs.feet_attached
+        self.creatures[0].load_inputs(inputs)
 
     def set_creature_pose(
         self,
@@ -601,18 +877,7 @@ class MujocoBackend:
         q: np.ndarray,
         appendage_q: np.ndarray | None = None,
     ) -> None:
-        d, r = self.data, self._root_qpos
-        d.qpos[r : r + 3] = root_pos
-        d.qpos[r + 3 : r + 7] = root_quat
-        d.qpos[self._joint_qpos] = self._real(q)
-        d.qvel[self._root_dof : self._root_dof + 6] = 0.0
-        d.qvel[self._joint_dof] = 0.0
-        d.ctrl[self._actuators] = self._real(q)
-        if appendage_q is not None:
-            d.qpos[self._app_qpos] = appendage_q
-            d.qvel[self._app_dof] = 0.0
-            d.ctrl[self._app_actuators] = appendage_q
-        mujoco.mj_forward(self.model, d)
+        self.creatures[0].set_creature_pose(root_pos, root_quat, q, appendage_q)
 
     def set_kinematic_pose(
         self,
@@ -621,57 +886,54 @@ class MujocoBackend:
         segment_pos: np.ndarray,
         segment_quat: np.ndarray,
     ) -> None:
-        d = self.data
-        d.mocap_pos[self._kin_root] = root_pos
-        d.mocap_quat[self._kin_root] = root_quat
-        d.mocap_pos[self._kin_segments] = self._real(segment_pos)
-        d.mocap_quat[self._kin_segments] = self._real(segment_quat)
+        self.creatures[0].set_kinematic_pose(root_pos, root_quat, segment_pos, segment_quat)
 
     def set_kinematic_appendages(self, segment_pos: np.ndarray, segment_quat: np.ndarray) -> None:
-        d = self.data
-        d.mocap_pos[self._kin_appendages] = segment_pos
-        d.mocap_quat[self._kin_appendages] = segment_quat
+        self.creatures[0].set_kinematic_appendages(segment_pos, segment_quat)
 
     def set_trunk_targets(self, q: np.ndarray) -> None:
-        self.data.ctrl[self._trunk_actuators] = q
+        self.creatures[0].set_trunk_targets(q)
 
     def apply_segment_forces(self, forces: np.ndarray) -> None:
-        self.data.xfrc_applied[self._seg_bodies, :3] = forces
+        self.creatures[0].apply_segment_forces(forces)
 
     def set_kinematic_trunk(self, pos: np.ndarray, quat: np.ndarray) -> None:
-        d = self.data
-        d.mocap_pos[self._kin_trunk] = pos
-        d.mocap_quat[self._kin_trunk] = quat
+        self.creatures[0].set_kinematic_trunk(pos, quat)
 
-    # -- measurements --------------------------------------------------------------------
     def support_force(self) -> np.ndarray:
-        """Total force (3,) that supports exert on the creature through contacts and feet."""
-        d = self.data
-        total = np.zeros(3)
-        nc = d.ncon
-        if nc:
-            geoms = d.contact.geom[:nc]
-            on1 = self._creature_geom[geoms[:, 0]]
-            on2 = self._creature_geom[geoms[:, 1]]
-            mine = on1 ^ on2
-            if mine.any():
-                adr = d.contact.efc_address[:nc][mine]
-                frame = d.contact.frame[:nc][mine].reshape(-1, 3, 3)
-                local = np.stack([d.efc_force[adr], d.efc_force[adr + 1], d.efc_force[adr + 2]], -1)
-                world = (local[:, None] @ frame)[:, 0]  # force geom1 exerts on geom2
-                sign = np.where(on2[mine], 1.0, -1.0)
-                total += (world * sign[:, None]).sum(axis=0)
-        rows = np.nonzero(d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)[0]
-        rows = rows[self._is_foot_eq[d.efc_id[rows]]]
-        if len(rows):
-            # A connect adds three world-frame rows (x, y, z); the foot is body1.
-            total += d.efc_force[rows].reshape(-1, 3).sum(axis=0)
-        return total
+        return self.creatures[0].support_force()
 
     def creature_momentum(self) -> np.ndarray:
-        """Linear momentum (3,) of the whole creature: mass × centre-of-mass velocity."""
-        mujoco.mj_subtreeVel(self.model, self.data)
-        return self.creature_mass * self.data.subtree_linvel[self._root_body].copy()
+        return self.creatures[0].creature_momentum()
+
+    def penetration(self) -> Penetration | None:
+        return self.creatures[0].penetration() if self.creatures else None
+
+    def deepest_contact(self, floor: float | None = None) -> Penetration | None:
+        return self.creatures[0].deepest_contact(floor) if self.creatures else None
+
+    # -- grips shared by the creatures -----------------------------------------------------
+    def grip(
+        self, root: int, torque: np.ndarray, index: int, held: np.ndarray, reaction: np.ndarray
+    ) -> None:
+        """Creature `index` torques its root `root` by `torque`, and the support bodies
+        `held` each by `reaction`, replacing its previous grip; the supports' torques are
+        the sum over the creatures gripping them."""
+        torques = self.data.xfrc_applied[:, 3:]
+        torques[self._gripped] = 0.0
+        torques[root] = torque
+        self._reactions[index] = (held, reaction)
+        gripped = [bodies for bodies, _ in self._reactions if len(bodies)]
+        for bodies, share in self._reactions:
+            if len(bodies):
+                # np.add.at: two feet may grip the same body.
+                np.add.at(torques, bodies, share)
+        self._gripped = np.concatenate([self._gripped[:0], *gripped])
+
+    def gripped_as_loaded(self, torqued: np.ndarray) -> None:
+        """After `load_inputs`: the support bodies torqued now hold the grips' reactions."""
+        self._gripped = torqued[~self._in_any_creature[torqued]]
+        self._reactions = [(self._gripped[:0], np.zeros(3)) for _ in self.creatures]
 
     def instability(self) -> str | None:
         """The engine's newest instability warning since the last call, or a non-finite
@@ -702,55 +964,7 @@ class MujocoBackend:
         name = f" ({where})" if where else ""
         return f"engine instability: {text}{name} at t = {self.data.time:.3f} s"
 
-    def penetration(self) -> Penetration | None:
-        """The creature part sunk deepest into a support relative to its allowed depth
-        (`_allowed_depths`), if that is exceeded; from this step's contacts, so cheap."""
-        worst = self.deepest_contact()
-        if worst is None or worst.depth <= worst.threshold:
-            return None
-        return worst
-
-    def deepest_contact(self, floor: float | None = None) -> Penetration | None:
-        """The contact between a creature part and a support sunk deepest relative to its
-        part's allowed depth, among those deeper than `floor` (default: the least allowed
-        depth of any part); None if there is none."""
-        d = self.data
-        nc = d.ncon
-        if not nc or not self.has_creature:
-            return None
-        dist = d.contact.dist[:nc]
-        least = self._least_allowed if floor is None else floor
-        deep = np.nonzero(dist < -least)[0]
-        if not len(deep):
-            return None
-        geom = d.contact.geom[:nc][deep]
-        mine = (geom >= 0) & self._creature_geom[np.maximum(geom, 0)]
-        own = mine[:, 0] ^ mine[:, 1]  # the creature on one side, a support on the other
-        if not own.any():
-            return None
-        side = np.where(mine[:, 0], 0, 1)
-        rows = np.arange(len(deep))
-        part = geom[rows, side]
-        depth = -dist[deep]
-        allowed = self._allowed_depth[part].copy()
-        flex = d.contact.flex[:nc][deep][rows, 1 - side]
-        on_cloth = (geom[rows, 1 - side] < 0) & (flex >= 0)
-        allowed[on_cloth] += self.model.flex_radius[flex[on_cloth]]
-        ratio = np.where(own, depth / allowed, -np.inf)
-        k = int(np.argmax(ratio))
-        other = 1 - int(side[k])
-        return Penetration(
-            self._geom_label(int(part[k])),
-            self._support_label(int(geom[k, other]), int(flex[k])),
-            float(depth[k]),
-            float(allowed[k]),
-            float(d.time),
-        )
-
-    def _geom_label(self, g: int) -> str:
-        return _part_name(mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"#{g}")
-
-    def _support_label(self, g: int, flex: int) -> str:
+    def support_label(self, g: int, flex: int) -> str:
         m = self.model
         if g < 0:
             name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_FLEX, flex) or f"#{flex}"

@@ -20,6 +20,7 @@ from skitter.config.scene import (
     MIN_GRAVITY,
     MIN_SEGMENT,
     SceneConfig,
+    Start,
 )
 from skitter.config.schema import from_dict
 from skitter.errors import ConfigError
@@ -30,6 +31,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "LoadedRun",
+    "Member",
     "find_file",
     "load_creature",
     "load_run",
@@ -42,9 +44,23 @@ __all__ = [
 @dataclass(frozen=True)
 class LoadedRun:
     scene: SceneConfig
-    creature: CreatureConfig
+    creature: CreatureConfig  # with `members`: the first one's
     scene_source: str
     creature_source: str
+    # A scene with `[[creatures]]`: each of them, in order; empty for a scene with one.
+    members: tuple[Member, ...] = ()
+
+
+@dataclass(frozen=True)
+class Member:
+    """One creature of a scene with `[[creatures]]`."""
+
+    name: str
+    # The run as this creature sees it: the scene with its own creature, start, command
+    # and goal (and no `creatures`), and its creature file.
+    run: LoadedRun
+    start_delay: float
+    entry: str  # the scene's field holding it: "creatures[3]"
 
 
 def packaged_names(kind: str) -> list[str]:
@@ -185,20 +201,21 @@ def _apply_overrides(data: dict[str, Any], overrides: dict[str, Any], source: st
 
 def _load(
     kind: str, cls: type, name_or_path: str, overrides: dict[str, Any] | None, override_label: str
-) -> tuple[Any, str]:
-    """Find, parse, override and validate one file; `kind` is 'scenes' or 'creatures'."""
+) -> tuple[Any, str, dict[str, Any]]:
+    """Find, parse, override and validate one file; `kind` is 'scenes' or 'creatures'.
+    Returns the config, the source naming it in errors and the parsed table."""
     path = find_file(name_or_path, kind)
     source = str(path) if "/" in name_or_path or name_or_path.endswith(".toml") else name_or_path
     data = _read_toml(path)
     if overrides:
         _apply_overrides(data, overrides, f"{source} ({override_label})")
-    return from_dict(cls, data, source), source
+    return from_dict(cls, data, source), source, data
 
 
 def load_creature(
     name_or_path: str, overrides: dict[str, Any] | None = None
 ) -> tuple[CreatureConfig, str]:
-    creature, source = _load(
+    creature, source, _ = _load(
         "creatures", CreatureConfig, name_or_path, overrides, "--set creature.*"
     )
     _check_creature(creature, source)
@@ -208,9 +225,22 @@ def load_creature(
 def load_scene(
     name_or_path: str, overrides: dict[str, Any] | None = None
 ) -> tuple[SceneConfig, str]:
-    scene, source = _load("scenes", SceneConfig, name_or_path, overrides, "--set")
+    scene, source, data = _load("scenes", SceneConfig, name_or_path, overrides, "--set")
+    if scene.creatures is not None:
+        for key in _PER_CREATURE:
+            if key in data:
+                raise ConfigError(
+                    source,
+                    key,
+                    "a scene with [[creatures]] gives each its own creature, start, command and "
+                    "goal in its entry; remove the top-level one",
+                )
     _check_scene(scene, source)
     return scene, source
+
+
+# The keys a scene with one creature gives at its top, and one with several in each entry.
+_PER_CREATURE = ("creature", "start", "command", "goal")
 
 
 def load_run(
@@ -223,12 +253,64 @@ def load_run(
         k.removeprefix("creature."): v for k, v in overrides.items() if k.startswith("creature.")
     }
     scene, scene_source = load_scene(scene_name, scene_over)
+    if scene.creatures is not None:
+        return _load_members(scene, scene_source, creature_name, creature_over)
     creature_ref = scene.creature if creature_name is None else creature_name
     creature, creature_source = load_creature(creature_ref, creature_over)
     _check_pair(scene, creature, creature_source, scene_source)
     run = LoadedRun(scene, creature, scene_source, creature_source)
     check_model_names(run)
     return run
+
+
+def _load_members(
+    scene: SceneConfig,
+    scene_source: str,
+    creature_name: str | None,
+    creature_over: dict[str, Any],
+) -> LoadedRun:
+    """A scene with `[[creatures]]`: each entry's creature file (`creature_name` replaces
+    every one, and the `creature.*` overrides apply to every one), checked against the
+    scene with that entry's start, command and goal. They share one scale."""
+    assert scene.creatures is not None
+    files: dict[str, tuple[CreatureConfig, str]] = {}  # each file loaded once
+    members = []
+    for i, entry in enumerate(scene.creatures):
+        where = f"creatures[{i}]"
+        ref = entry.creature if creature_name is None else creature_name
+        if ref not in files:
+            files[ref] = load_creature(ref, creature_over)
+        creature, creature_source = files[ref]
+        own = replace(
+            scene,
+            creature=ref,
+            start=entry.start,
+            command=entry.command,
+            goal=entry.goal,
+            creatures=None,
+        )
+        try:
+            _check_pair(own, creature, creature_source, scene_source)
+        except ConfigError as exc:
+            if exc.source != scene_source:
+                raise
+            field = f"{where}.{exc.field}" if exc.field else where
+            raise ConfigError(scene_source, field, exc.reason) from None
+        run = LoadedRun(own, creature, scene_source, creature_source)
+        members.append(Member(entry.name, run, entry.start_delay, where))
+        first = members[0].run.creature
+        if creature.scale != first.scale:
+            raise ConfigError(
+                scene_source,
+                f"{where}.creature",
+                f"{creature.name!r} is at scale {creature.scale:g} and {first.name!r} "
+                f"(creatures[0]) at {first.scale:g}: the creatures of one scene share one "
+                "scale (the contacts' softness and the rates follow it)",
+            )
+    head = members[0].run
+    loaded = LoadedRun(scene, head.creature, scene_source, head.creature_source, tuple(members))
+    check_model_names(loaded)
+    return loaded
 
 
 def _check_unique(names: list[str], source: str, list_key: str) -> None:
@@ -409,11 +491,10 @@ def _check_scene(s: SceneConfig, source: str) -> None:
     for key in ("width", "height"):
         if getattr(s.video, key) % 16:
             raise ConfigError(source, f"video.{key}", "must be a multiple of 16 (H.264 blocks)")
-    for key in ("position", "direction"):
-        if len(getattr(s.start, key)) > 3:
-            raise ConfigError(source, f"start.{key}", "expected 2 or 3 values")
-    if s.start.up is not None and np.linalg.norm(s.start.up) < 1e-9:
-        raise ConfigError(source, "start.up", "must be a non-zero vector")
+    if s.creatures is None and s.start is None:
+        raise ConfigError(source, "start", "required key is missing (or give [[creatures]])")
+    if s.creatures is not None:
+        _check_unique([c.name for c in s.creatures], source, "creatures")
     _check_unique([r.name for r in s.rods], source, "rods")
     _check_unique([t.name for t in s.terrain], source, "terrain")
     g = float(np.linalg.norm(s.sim.gravity))
@@ -424,16 +505,10 @@ def _check_scene(s: SceneConfig, source: str) -> None:
             f"|g| = {g:.3g} m/s² is below {MIN_GRAVITY} m/s²: a creature stands and loads its "
             "supports by its weight, so it needs gravity",
         )
-    up = -np.asarray(s.sim.gravity) / g if s.start.up is None else np.asarray(s.start.up)
-    direction = np.zeros(3)
-    direction[: len(s.start.direction)] = s.start.direction
-    norm = float(np.linalg.norm(direction))
-    if norm > 1e-9 and np.linalg.norm(np.cross(direction / norm, up / np.linalg.norm(up))) < 0.1:
-        raise ConfigError(
-            source,
-            "start.direction",
-            "is (nearly) parallel to the up direction; it must lie along the surface walked on",
-        )
+    starts = [("start", s.start)] if s.start is not None else []
+    starts += [(f"creatures[{i}].start", c.start) for i, c in enumerate(s.creatures or ())]
+    for where, start in starts:
+        _check_start(start, s.sim.gravity, source, where)
     if s.grass is not None and s.grass.count[0] * s.grass.count[1] > MAX_GRASS_BLADES:
         n = s.grass.count[0] * s.grass.count[1]
         raise ConfigError(
@@ -467,8 +542,28 @@ def _check_scene(s: SceneConfig, source: str) -> None:
         need = 3 if t.shape == "box" else 2
         if len(t.size) != need:
             raise ConfigError(source, f"terrain[{i}].size", f"a {t.shape} needs {need} values")
-    if np.linalg.norm(s.start.direction) < 1e-9:
-        raise ConfigError(source, "start.direction", "must be a non-zero vector")
+
+
+def _check_start(start: Start, gravity: Any, source: str, where: str) -> None:
+    """A start's vectors: 2 or 3 values, non-zero, the direction along the surface."""
+    for key in ("position", "direction"):
+        if len(getattr(start, key)) > 3:
+            raise ConfigError(source, f"{where}.{key}", "expected 2 or 3 values")
+    if start.up is not None and np.linalg.norm(start.up) < 1e-9:
+        raise ConfigError(source, f"{where}.up", "must be a non-zero vector")
+    g = np.asarray(gravity, float)
+    up = -g / np.linalg.norm(g) if start.up is None else np.asarray(start.up)
+    direction = np.zeros(3)
+    direction[: len(start.direction)] = start.direction
+    norm = float(np.linalg.norm(direction))
+    if norm > 1e-9 and np.linalg.norm(np.cross(direction / norm, up / np.linalg.norm(up))) < 0.1:
+        raise ConfigError(
+            source,
+            f"{where}.direction",
+            "is (nearly) parallel to the up direction; it must lie along the surface walked on",
+        )
+    if np.linalg.norm(start.direction) < 1e-9:
+        raise ConfigError(source, f"{where}.direction", "must be a non-zero vector")
 
 
 def _check_cloth(c: Any, source: str) -> None:
@@ -575,6 +670,7 @@ def _check_scale_fits(
     if s.bridge is None:
         return
     d = np.zeros(3)
+    assert s.start is not None  # a creature's scene has its start
     d[: len(s.start.direction)] = s.start.direction
     # The body faces the start direction turned back by the walking heading (a crab walks
     # along its side).

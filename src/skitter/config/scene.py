@@ -12,6 +12,7 @@ __all__ = [
     "Command",
     "CommandStep",
     "Control",
+    "CreatureEntry",
     "Goal",
     "Grass",
     "Ground",
@@ -37,6 +38,7 @@ MAX_RODS = 64
 MAX_GRASS_BLADES = 2500  # in all (count x times count y)
 MAX_CLOTH_NODES = 900
 MAX_LIST = 1000  # terrain pieces, waypoints, schedule steps
+MAX_CREATURES = 32  # entries of [[creatures]]
 MIN_SEGMENT = 1e-4  # metres: the shortest capsule of a rod or grass blade the engine is given
 
 
@@ -257,6 +259,20 @@ class Goal:
 
 
 @dataclass(frozen=True, kw_only=True)
+class CreatureEntry:
+    """One creature of a scene with several (`[[creatures]]`): which creature file, where
+    it starts, how it is steered, and how long it stands before it walks."""
+
+    name: str = spec(name=True)  # its engine elements are prefixed `<name>_`
+    creature: str = spec("spider")  # packaged name or path
+    start: Start = spec()
+    command: Command = spec(Command())
+    goal: Goal | None = spec(None)
+    # Seconds it stands, after `sim.stand_seconds`, before it starts walking.
+    start_delay: float = spec(0.0, ge=0.0, le=MAX_SECONDS)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Video:
     width: int = spec(640, ge=16, le=1920)  # the offscreen buffer is 1920 x 1080
     height: int = spec(480, ge=16, le=1080)
@@ -280,7 +296,10 @@ class SceneConfig:
     rods: tuple[Rod, ...] = spec([], max_length=MAX_RODS)
     grass: Grass | None = spec(None)
     cloth: Cloth | None = spec(None)
-    start: Start = spec()
+    # One creature: `creature`, `start`, `command`, `goal`. Several: `creatures`, each with
+    # its own (and then none of those four at the top).
+    start: Start | None = spec(None)
     command: Command = spec(Command())
     goal: Goal | None = spec(None)
+    creatures: tuple[CreatureEntry, ...] | None = spec(None, min_length=1, max_length=MAX_CREATURES)
     video: Video = spec(Video())
