@@ -110,7 +110,7 @@ def run_scene(
     outputs are removed)."""
     from skitter.config.load import load_run
     from skitter.config.scene import MAX_SECONDS
-    from skitter.metrics import compute_metrics
+    from skitter.metrics import compute_metrics, crowd_metrics
     from skitter.outputs import check_target, staged_output, write_metrics, write_trajectory
     from skitter.simulation import Simulation
 
@@ -143,14 +143,18 @@ def run_scene(
             if writer is not None:
                 writer.close()
         wall = result.info["wall_seconds"]
+        kinds = dict.fromkeys(m.run.creature.name for m in run.members) or [run.creature.name]
         metrics: dict[str, Any] = {
             "status": result.status,
             "reason": result.reason,
             "scene": run.scene.name,
-            "creature": run.creature.name,
+            "creature": ", ".join(kinds),
             "engine": result.info["engine"],
         }
-        body = compute_metrics(result.arrays, result.info)
+        if run.members:
+            body = crowd_metrics(result.arrays, result.info)
+        else:
+            body = compute_metrics(result.arrays, result.info)
         metrics["sim_seconds"] = body.pop("sim_seconds")
         metrics["wall_seconds"] = wall
         metrics["render_seconds"] = result.info["render_seconds"]
@@ -170,7 +174,10 @@ def run_scene(
         }
         write_metrics(stage, metrics)
         write_trajectory(stage, result.arrays)
-        _write_resolved(stage, replace(run.scene, seconds=duration), run.creature)
+        if run.members:
+            _write_resolved_crowd(stage, run, duration)
+        else:
+            _write_resolved(stage, replace(run.scene, seconds=duration), run.creature)
     sim.backend.close()
     return metrics
 
@@ -186,6 +193,37 @@ def _write_resolved(stage: Path, scene: Any, creature: Any) -> None:
         header = f"The {kind} of a skitter run as loaded, overrides applied, defaults written.\n"
         text = dump_toml(config, header + rerun)
         (stage / f"{kind}.resolved.toml").write_text(text, encoding="utf-8")
+
+
+def _write_resolved_crowd(stage: Path, run: Any, duration: float) -> None:
+    """A scene with several creatures: scene.resolved.toml, whose entries name the resolved
+    creature files beside it, and one creature.<name>.resolved.toml per creature file (a
+    second file of the same creature name gets -2, ...), overrides applied, every default
+    written: run from inside the folder, `skitter run scene.resolved.toml` runs it again."""
+    from skitter.config.dump import dump_toml
+
+    files: dict[str, str] = {}  # creature source -> resolved file name
+    for m in run.members:
+        source = m.run.creature_source
+        if source in files:
+            continue
+        name, k = f"creature.{m.run.creature.name}.resolved.toml", 2
+        while name in files.values():
+            name, k = f"creature.{m.run.creature.name}-{k}.resolved.toml", k + 1
+        files[source] = name
+        header = "The creature of a skitter run as loaded, overrides applied, defaults written."
+        (stage / name).write_text(dump_toml(m.run.creature, header), encoding="utf-8")
+    entries = tuple(
+        replace(entry, creature=files[m.run.creature_source])
+        for entry, m in zip(run.scene.creatures, run.members, strict=True)
+    )
+    scene = replace(run.scene, seconds=duration, creatures=entries)
+    header = (
+        "The scene of a skitter run as loaded, overrides applied, defaults written.\n"
+        "Re-run from this folder: skitter run scene.resolved.toml"
+    )
+    text = dump_toml(scene, header)
+    (stage / "scene.resolved.toml").write_text(text, encoding="utf-8")
 
 
 def _view(args: argparse.Namespace) -> int:
@@ -331,8 +369,13 @@ def _main(argv: list[str] | None, watch: Callable[[], None]) -> int:
         sys.stderr.write(f"skitter: error: {_one_line(exc)}\n")
         return EXIT_BAD_INPUT
     out = args.out if args.out is not None else Path("out") / metrics["scene"]
+    if "creatures" in metrics:
+        distances = [c["distance_m"] for c in metrics["creatures"]]
+        walked = f"{len(distances)} creatures, {min(distances):.3f} to {max(distances):.3f} m"
+    else:
+        walked = f"{metrics['distance_m']:.3f} m"
     print(
-        f"{metrics['status']}: {metrics['distance_m']:.3f} m in {metrics['sim_seconds']:.2f} s "
+        f"{metrics['status']}: {walked} in {metrics['sim_seconds']:.2f} s "
         f"(realtime x{metrics['realtime_factor']:.1f}), weight on supports "
         f"{metrics['weight_support_ratio']:.2f}, sag {metrics['support_sag_m']['loaded_max']:.3f} m"
         f" -> {out}"

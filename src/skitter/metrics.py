@@ -11,8 +11,12 @@ from skitter.gaits import relative_phases
 from skitter.geometry import plane_axes
 
 __all__ = [
+    "SHARED_ARRAYS",
     "body_yaw",
     "compute_metrics",
+    "creature_arrays",
+    "crowd_arrays",
+    "crowd_metrics",
     "foot_slip",
     "gait_metrics",
     "measured_duty",
@@ -247,4 +251,63 @@ def compute_metrics(arrays: dict[str, np.ndarray], info: dict[str, Any]) -> dict
         "gait": gait_metrics(arrays),
         "footholds_missed": info["footholds_missed"],
         **steering_metrics(arrays, info.get("status", "ok")),
+    }
+
+
+# The arrays of a scene with several creatures that all share: the times, the supports and
+# the world. Every other array is a creature's own, under `<name>.<key>`.
+SHARED_ARRAYS = (
+    "t",
+    "support_pos",
+    "support_rest_pos",
+    "support_names",
+    "support_anchor_height",
+    "world_up",
+    "control_dt",
+)
+
+
+def crowd_arrays(names: list[str], each: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """The arrays of several creatures as trajectory.npz holds them: the shared ones once,
+    each creature's own under `<name>.<key>`, `creature_names`, and the whole crowd's
+    `support_force`, `walking` (any of them walks) and `creature_mass`."""
+    out = {key: each[0][key] for key in SHARED_ARRAYS}
+    for name, arrays in zip(names, each, strict=True):
+        out.update({f"{name}.{k}": v for k, v in arrays.items() if k not in SHARED_ARRAYS})
+    out["creature_names"] = np.array(names)
+    out["support_force"] = np.sum([a["support_force"] for a in each], axis=0)
+    out["walking"] = np.any([a["walking"] for a in each], axis=0)
+    return out
+
+
+def creature_arrays(arrays: dict[str, np.ndarray], name: str) -> dict[str, np.ndarray]:
+    """One creature's arrays out of a crowd's (`crowd_arrays`, trajectory.npz), keyed as a
+    scene with it alone records them: what `metrics.compute_metrics` reads."""
+    prefix = f"{name}."
+    own = {k.removeprefix(prefix): v for k, v in arrays.items() if k.startswith(prefix)}
+    return {**{key: arrays[key] for key in SHARED_ARRAYS}, **own}
+
+
+def crowd_metrics(arrays: dict[str, np.ndarray], info: dict[str, Any]) -> dict[str, Any]:
+    """The metrics of a scene with several creatures (`crowd_arrays`): the crowd's figures,
+    and under `creatures` each creature's, as `compute_metrics` gives them for a scene with
+    it alone (its `status` and `reason` first; the supports' sag is the crowd's)."""
+    t, walking = arrays["t"], arrays["walking"]
+    n = len(t)
+    weight = info["creature_mass_kg"] * info["gravity"]
+    vertical = arrays["support_force"][walking] @ arrays["world_up"]
+    creatures = []
+    for entry in info["creatures"]:
+        own = creature_arrays(arrays, entry["name"])
+        figures = compute_metrics(own, {**info, **entry})
+        for key in ("sim_seconds", "support_sag_m"):
+            figures.pop(key)
+        creatures.append({**entry, **figures})
+    return {
+        "sim_seconds": float(t[-1] + (t[1] - t[0] if n > 1 else 0.0)) if n else 0.0,
+        "creature_mass_kg": info["creature_mass_kg"],
+        # The supports' force on all of them over the weight of all, while any walks.
+        "weight_support_ratio": float(vertical.mean() / weight) if len(vertical) else 0.0,
+        "support_sag_m": support_sag(arrays),
+        "creatures": creatures,
     }

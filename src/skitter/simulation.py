@@ -35,21 +35,14 @@ from skitter.errors import ConfigError, EngineError
 from skitter.footholds import first_entry
 from skitter.geometry import plane_axes
 from skitter.kinematics import LegChains
+from skitter.metrics import crowd_arrays
 from skitter.morphology import Morphology, resolve
 from skitter.overlays import Overlay, build_overlay
 from skitter.recorder import Recorder
 from skitter.steering import CommandSchedule, HeadingHold, PurePursuit
 from skitter.units import length
 
-__all__ = [
-    "SHARED_ARRAYS",
-    "Hooks",
-    "RunResult",
-    "Simulation",
-    "Walker",
-    "creature_arrays",
-    "crowd_arrays",
-]
+__all__ = ["Hooks", "RunResult", "Simulation", "Walker"]
 
 FrameSink = Callable[[np.ndarray], None]
 # Hook signatures: the simulation, then what that moment has.
@@ -534,10 +527,13 @@ class Simulation:
                 w.status, w.reason = "diverged", problem
             return "diverged", problem
         arrived = True
-        for w in self.walkers:
+        roots = np.array([w.backend.root_position() for w in self.walkers])
+        crossings = self._root_crossings(self.walkers, roots)
+        for w, root, crossed in zip(self.walkers, roots, crossings, strict=True):
             assert w.tick is not None  # ticked before the steps
             # An arrived creature stands, and is watched as before.
-            status, reason = self._status(w, w.tick.kin_root_pos, w.tick.kin_root_rot[:, 2])
+            kin_root, kin_up = w.tick.kin_root_pos, w.tick.kin_root_rot[:, 2]
+            status, reason = self._status(w, root, crossed, kin_root, kin_up)
             if status != "ok":
                 w.status, w.reason = status, reason
                 named = f"{w.name}: {w.reason}" if self.run.members else w.reason
@@ -605,32 +601,46 @@ class Simulation:
 
     def _root_crossing(self, root: np.ndarray, walker: Walker | None = None) -> str:
         """Why a creature's (default the first's) dynamic root went through a support since
-        the last check, else "". The contact check sees only what is inside a support now; a
-        part dragged clean through a thin one within one control period would slip past it,
-        so the root's path is checked too (one ray)."""
+        the last check, else "" (`_root_crossings`, for it alone)."""
         w = walker if walker is not None else self.walkers[0]
-        last, w.last_root = w.last_root, root.copy()
-        if last is None:
-            return ""
-        path = first_entry(w.backend, last[None], root[None], 0.0)
-        if not path.blocked[0]:
-            return ""
-        t = self.backend.time
-        return (
-            f"the body passed through a support (at {np.round(path.point[0], 3).tolist()}) "
-            f"between t={t - self.control_dt:.2f} s and t={t:.2f} s"
-        )
+        return self._root_crossings([w], root[None])[0]
 
-    def _status(self, w: Walker, kin_root: np.ndarray, kin_up: np.ndarray) -> tuple[str, str]:
-        """One creature's status after the steps (the engine's instability is the run's)."""
+    def _root_crossings(self, walkers: list[Walker], roots: np.ndarray) -> list[str]:
+        """Why each creature's dynamic root went through a support since the last check
+        (`roots` (N, 3) now), else "". The contact check sees only what is inside a support
+        now; a part dragged clean through a thin one within one control period would slip
+        past it, so the root's path is checked too: one ray each, all in one query."""
+        reasons = [""] * len(walkers)
+        checked = []
+        for i, w in enumerate(walkers):
+            if w.last_root is not None:
+                checked.append((i, w.last_root))
+            w.last_root = roots[i].copy()
+        if not checked:
+            return reasons
+        rows = [i for i, _ in checked]
+        path = first_entry(self.backend, np.array([last for _, last in checked]), roots[rows], 0.0)
+        t = self.backend.time
+        for k, i in enumerate(rows):
+            if path.blocked[k]:
+                reasons[i] = (
+                    f"the body passed through a support (at {np.round(path.point[k], 3).tolist()}) "
+                    f"between t={t - self.control_dt:.2f} s and t={t:.2f} s"
+                )
+        return reasons
+
+    def _status(
+        self, w: Walker, root: np.ndarray, crossed: str, kin_root: np.ndarray, kin_up: np.ndarray
+    ) -> tuple[str, str]:
+        """One creature's status after the steps, its dynamic root at `root`, `crossed` why
+        that went through a support (`_root_crossings`); the engine's instability is the
+        run's."""
         b = w.backend
-        root = b.root_position()
         if float(np.abs(root).max()) > self.extent:
             return "diverged", f"the creature left the scene (root at {np.round(root, 2).tolist()})"
         sunk = b.penetration()
         if sunk is not None:
             return "penetrated", sunk.reason
-        crossed = self._root_crossing(root, w)
         if crossed:
             return "penetrated", crossed
         off = root - kin_root
@@ -642,37 +652,3 @@ class Simulation:
             angle = math.degrees(math.acos(max(tilt, -1.0)))
             return "fell", f"the body rolled over, its up {angle:.0f} deg from the kinematic up"
         return "ok", ""
-
-
-# The arrays of a scene with several creatures that all share: the times, the supports and
-# the world. Every other array is a creature's own, under `<name>.<key>`.
-SHARED_ARRAYS = (
-    "t",
-    "support_pos",
-    "support_rest_pos",
-    "support_names",
-    "support_anchor_height",
-    "world_up",
-    "control_dt",
-)
-
-
-def crowd_arrays(names: list[str], each: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
-    """The arrays of several creatures as trajectory.npz holds them: the shared ones once,
-    each creature's own under `<name>.<key>`, `creature_names`, and the whole crowd's
-    `support_force`, `walking` (any of them walks) and `creature_mass`."""
-    out = {key: each[0][key] for key in SHARED_ARRAYS}
-    for name, arrays in zip(names, each, strict=True):
-        out.update({f"{name}.{k}": v for k, v in arrays.items() if k not in SHARED_ARRAYS})
-    out["creature_names"] = np.array(names)
-    out["support_force"] = np.sum([a["support_force"] for a in each], axis=0)
-    out["walking"] = np.any([a["walking"] for a in each], axis=0)
-    return out
-
-
-def creature_arrays(arrays: dict[str, np.ndarray], name: str) -> dict[str, np.ndarray]:
-    """One creature's arrays out of a crowd's (`crowd_arrays`, trajectory.npz), keyed as a
-    scene with it alone records them: what `metrics.compute_metrics` reads."""
-    prefix = f"{name}."
-    own = {k.removeprefix(prefix): v for k, v in arrays.items() if k.startswith(prefix)}
-    return {**{key: arrays[key] for key in SHARED_ARRAYS}, **own}

@@ -437,6 +437,7 @@ class MujocoCreature:
             d.qvel[self.handle.app_dof] = 0.0
             d.ctrl[self.handle.app_actuators] = appendage_q
         mujoco.mj_forward(self.model, d)
+        self.world.moved()
 
     def set_kinematic_pose(
         self,
@@ -494,7 +495,7 @@ class MujocoCreature:
 
     def creature_momentum(self) -> np.ndarray:
         """Linear momentum (3,) of the whole creature: mass × centre-of-mass velocity."""
-        mujoco.mj_subtreeVel(self.model, self.data)
+        self.world.subtree_velocities()
         return self.creature_mass * self.data.subtree_linvel[self.handle.root_body].copy()
 
     def penetration(self) -> Penetration | None:
@@ -645,11 +646,24 @@ class MujocoBackend:
             np.where(plane, np.inf, m.geom_rbound[seen]), self._geom_xpos, self._geom_xmat,
         )  # fmt: skip
         self._renderer: mujoco.Renderer | None = None
+        self._subtree_fresh = False  # data.subtree_linvel holds the state now
         mujoco.mj_forward(m, self.data)
 
     # -- stepping and state --------------------------------------------------------------
     def step(self, n: int) -> None:
         mujoco.mj_step(self.model, self.data, nstep=n)
+        self._subtree_fresh = False
+
+    def moved(self) -> None:
+        """The state was set from outside the steps: what was computed from it is stale."""
+        self._subtree_fresh = False
+
+    def subtree_velocities(self) -> None:
+        """The engine's subtree velocities (every creature's momentum) of the state now,
+        computed once however many creatures ask."""
+        if not self._subtree_fresh:
+            mujoco.mj_subtreeVel(self.model, self.data)
+            self._subtree_fresh = True
 
     @property
     def time(self) -> float:
@@ -992,6 +1006,7 @@ class MujocoBackend:
             d.qpos[m.jnt_qposadr[j]] = state.qpos[name][0]
             d.qvel[m.jnt_dofadr[j]] = state.qvel[name][0]
         mujoco.mj_forward(m, d)
+        self.moved()
 
     # -- output --------------------------------------------------------------------------
     def render(

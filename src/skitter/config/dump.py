@@ -18,9 +18,11 @@ _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
 
 
 def dump_toml(config: Any, header: str = "") -> str:
-    """`config` (a config dataclass) as a TOML document; `header` lines become comments."""
+    """`config` (a config dataclass) as a TOML document; `header` lines become comments.
+    Its top-level fields named by its `dump_omit`, if it has one, are left out (a scene
+    with `[[creatures]]` gives no top-level creature or command)."""
     lines = [f"# {line}".rstrip() for line in header.splitlines()]
-    _table(config, "", lines)
+    _table(config, "", lines, tuple(getattr(config, "dump_omit", ())))
     return "\n".join(lines).strip("\n") + "\n"
 
 
@@ -28,13 +30,13 @@ def _is_table(value: Any) -> bool:
     return dataclasses.is_dataclass(value) and not isinstance(value, type)
 
 
-def _table(obj: Any, path: str, lines: list[str]) -> None:
+def _table(obj: Any, path: str, lines: list[str], omit: tuple[str, ...] = ()) -> None:
     """The plain keys of `obj` first, then its sub-tables and arrays of tables: TOML puts a
     table's keys before the headers of the tables inside it."""
     tables: list[tuple[str, Any]] = []
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
-        if value is None:
+        if value is None or f.name in omit:
             continue
         if _is_table(value) or (
             isinstance(value, tuple) and value and all(_is_table(v) for v in value)

@@ -56,6 +56,8 @@ def _owners(run: LoadedRun) -> list[tuple[str, str, str]]:
     owned += [(r.name, run.scene_source, f"rods[{i}]") for i, r in enumerate(s.rods)]
     if s.cloth is not None:
         owned.append((s.cloth.name, run.scene_source, "cloth"))
+    if len(run.members) > 1:  # several creatures: every element of each begins with its name
+        return owned + [(f"{m.name}_", run.scene_source, m.entry) for m in run.members]
     owned += [(p.name, run.creature_source, f"body[{i}]") for i, p in enumerate(c.body)]
     for i, leg in enumerate(c.legs):
         owned += [(f"{side}{leg.name}", run.creature_source, f"legs[{i}]") for side in "LR"]
@@ -94,8 +96,15 @@ def check_model_names(run: LoadedRun) -> None:
     from skitter.kinematics import LegChains
     from skitter.morphology import resolve
 
-    creature = resolve(run.creature)
-    xml, _ = compose(run.scene, creature, LegChains.of(creature))
+    if len(run.members) > 1:
+        crowd = []
+        for m in run.members:
+            morph = resolve(m.run.creature)
+            crowd.append((f"{m.name}_", morph, LegChains.of(morph)))
+        xml, _ = compose(run.scene, None, None, crowd)
+    else:
+        creature = resolve(run.creature)
+        xml, _ = compose(run.scene, creature, LegChains.of(creature))
     seen: Counter[tuple[str, str]] = Counter()
     for element in ET.fromstring(xml).iter():
         kind = _KIND.get(element.tag)
@@ -111,5 +120,6 @@ def check_model_names(run: LoadedRun) -> None:
                 field,
                 f"two engine elements would both be the {kind} {name!r}: the name clashes "
                 "with another of the scene or creature, or with one skitter uses itself "
-                "(ground, creature, board<i>, post_*, landing_*); choose another",
+                "(ground, creature, board<i>, post_*, landing_*; a creature's name and '_' begin "
+                "each of its elements where a scene has several); choose another",
             )

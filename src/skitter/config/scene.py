@@ -303,3 +303,9 @@ class SceneConfig:
     goal: Goal | None = spec(None)
     creatures: tuple[CreatureEntry, ...] | None = spec(None, min_length=1, max_length=MAX_CREATURES)
     video: Video = spec(Video())
+
+    @property
+    def dump_omit(self) -> tuple[str, ...]:
+        """The fields its file leaves out (config.dump): with `creatures`, the top-level
+        creature and command (each entry has its own)."""
+        return ("creature", "command") if self.creatures is not None else ()
