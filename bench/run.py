@@ -45,6 +45,8 @@ CASES = [
     ("ant_bridge", []),
     ("crab_bridge", []),
     ("scorpion_slope", []),
+    # Ten ants on the bridge: ten controllers a tick, one engine step for all.
+    ("colony", []),
 ]
 REPEATS = 3
 SECONDS = 5.0
@@ -57,6 +59,7 @@ TARGETS = [
     ("thread", "ratio_to_replay", ">=", 0.85),
     ("branch", "ratio_to_replay", ">=", 0.85),
     ("grass", "ratio_to_replay", ">=", 0.85),
+    ("colony", "realtime_factor", ">=", 1.0),  # issue 10
 ]
 STARTUP_TARGET_S = 1.5  # `skitter run flat --seconds 0.5 --no-video` over `import mujoco`
 
@@ -103,28 +106,36 @@ def judged(results: list[dict], startup: dict | None) -> list[dict]:
     return out
 
 
-def record_inputs(sim: Simulation, seconds: float) -> list[EngineInputs]:
-    """Run `sim`, taking the inputs its controller set on the engine before each control
-    period's physics steps."""
-    ticks: list[EngineInputs] = []
+def record_inputs(sim: Simulation, seconds: float) -> list[list[EngineInputs]]:
+    """Run `sim`, taking the inputs its controllers set on the engine before each control
+    period's physics steps: each creature's."""
+    ticks: list[list[EngineInputs]] = []
 
     def take(sim: Simulation, tick: Tick) -> None:
-        ticks.append(sim.backend.inputs())
+        ticks.append([view.inputs() for view in sim.backend.creatures])
 
     sim.hooks.before_physics.append(take)
     sim.execute(seconds)
     return ticks
 
 
-def replay_rate(sim: Simulation, ticks: list[EngineInputs]) -> tuple[float, np.ndarray]:
-    """Engine steps/s feeding `ticks` to a fresh simulation, and its final root position."""
+def replay_rate(sim: Simulation, ticks: list[list[EngineInputs]]) -> tuple[float, np.ndarray]:
+    """Engine steps/s feeding `ticks` to a fresh simulation, and its final root positions
+    (one row per creature)."""
     backend = sim.backend
+    views = backend.creatures
     start = time.perf_counter()
     for inputs in ticks:
-        backend.load_inputs(inputs)
+        for view, one in zip(views, inputs, strict=True):
+            view.load_inputs(one)
         backend.step(sim.substeps)
     elapsed = time.perf_counter() - start
-    return len(ticks) * sim.substeps / elapsed, backend.root_position()
+    return len(ticks) * sim.substeps / elapsed, roots(sim)
+
+
+def roots(sim: Simulation) -> np.ndarray:
+    """Every creature's dynamic root position now, (C, 3)."""
+    return np.array([view.root_position() for view in sim.backend.creatures])
 
 
 def measure_once(scene: str, overrides: list[str]) -> dict:
@@ -141,7 +152,7 @@ def measure_once(scene: str, overrides: list[str]) -> dict:
     inputs = record_inputs(Simulation(run), SECONDS)
     replay, replay_root = replay_rate(Simulation(run), inputs)
     # Same start, same inputs, deterministic engine: the replay ends where skitter did.
-    assert np.allclose(replay_root, sim.backend.root_position(), atol=1e-9)
+    assert np.allclose(replay_root, roots(sim), atol=1e-9)
     return {
         "run": run,
         "status": result.status,
@@ -151,7 +162,7 @@ def measure_once(scene: str, overrides: list[str]) -> dict:
         "rtf": done * sim.backend.timestep / wall,
         "share": sim.controller_seconds / wall,
         "controller_us": 1e6 * sim.controller_seconds / ticks,
-        "legs": sim.chains.n_legs,
+        "legs": sum(w.chains.n_legs for w in sim.walkers),  # of every creature
         "physics": done / sim.physics_seconds,
     }
 

@@ -54,13 +54,14 @@ def run_one(job: tuple[str, float]) -> dict[str, Any]:
 
 
 def main() -> None:
-    from skitter.config.load import packaged_names
+    from skitter.config.load import load_run, packaged_names
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenes", nargs="*")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
-    scenes = args.scenes or list(packaged_names("scenes"))
+    # A scene of several creatures (colony) has its figures in tests/test_colony.py.
+    scenes = args.scenes or [s for s in packaged_names("scenes") if not load_run(s).members]
     jobs = [(scene, shift) for scene in scenes for shift in SHIFTS_M]
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(run_one, jobs))

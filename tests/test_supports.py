@@ -81,7 +81,11 @@ def _run(scene: str, *overrides: str, seconds: float | None = None):
     return result, compute_metrics(result.arrays, result.info), sim
 
 
-@pytest.mark.parametrize("scene", packaged_names("scenes"))
+# Scenes of several creatures, walked to their end and measured by tests/test_colony.py.
+CROWDS = {"colony"}
+
+
+@pytest.mark.parametrize("scene", [s for s in packaged_names("scenes") if s not in CROWDS])
 def test_every_shipped_scene_runs_to_its_end(scene: str) -> None:
     result, metrics, _ = _run(scene)
     assert result.status in ("ok", "arrived"), result.reason

@@ -299,9 +299,13 @@ def crowd_metrics(arrays: dict[str, np.ndarray], info: dict[str, Any]) -> dict[s
     creatures = []
     for entry in info["creatures"]:
         own = creature_arrays(arrays, entry["name"])
+        entry = dict(entry)
+        arrived_at = entry.pop("arrived_at_s", None)
         figures = compute_metrics(own, {**info, **entry})
         for key in ("sim_seconds", "support_sag_m"):
             figures.pop(key)
+        if "path" in figures:  # it arrived when it did, not when the run ended
+            figures["path"]["time_to_arrive_s"] = arrived_at
         creatures.append({**entry, **figures})
     return {
         "sim_seconds": float(t[-1] + (t[1] - t[0] if n > 1 else 0.0)) if n else 0.0,

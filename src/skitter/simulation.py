@@ -154,6 +154,7 @@ class Walker:
     tick: Tick | None = None  # its last
     status: str = "ok"  # ok | arrived | fell | penetrated | diverged
     reason: str = ""
+    arrived_at: float | None = None  # simulated seconds
     last_root: np.ndarray | None = None  # where its root was at the last check
 
     @property
@@ -437,6 +438,7 @@ class Simulation:
                 "status": w.status,
                 "reason": w.reason,
                 "start_delay_s": w.start_delay,
+                "arrived_at_s": w.arrived_at,
                 "creature_mass_kg": w.backend.creature_mass,
                 "body_length_m": w.body_length,
                 "footholds_missed": dict(
@@ -539,7 +541,7 @@ class Simulation:
                 named = f"{w.name}: {w.reason}" if self.run.members else w.reason
                 return w.status, named
             if w.status == "ok" and w.pursuit is not None and w.pursuit.state.arrived:
-                w.status = "arrived"
+                w.status, w.arrived_at = "arrived", self.backend.time
             arrived &= w.status == "arrived"
         return ("arrived", "") if arrived else ("ok", "")
 
