@@ -136,6 +136,16 @@ def test_the_run_folder_reproduces_the_run(colony: Run, tmp_path: Path) -> None:
                 assert np.array_equal(npz[key], a[key][:n], equal_nan=True), key
 
 
+def test_creature_and_its_overrides_reach_every_entry() -> None:
+    """`--creature` replaces every entry's creature and `--set creature.*` changes every
+    creature file; `--set creatures.<i>.*` one entry."""
+    run = load_run(PAIR, "ant", {"creature.mass_scale": 2.0, "creatures.1.start_delay": 0.2})
+    assert [m.run.creature.name for m in run.members] == ["ant", "ant"]
+    assert all(m.run.creature.mass_scale == 2.0 for m in run.members)
+    assert [m.start_delay for m in run.members] == [0.0, 0.2]
+    assert run.members[0].run.scene.goal is not None and run.members[1].run.scene.goal is None
+
+
 def test_the_model_prefixes_each_creature_and_none_touch() -> None:
     """Every element of each creature in a model of several begins with its name, and the
     creatures' collision bits never pair one creature with another."""

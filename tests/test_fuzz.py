@@ -73,6 +73,7 @@ CHEAP_SCENES = (
 )
 # Examples per strategy; 1,000 and more in all.
 N_SET, N_SCENE_FILE, N_CREATURE_FILE, N_PATHS = 2400, 1200, 800, 600
+N_CROWD_FILE = 150  # a scene of two creatures: dearer to build, so fewer
 FAIL_STATUSES = ("fell", "diverged", "penetrated")
 # Before the fuzzed overrides: a short settle keeps accepted runs fast (a later --set wins).
 BASE = ["--no-video", "--seconds", "0.05", "--set", "sim.settle_seconds=0.1"]
@@ -621,8 +622,11 @@ def judge(
     work: Path,
     out: str | None,
     may_replace: bool = True,
+    crowd: bool = False,
 ) -> str:
-    """Run `skitter <args>` in `work` (the cwd); assert a truthful end; return the outcome."""
+    """Run `skitter <args>` in `work` (the cwd); assert a truthful end; return the outcome.
+    `crowd`: the scene has [[creatures]], whose run folder holds one resolved file per
+    creature file."""
     before = snapshot(work)
     capfd.readouterr()
     cwd = os.getcwd()
@@ -660,14 +664,13 @@ def judge(
             parent = _under(top, rel) and after[rel] == ("dir",)
             assert _under(rel, top) or parent, f"{rel} was created outside --out\n{shown}"
         folder = work / top
-        assert sorted(p.name for p in folder.iterdir()) == sorted(
-            [
-                RUN_MARKER,
-                "metrics.json",
-                "trajectory.npz",
-                "scene.resolved.toml",
-                "creature.resolved.toml",
-            ]
+        names = sorted(p.name for p in folder.iterdir())
+        creature_files = ["creature.resolved.toml"]
+        if crowd:
+            creature_files = [n for n in names if re.fullmatch(r"creature\..+\.resolved\.toml", n)]
+            assert creature_files, shown
+        assert names == sorted(
+            [RUN_MARKER, "metrics.json", "trajectory.npz", "scene.resolved.toml", *creature_files]
         ), shown
         metrics = json.loads((folder / "metrics.json").read_text(), parse_constant=_refuse_constant)
         status = metrics["status"]
@@ -821,6 +824,21 @@ def test_fuzz_mutated_scene_files(
         work = Path(tmp)
         (work / f"{name}.toml").write_bytes(data)
         judge(capfd, "scene file", ["run", f"{name}.toml", *BASE, "--out", "o"], work, "o")
+
+
+PAIR = (ROOT / "tests" / "data" / "pair.toml").read_bytes()
+
+
+@fuzz_settings(N_CROWD_FILE)
+@seed(SEED + 5)
+@given(data=mutated(PAIR))
+def test_fuzz_mutated_crowd_scene_files(capfd: pytest.CaptureFixture[str], data: bytes) -> None:
+    """A scene of two creatures ([[creatures]]), mutated as the scene files above."""
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        (work / "pair.toml").write_bytes(data)
+        args = ["run", "pair.toml", *BASE, "--out", "o"]
+        judge(capfd, "crowd scene file", args, work, "o", crowd=True)
 
 
 @fuzz_settings(N_CREATURE_FILE)

@@ -573,8 +573,7 @@ class Simulation:
     ) -> np.ndarray:
         """Render one frame; the camera eases after the creature so the video does not jitter."""
         start = time.perf_counter()
-        for w in self.walkers:
-            w.controller.pose_display()
+        self.pose_display()
         cam_target = look.copy() if cam_target is None else cam_target + 0.15 * (look - cam_target)
         v = self.run.scene.video
         frame_sink(
@@ -582,6 +581,11 @@ class Simulation:
         )
         self.render_seconds += time.perf_counter() - start
         return cam_target
+
+    def pose_display(self) -> None:
+        """Pose every creature's kinematic copy (the displayed model) for a frame."""
+        for w in self.walkers:
+            w.controller.pose_display()
 
     def overlay(self, names: frozenset[str] | None = None) -> Overlay | None:
         """This moment's debug drawings (`names`, else the run's), or None if there are none:

@@ -172,7 +172,7 @@ class Viewer:
                 if self.cam_target is None
                 else (self.cam_target + 0.2 * (look - self.cam_target))
             )
-            c.pose_display()
+            self.sim.pose_display()
             overlay = self.sim.overlay(frozenset(self.overlays))
             self.window.draw(self.sim.camera(self.cam_target), overlay, *self._texts())
             if seconds is not None and time.perf_counter() - begin > seconds:
