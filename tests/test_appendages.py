@@ -107,7 +107,7 @@ def test_appendages_weigh_and_hold_their_pose(scorpion: Run) -> None:
     assert b.creature_mass == pytest.approx(m.total_mass, rel=1e-9)
     chains = sum(float(a.masses.sum()) for a in m.appendages)
     assert chains > 0.02
-    q = b.data.qpos[b._app_qpos]
+    q = b.data.qpos[b.creatures[0].handle.app_qpos]
     target = sim.controller.appendages.angles(b.time)
     assert float(np.abs(q - target).max()) < np.radians(6.0)
     # The record holds the appendages' angles, named, rest + sway at each tick's time.
@@ -137,7 +137,7 @@ def test_kinematic_appendages_follow_the_sway() -> None:
     for t in (0.0, 0.5 * spec.sway_period):
         app.q = app.angles(t + 0.25 * spec.sway_period)
         app.pose(posture)
-        mocap = sim.backend._kin_appendages[spec.n_joints - 1]
+        mocap = sim.backend.creatures[0].handle.kin_appendages[spec.n_joints - 1]
         tips.append(sim.backend.data.mocap_pos[mocap].copy())
     assert float(np.linalg.norm(tips[1] - tips[0])) > 0.001
 

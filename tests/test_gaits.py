@@ -336,7 +336,9 @@ def test_every_packaged_file_writes_back_to_an_equal_config(tmp_path: Path) -> N
         scene, _ = load_scene(name)
         path = tmp_path / f"{name}.toml"
         path.write_text(dump_toml(scene, "a comment\nover two lines"))
-        assert load_scene(str(path))[0] == _tuples(scene), name
+        # Both sides as tuples: a scene with [[creatures]] writes no top-level command, which
+        # loads back as its default (its lists lists).
+        assert _tuples(load_scene(str(path))[0]) == _tuples(scene), name
     for name in packaged_names("creatures"):
         creature, _ = load_creature(name)
         path = tmp_path / f"{name}.creature.toml"
