@@ -298,3 +298,34 @@ def test_creatures_of_two_scales_are_refused(
     code = main(["run", str(path), "--no-video", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.splitlines()
     assert code == 2 and len(err) == 1 and "share one scale" in err[0], err
+
+
+def test_the_first_creature_to_fail_ends_the_run_and_the_record_is_kept(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`right`, started under a ceiling with friction alone (no foot constraints), drops
+    from it: the run ends there (exit 1, status fell), the reason names it, `left` on the
+    ground is still ok, and everything recorded until then is published, for both."""
+    out = tmp_path / "out"
+    code = main(
+        [
+            "run", PAIR, "--no-video", "--out", str(out),
+            "--set", 'terrain=[{name="roof", pos=[0.8, -1.0, 0.62], size=[1.4, 0.6, 0.02]}]',
+            "--set", "creatures.1.start={position=[0.0, -1.0, 0.5], up=[0.0, 0.0, -1.0]}",
+            "--set", "control.foot_constraints=false",
+        ]
+    )  # fmt: skip
+    err = capsys.readouterr().err.splitlines()
+    assert code == 1
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "fell"
+    assert metrics["reason"].startswith("right: the body dropped")
+    assert err == [f"run ended early: {metrics['reason']}"]
+    left, right = metrics["creatures"]
+    assert (left["status"], right["status"]) == ("ok", "fell")
+    assert right["reason"] == metrics["reason"].removeprefix("right: ")
+    with np.load(out / "trajectory.npz") as a:
+        n = len(a["t"])
+        assert 5 < n < 300
+        assert a["left.body_pos"].shape == a["right.body_pos"].shape == (n, 3)
+        assert a["right.body_pos"][-1, 2] < a["right.body_pos"][0, 2] - 0.05  # dropping

@@ -1,4 +1,5 @@
-"""The run loop: settle the empty supports, place the creature, tick the controller, record.
+"""The run loop: settle the empty supports, place the creature (or each of a scene's
+creatures), tick the controller (each one's), record.
 
 Physics and control rates are separate: each control tick is followed by
 physics_hz / control_hz engine steps. A run ends 'ok' when its time is up, 'fell' when the
@@ -58,7 +59,8 @@ class Hooks:
     physics steps (`Simulation.physics_steps`), in the order added:
     - before_tick(sim): before the state is read;
     - after_tick(sim, state, tick, walking): the state the controller read and what it
-      decided; its inputs are set on the engine, no physics stepped yet;
+      decided; its inputs are set on the engine, no physics stepped yet. With several
+      creatures it runs once for each, in turn; `sim.ticking` is the one;
     - before_physics(sim, tick): right before the control period's physics steps;
     - after_physics(sim, tick, status, reason): after them, with the run's status."""
 
