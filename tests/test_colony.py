@@ -17,10 +17,13 @@ from typing import Any
 import numpy as np
 import pytest
 
+from skitter.backend import make_backend
 from skitter.backend.mjcf import bridge_layout
 from skitter.cli import main, run_scene
 from skitter.config.load import find_file, load_run
+from skitter.kinematics import LegChains
 from skitter.metrics import compute_metrics, creature_arrays, support_sag
+from skitter.morphology import resolve
 from skitter.simulation import Simulation
 
 DATA = Path(__file__).parent / "data"
@@ -329,3 +332,24 @@ def test_the_first_creature_to_fail_ends_the_run_and_the_record_is_kept(
         assert 5 < n < 300
         assert a["left.body_pos"].shape == a["right.body_pos"].shape == (n, 3)
         assert a["right.body_pos"][-1, 2] < a["right.body_pos"][0, 2] - 0.05  # dropping
+
+
+def test_grips_on_a_shared_support_add_up() -> None:
+    """Two creatures gripping the same board: its torque is the sum of both reactions, and
+    each creature's next grip replaces only its own."""
+    run = load_run("colony")
+    morph = resolve(run.creature)
+    chains = LegChains.of(morph)
+    world = make_backend("mujoco", run.scene, crowd=[("a_", morph, chains), ("b_", morph, chains)])
+    a, b = world.creatures
+    board = [world.model.body(f"board{i}").id for i in (1, 2)]
+    torques = world.data.xfrc_applied[:, 3:]
+    ta, tb = np.array([0.0, 0.2, 0.0]), np.array([0.1, 0.0, 0.4])
+    a.apply_grip_torque(ta, np.array([board[0], board[0]]))
+    b.apply_grip_torque(tb, np.array([board[0], board[1]]))
+    assert np.allclose(torques[board[0]], -ta - tb / 2)
+    assert np.allclose(torques[board[1]], -tb / 2)
+    a.apply_grip_torque(np.zeros(3), np.zeros(0, dtype=int))
+    assert np.allclose(torques[board[0]], -tb / 2) and np.allclose(torques[board[1]], -tb / 2)
+    assert np.allclose(torques[a.handle.root_body], 0.0)
+    assert np.allclose(torques[b.handle.root_body], tb)
