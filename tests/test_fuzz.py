@@ -1085,6 +1085,6 @@ def test_fuzz_paths(
 
 def test_fuzz_ran_enough_inputs() -> None:
     """The strategies above ran at least 1,000 inputs in all (when all of them ran)."""
-    if set(OUTCOMES) != {"set", "scene file", "creature file", "paths"}:
+    if set(OUTCOMES) != {"set", "scene file", "crowd scene file", "creature file", "paths"}:
         pytest.skip("only part of the fuzz ran")
     assert sum(sum(c.values()) for c in OUTCOMES.values()) >= 1000, OUTCOMES
