@@ -8,7 +8,8 @@ Run with `make bench` (pinned to one core). For each case, in one process:
   skitter gave it (joint targets, body force, grip torque, foot attach/release), so the
   engine does exactly the work of the walk. skitter / replay is the cost of the
   controller alone. The inputs are taken by a `before_physics` hook of the simulation
-  (`Backend.inputs()` after each control tick) and put back with `Backend.load_inputs()`.
+  (`Backend.inputs()` of each creature after each control tick) and put back with
+  `Backend.load_inputs()`.
 Writes bench/results.json.
 """
 
