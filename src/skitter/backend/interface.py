@@ -81,7 +81,8 @@ class EngineInputs:
     """Everything the controller has set on the engine that the next physics steps read:
     the joint targets, the force and torque applied to each body (the body force, the grip
     and its reactions on the supports) and each foot's attachment. `Backend.inputs()` takes
-    a copy; `Backend.load_inputs()` puts one back (the bench's replay)."""
+    a copy; `Backend.load_inputs()` puts one back (the bench's replay). With several
+    creatures each has its own; the wrenches are every body's, the world's, in each."""
 
     joint_targets: np.ndarray  # (L, J)
     wrenches: np.ndarray  # (B, 6) force then torque on each engine body, world frame
