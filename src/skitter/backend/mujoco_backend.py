@@ -501,15 +501,21 @@ class MujocoCreature:
     def penetration(self) -> Penetration | None:
         """The creature part sunk deepest into a support relative to its allowed depth
         (`_allowed_depths`), if that is exceeded; from this step's contacts, so cheap."""
-        worst = self.deepest_contact()
-        if worst is None or worst.depth <= worst.threshold:
+        worst = self._deepest(None)
+        if worst is None or worst[3] <= worst[4]:
             return None
-        return worst
+        return self._penetration(*worst)
 
     def deepest_contact(self, floor: float | None = None) -> Penetration | None:
         """The contact between a creature part and a support sunk deepest relative to its
         part's allowed depth, among those deeper than `floor` (default: the least allowed
         depth of any part); None if there is none."""
+        worst = self._deepest(floor)
+        return None if worst is None else self._penetration(*worst)
+
+    def _deepest(self, floor: float | None) -> tuple[int, int, int, float, float] | None:
+        """`deepest_contact` as ids: the part's geom, the support's geom and flex, the depth
+        and the depth allowed."""
         d = self.data
         nc = d.ncon
         if not nc:
@@ -535,13 +541,13 @@ class MujocoCreature:
         ratio = np.where(own, depth / allowed, -np.inf)
         k = int(np.argmax(ratio))
         other = 1 - int(side[k])
-        return Penetration(
-            self._geom_label(int(part[k])),
-            self.world.support_label(int(geom[k, other]), int(flex[k])),
-            float(depth[k]),
-            float(allowed[k]),
-            float(d.time),
-        )
+        return int(part[k]), int(geom[k, other]), int(flex[k]), float(depth[k]), float(allowed[k])
+
+    def _penetration(
+        self, part: int, support: int, flex: int, depth: float, allowed: float
+    ) -> Penetration:
+        label = self.world.support_label(support, flex)
+        return Penetration(self._geom_label(part), label, depth, allowed, float(self.data.time))
 
     def _geom_label(self, g: int) -> str:
         name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"#{g}"
