@@ -45,6 +45,7 @@ CASES = [
     ("ant_bridge", []),
     ("crab_bridge", []),
     ("scorpion_slope", []),
+    ("centipede_bridge", []),
 ]
 REPEATS = 3
 SECONDS = 5.0
@@ -59,6 +60,9 @@ TARGETS = [
     ("grass", "ratio_to_replay", ">=", 0.85),
 ]
 STARTUP_TARGET_S = 1.5  # `skitter run flat --seconds 0.5 --no-video` over `import mujoco`
+# Cost linear in legs (issue 10): the controller's µs a tick a leg for the centipede, at most
+# this times the spider's on the bridge.
+PER_LEG_TARGET = ("centipede_bridge", "bridge", 1.25)
 
 
 def startup_seconds() -> dict:
@@ -95,6 +99,13 @@ def judged(results: list[dict], startup: dict | None) -> list[dict]:
         met = got >= value if how == ">=" else got <= value
         out.append({"case": scene, "figure": key, "target": f"{how} {value:g}", "measured": got,
                     "met": met})  # fmt: skip
+    many, spider, factor = PER_LEG_TARGET
+    rows = {r["scene"]: r for r in results if not r["overrides"]}
+    if many in rows and spider in rows:
+        key = "controller_us_per_tick_per_leg"
+        got = rows[many][key] / rows[spider][key]
+        out.append({"case": many, "figure": f"{key} / the spider's on {spider}",
+                    "target": f"<= {factor:g}", "measured": got, "met": got <= factor})  # fmt: skip
     if startup is not None:
         more = startup["more_s"]
         out.append({"case": "flat start-up", "figure": "seconds over import mujoco",

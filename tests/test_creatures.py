@@ -2,7 +2,8 @@
 
 The spider walks the `bridge` scene, the scorpion too but for 10 s; the ant its own
 (`ant_bridge`: the bridge, the ant, 8.5 s); the crab `crab_bridge` (sideways, 11 s); the
-stick insect, slower, the `bridge` scene for 42 s (it passes the last board at about 35 s).
+stick insect, slower, the `bridge` scene for 42 s (it passes the last board at about 35 s);
+the centipede `centipede_bridge` (16 s).
 Each run is shared by the tests of its creature. The figures are recomputed from the
 trajectory arrays, as in test_bridge_physics.py, not read from the metrics.
 """
@@ -26,6 +27,7 @@ RUNS = {
     "stick_insect": ("bridge", "stick_insect", 42.0),
     "crab": ("crab_bridge", None, None),
     "scorpion": ("bridge", "scorpion", 10.0),
+    "centipede": ("centipede_bridge", None, None),
 }
 
 Run = tuple[str, RunResult, dict[str, Any], Simulation]

@@ -35,7 +35,9 @@ MIN_DISTANCE = {
 # (on top of it, 4.5-5.3 mm with the start moved by a nanometre).
 SLIP_LIMIT = {"thread_under": 0.012, "thread": 0.007}
 # Footholds a leg may miss in the run: a swinging thread now and then slips from under one.
-MISS_LIMIT = {"thread_under": 3}
+# The centipede's 42 feet cross the bridge's six seams: a swing that ends over one misses
+# now and then (the stick insect's too; see its test), and the foot hangs until its next.
+MISS_LIMIT = {"thread_under": 3, "centipede_bridge": 12}
 
 
 # Each shipped scene's figures as recorded by scripts/record_figures.py, with their spread:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
 
@@ -172,6 +172,9 @@ class LegChains:
     lengths: np.ndarray  # (L, J) segment lengths, metres
     limits: np.ndarray  # (L, J, 2) joint limits, radians
     rest: np.ndarray  # (L, J) rest angles, radians
+    # (L,) the trunk segment each leg hangs from (0, the root, for all on a rigid trunk);
+    # `attach` and `frame` are where it stands at rest, the trunk straight.
+    segment: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     # CCD by the compiled kernel (kernels/ccd.py), or false by its numpy reference: per
     # simulation (scene `sim.kernels`).
     compiled: bool = True
@@ -188,7 +191,12 @@ class LegChains:
     def of(cls, morphology: Morphology) -> LegChains:
         """The legs of `morphology` as (L, J) arrays. A leg of fewer joints than the most
         is padded with fixed zero-length links (axis z, limits and rest 0) at its tip."""
-        return cls.of_specs(morphology.legs)
+        chains = cls.of_specs(morphology.legs)
+        segment = np.array([leg.segment for leg in morphology.legs], dtype=int)
+        if not segment.any():
+            return replace(chains, segment=segment)
+        attach = chains.attach + morphology.segment_origins[segment]
+        return replace(chains, attach=attach, segment=segment)
 
     @classmethod
     def of_specs(cls, legs: Sequence[LegSpec | AppendageSpec]) -> LegChains:
@@ -410,10 +418,14 @@ class LegChains:
         """Where the feet stand in the root frame: under the rest pose, at -body_height.
 
         The footprint is centred on the root, so that the posture rule (root = mean of the
-        feet + body height) puts the root back where it was.
+        feet + body height) puts the root back where it was. Not so on a trunk with legs on
+        its segments behind the root (a centipede): there the feet stay where the legs stand
+        at rest, along the trunk, and the posture rule stands the root at its near feet's
+        offset from them (control/segment_legs.py).
         """
         feet = self.rest_feet()
-        feet[:, :2] -= feet[:, :2].mean(axis=0)
+        centred = slice(1, 2) if self.segment.any() else slice(0, 2)  # y only, or x and y
+        feet[:, centred] -= feet[:, centred].mean(axis=0)
         feet[:, 2] = -body_height
         return feet
 

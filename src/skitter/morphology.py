@@ -85,7 +85,7 @@ class TrunkSegment:
     name: str
     parent: int  # index into Morphology.segments; -1 for the root
     # The joint to the parent segment; None for the root. Segments form a chain behind the
-    # root (segment k hangs from k - 1); legs attach to the root only, for now.
+    # root (segment k hangs from k - 1); legs attach to any of them.
     joint: TrunkJoint | None
     parts: tuple[TrunkPart, ...]
     legs: tuple[int, ...]  # indices into Morphology.legs
@@ -242,6 +242,27 @@ class Morphology:
     foot_impedance_width: float  # m, of the same (solimp)
 
     @property
+    def segment_origins(self) -> np.ndarray:
+        """(B, 3): each trunk segment's joint (its frame's origin) in the root frame at
+        rest, the trunk straight; the root's is zero."""
+        origins = np.zeros((len(self.segments), 3))
+        for k, seg in enumerate(self.segments[1:], start=1):
+            assert seg.joint is not None  # every segment but the root has one
+            origins[k] = origins[seg.parent] + seg.joint.attach
+        return origins
+
+    @property
+    def segment_mass(self) -> np.ndarray:
+        """(B,) kg: each trunk segment's parts and the legs on it."""
+        return np.array(
+            [
+                sum(p.mass for p in seg.parts)
+                + sum(float(self.legs[i].masses.sum()) for i in seg.legs)
+                for seg in self.segments
+            ]
+        )
+
+    @property
     def total_mass(self) -> float:
         """kg: every trunk part and leg segment."""
         parts = sum(p.mass for seg in self.segments for p in seg.parts)
@@ -283,8 +304,15 @@ def _mirrored(limb: Limb) -> Limb:
 
 def _legs(c: CreatureConfig, s: float, mass_k: float) -> tuple[LegSpec, ...]:
     """Left legs as written, then right legs mirrored across the sagittal plane."""
+    index = {seg.name: k + 1 for k, seg in enumerate(c.segments)} | {"": 0}
     left = [
-        LegSpec(name=f"L{leg.name}", side=1.0, pair=p, segment=0, **_chain(leg, s, mass_k))
+        LegSpec(
+            name=f"L{leg.name}",
+            side=1.0,
+            pair=p,
+            segment=index[leg.segment],
+            **_chain(leg, s, mass_k),
+        )
         for p, leg in enumerate(c.legs)
     ]
     return (*left, *(_mirrored(leg) for leg in left))
@@ -331,8 +359,10 @@ def _parts(c: CreatureConfig, law: Similarity, segment: str) -> tuple[TrunkPart,
     )
 
 
-def _followers(c: CreatureConfig, law: Similarity) -> tuple[TrunkSegment, ...]:
-    """The segments behind the root, in order, each with its joint and parts."""
+def _followers(
+    c: CreatureConfig, law: Similarity, legs: tuple[LegSpec, ...]
+) -> tuple[TrunkSegment, ...]:
+    """The segments behind the root, in order, each with its joint, parts and legs."""
     s = law.length
     out = []
     for k, seg in enumerate(c.segments):
@@ -344,7 +374,8 @@ def _followers(c: CreatureConfig, law: Similarity) -> tuple[TrunkSegment, ...]:
             kp=seg.stiffness * law.torque,
             kd=seg.damping * law.torque * law.time,
         )
-        out.append(TrunkSegment(seg.name, k, joint, parts, legs=()))
+        mine = tuple(i for i, leg in enumerate(legs) if leg.segment == k + 1)
+        out.append(TrunkSegment(seg.name, k, joint, parts, legs=mine))
     return tuple(out)
 
 
@@ -368,7 +399,7 @@ def resolve(c: CreatureConfig) -> Morphology:
         parent=-1,
         joint=None,
         parts=parts,
-        legs=tuple(range(len(legs))),
+        legs=tuple(i for i, leg in enumerate(legs) if leg.segment == 0),
         appendages=tuple(range(len(c.appendages) + sum(a.paired for a in c.appendages))),
     )
     jp, bp, g = c.joint_pid, c.body_pid, c.gait
@@ -389,7 +420,7 @@ def resolve(c: CreatureConfig) -> Morphology:
         mass_scale=c.mass_scale,
         law=law,
         rate_factor=law.rate_factor,
-        segments=(trunk, *_followers(c, law)),
+        segments=(trunk, *_followers(c, law, legs)),
         legs=legs,
         appendages=_appendages(c, law),
         walk_heading=float(np.radians(c.walk_heading_deg)),

@@ -147,6 +147,15 @@ class PostureFilter:
         self.state[0], self.state[1], self.state[2] = p.position, p.forward, p.up
         return p
 
+    def raise_by(self, height: float) -> Posture:
+        """Move the filtered pose `height` along its up (keeping a body off a support that
+        rose into it) and return it."""
+        s = self.state
+        up = unit(s[2])
+        s[0] = s[0] + height * up
+        fwd = unit(s[1] - s[1].dot(up) * up)
+        return Posture(s[0].copy(), fwd, up)
+
     def update(self, p: Posture) -> Posture:
         s, k = self.state, self.factor
         s[0] = s[0] + k * (p.position - s[0])

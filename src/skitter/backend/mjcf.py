@@ -384,8 +384,8 @@ def _creature_xml(m: Morphology, chains: LegChains) -> tuple[str, str, str]:
                     f'pos="{_f([length, 0, 0])}" mass="0" {dyn} rgba="0.1 0.1 0.1 1"/>'
                     f'<site name="{name}_foot" pos="{_f([length, 0, 0])}" size="0.002"/>'
                 )
-            if k == 0:
-                seg_pos, quat = chains.attach[i], _frame_quat(chains.frame[i])
+            if k == 0:  # the hip, in the frame of the trunk segment the leg hangs from
+                seg_pos, quat = leg.attach, _frame_quat(chains.frame[i])
             else:
                 seg_pos, quat = np.array([chains.lengths[i, k - 1], 0, 0]), "1 0 0 0"
             inner = (
@@ -401,7 +401,7 @@ def _creature_xml(m: Morphology, chains: LegChains) -> tuple[str, str, str]:
                 f'{kin} rgba="{_f(m.leg_rgba)}"/></body>'
             )
             actuators.append(_servo(f"{name}_j{k}", g.kp[k], g.kd[k]))
-        legs_xml.append(inner)
+        legs_xml.append((leg.segment, inner))
         tip = _f([chains.lengths[i, J - 1], 0, 0])
         equalities.append(
             f'<connect name="attach_{name}" body1="{name}_seg{J - 1}" body2="world" '
@@ -409,11 +409,12 @@ def _creature_xml(m: Morphology, chains: LegChains) -> tuple[str, str, str]:
             f'solimp="0.99 0.99 {m.foot_impedance_width:.6g}"/>'
         )
     app_dynamic, app_kinematic, app_actuators = _appendages_xml(m)
-    trunk_dynamic, trunk_kinematic, trunk_actuators = _trunk_xml(m, dyn, kin)
+    on_segment = [[xml for k, xml in legs_xml if k == s] for s in range(len(m.segments))]
+    trunk_dynamic, trunk_kinematic, trunk_actuators = _trunk_xml(m, dyn, kin, on_segment)
     dynamic = (
         '<body name="creature" pos="0 0 1"><freejoint name="creature_root"/>'
         + "".join(root_geoms)
-        + "".join(legs_xml)
+        + "".join(on_segment[0])
         + app_dynamic
         + trunk_dynamic
         + "</body>"
@@ -424,12 +425,14 @@ def _creature_xml(m: Morphology, chains: LegChains) -> tuple[str, str, str]:
     return dynamic + kinematic, "".join(equalities), actuators_xml
 
 
-def _trunk_xml(m: Morphology, dyn: str, kin: str) -> tuple[str, str, str]:
+def _trunk_xml(m: Morphology, dyn: str, kin: str, legs: list[list[str]]) -> tuple[str, str, str]:
     """The segments behind the root: a chain of bodies under the dynamic root, each on a
     yaw and a pitch hinge at its joint held by servos (their targets set every tick), its
-    parts colliding as the root's do; and their kinematic (mocap) copies."""
+    parts colliding as the root's do, with its legs (`legs[k]`, the bodies of segment k's);
+    and their kinematic (mocap) copies."""
     inner, kinematic, actuators = "", [], []
-    for seg in reversed(m.segments[1:]):
+    for b in range(len(m.segments) - 1, 0, -1):
+        seg = m.segments[b]
         j = seg.joint
         assert j is not None  # every segment but the root has one
         geoms = "".join(
@@ -443,7 +446,10 @@ def _trunk_xml(m: Morphology, dyn: str, kin: str) -> tuple[str, str, str]:
             _hinge(f"{seg.name}_{kind}", axis, -limit, limit, g.armature, g.damping)
             for kind, axis, limit in turns
         )
-        inner = f'<body name="seg_{seg.name}" pos="{_f(j.attach)}">{joints}{geoms}{inner}</body>'
+        inner = (
+            f'<body name="seg_{seg.name}" pos="{_f(j.attach)}">'
+            f"{joints}{geoms}{''.join(legs[b])}{inner}</body>"
+        )
         kinematic.append(
             f'<body name="kin_seg_{seg.name}" mocap="true">'
             + "".join(

@@ -77,7 +77,9 @@ class LegPair:
     name: str = spec(name=True)  # "1" gives legs L1 and R1
     attach: tuple[float, ...] = spec(
         ge=-10.0, le=10.0, length=3
-    )  # left leg, root frame, metres at scale 1
+    )  # left leg, its segment's frame (the root's by default), metres at scale 1
+    # The trunk segment (`[[segments]]`) the pair hangs from; "" for the root.
+    segment: str = spec("")
     rest_yaw_deg: float = spec(ge=0.0, le=180.0)
     segment_lengths: tuple[float, ...] = spec(gt=0.0, le=10.0, min_length=2, max_length=MAX_JOINTS)
     segment_radii: tuple[float, ...] = spec(gt=0.0, le=1.0, min_length=2, max_length=MAX_JOINTS)

@@ -274,7 +274,8 @@ def _check_chain(chain: Any, where: str, joints: int, rule: str, source: str) ->
 
 def _check_segments(c: CreatureConfig, source: str) -> None:
     """Trunk segments: unique names, each with a part of its own and behind the one before
-    it; every part on the root or on a segment that exists; the root part on the root."""
+    it; every part and leg pair on the root or on a segment that exists; the root part on
+    the root."""
     _check_unique([seg.name for seg in c.segments], source, "segments")
     names = {seg.name for seg in c.segments}
     if c.body[0].segment:
@@ -285,6 +286,11 @@ def _check_segments(c: CreatureConfig, source: str) -> None:
         if part.segment and part.segment not in names:
             raise ConfigError(
                 source, f"body[{i}].segment", f"no segment named {part.segment!r} in [[segments]]"
+            )
+    for i, leg in enumerate(c.legs):
+        if leg.segment and leg.segment not in names:
+            raise ConfigError(
+                source, f"legs[{i}].segment", f"no segment named {leg.segment!r} in [[segments]]"
             )
     for k, seg in enumerate(c.segments):
         if not any(p.segment == seg.name for p in c.body):

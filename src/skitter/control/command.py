@@ -25,6 +25,8 @@ class WalkCommand:
         self.target = np.zeros(3)  # asked for, scaled into the feet's limit
         self._given: np.ndarray | None = None
         self._walked: np.ndarray | None = None  # the command the ellipses were laid for
+        # Each ellipse's direction in its leg's segment frame (the root's on a rigid trunk).
+        self.own_direction = np.tile([1.0, 0.0, 0.0], (len(params.footholds), 1))
 
     @property
     def value(self) -> np.ndarray:
@@ -37,7 +39,7 @@ class WalkCommand:
             return  # the same command as last tick (a schedule hands out the same array)
         self._given = target
         body = walking_to_body(np.asarray(target, float), self.heading)
-        self.target = clip_to_limit(body, self.params.footholds, self.params.max_speed)
+        self.target = clip_to_limit(body, self.params.own_footholds, self.params.max_speed)
 
     def follow(self, legs: LegState) -> None:
         """Lay each leg's ellipse along its foot's stance velocity, stride from its speed."""
@@ -45,8 +47,11 @@ class WalkCommand:
         if self._walked is not None and (command == self._walked).all():
             return  # a steady command: the ellipses stand as laid
         self._walked = command
-        velocity = leg_velocities(command, self.params.footholds)
+        # Each leg's in its own segment's frame (control/segment_legs.py turns those on
+        # the segments behind the root into the root's, tick by tick).
+        velocity = leg_velocities(command, self.params.own_footholds)
         speed = np.sqrt((velocity * velocity).sum(axis=1))
         moving = speed > 1e-9
-        legs.direction[moving] = velocity[moving] / speed[moving, None]
+        self.own_direction[moving] = velocity[moving] / speed[moving, None]
+        legs.direction[moving] = self.own_direction[moving]
         legs.stride = speed * self.params.duty * self.params.period

@@ -22,7 +22,7 @@ scene asks for the numpy references (`sim.kernels`); the engine is reached only 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -30,6 +30,7 @@ from skitter.backend.interface import Backend, DynamicState
 from skitter.config.scene import Command, Control
 from skitter.control.appendages import Appendages
 from skitter.control.body import KinematicBody, follow_feet, pose_legs
+from skitter.control.clearance import Clearance
 from skitter.control.command import WalkCommand
 from skitter.control.display import KinematicDisplay
 from skitter.control.drive import BodyFollow, Grip, JointDrive
@@ -37,6 +38,7 @@ from skitter.control.landing import Landing
 from skitter.control.legs import LegMode, LegState
 from skitter.control.params import StepParams
 from skitter.control.placement import place
+from skitter.control.segment_legs import SegmentLegs
 from skitter.control.stepping import Stepper, swing_progress
 from skitter.control.swing import Swings
 from skitter.control.trunk import TrunkTrain
@@ -44,12 +46,9 @@ from skitter.gait import GaitClock
 from skitter.geometry import axis_angle_matrices, normalize
 from skitter.kinematics import LegChains
 from skitter.morphology import Morphology
-from skitter.posture import FootLayout, Posture, PostureFilter
+from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_feet
 
 __all__ = ["HybridController", "LegMode", "Tick"]
-
-_NO_POINTS = np.zeros((0, 3))
-_NO_POINTS.flags.writeable = False
 
 
 @dataclass(frozen=True)
@@ -82,7 +81,13 @@ class HybridController:
         gravity: float,
         command: Command,
     ) -> None:
-        self.params = params = StepParams.of(morphology, chains, control_dt)
+        params = StepParams.of(morphology, chains, control_dt)
+        if chains.segment.any():
+            # Legs on the segments behind the root: their rows of these are laid anew each
+            # tick (segment_legs.py), in this controller's own copies.
+            chains = replace(chains, attach=chains.attach.copy(), frame=chains.frame.copy())
+            params = replace(params, footholds=params.footholds.copy())
+        self.params = params
         self.backend = backend
         self.chains = chains
         # The compiled kernels or their numpy references, as the chains (scene `sim.kernels`).
@@ -96,6 +101,9 @@ class HybridController:
         self.landing = Landing(backend, chains, params)
         self.swings = Swings(backend, params, self.landing)
         self.stepper = Stepper(backend, control, params, self.clock, self.swings, self.landing)
+        self.segment_legs = SegmentLegs(
+            chains, morphology.segment_origins, params.footholds, params.own_footholds
+        )
         self.layout = FootLayout(chains.side, chains.pair)
         self.smoothing = PostureFilter(morphology.posture.ema_per_tick)
         mass = backend.creature_mass
@@ -111,6 +119,8 @@ class HybridController:
             control.follow_vertical,
         )
         self.grip = Grip(morphology.grip, mass, gravity, params.body_height, self.world_up)
+        self.clearance = Clearance(morphology)  # used on a trunk with legs behind the root
+        self.morphology_origins = morphology.segment_origins
         self.appendages = Appendages(morphology, backend)
         self.display = KinematicDisplay(backend, chains, self.appendages, self.trunk)
         self.body: KinematicBody | None = None  # set by place()
@@ -128,7 +138,7 @@ class HybridController:
             self.params,
             self.legs,
             self.landing,
-            self.layout,
+            self._stand_on,
             self.smoothing,
             self.clock,
             self.display,
@@ -148,24 +158,45 @@ class HybridController:
         # 1-2. The gait clock, touch-downs and lift-offs (in the last tick's frame).
         if walking:
             self.walk.follow(legs)
+            self.segment_legs.steer(legs.direction, self.walk.own_direction)
             self.stepper.advance(legs, body.target, body.posture, self._ticks)
         planted = legs.planted  # the touch-downs and lift-offs of this tick are done
-        # 3. Foot targets. The anchors are read from the engine first.
-        anchors = (
-            backend.to_world(legs.anchor_body[planted], legs.anchor_local[planted])
-            if planted.any()
-            else _NO_POINTS
-        )
+        # 3. Foot targets. The anchors are read from the engine first (and, on a trunk
+        # with legs behind the root, the near feet's last anchors: segment_legs.py).
+        near = self.segment_legs
+        anchors, touched = near.anchors(backend, legs, planted)
         progress = swing_progress(legs, self.clock, self.clock.cycles)
         feet = self.swings.foot_targets(legs, body.target, anchors, progress, self._ticks)
         legs.feet = feet
-        # 4. Posture follows the feet.
-        follow_feet(
-            body, feet, planted, self.layout, self.smoothing, params.body_height, self.compiled
-        )
-        self.trunk.update(body.posture)  # the segments behind the root, on its track
+        # 4. Posture follows the feet: the root's its near ones on a trunk with legs behind
+        # it (segment_legs.py), whose segments follow its track, standing over theirs.
+        if touched is None:
+            follow_feet(
+                body, feet, planted, self.layout, self.smoothing, params.body_height,
+                self.compiled,
+            )  # fmt: skip
+        else:
+            floor, ground = self.clearance.floors(backend, *self.trunk.poses(body.posture))
+            turn = float(self.walk.value[2]) * params.dt if walking else 0.0
+            heading = axis_angle_matrices(body.target.up[None], np.array([turn]))[0] @ (
+                body.target.forward
+            )
+            body.target = near.root_pose(
+                feet, touched, heading, body.target.up, params.body_height, ground
+            )
+            body.posture = self.smoothing.update(body.target)
+            short = float((floor[0] - body.posture.position) @ body.posture.up)
+            if short > 0.0:  # up off the support under it, and the filter with it
+                body.posture = self.smoothing.raise_by(short)
+        self.trunk.update(body.posture, touched, None if touched is None else floor[1:])
+        chains = self.chains
+        kinematic = body.posture
+        near.lay(kinematic.position, kinematic.rotation, self.trunk, chains.attach, chains.frame)
         # 5. CCD IK poses the kinematic legs.
-        kin_feet = pose_legs(body, self.chains, feet, params.ik_tolerance, self.compiled)
+        kin_feet = pose_legs(body, chains, feet, params.ik_tolerance, self.compiled)
+        plans = body.target.rotation  # next tick's foot paths (segment_legs.py)
+        holds = params.footholds
+        near.lay(kinematic.position, plans, self.trunk, chains.attach, chains.frame, holds)
         self.display.stale = True
         # 6. Drive the dynamic model: joints, body force, grip; the appendages sway.
         self.joints.drive(backend, body.q, state, params.dt, self.compiled)
@@ -191,6 +222,26 @@ class HybridController:
             body.q,
             self.appendages.q,
         )
+
+    def _stand_on(self, feet: np.ndarray, forward: np.ndarray, up: np.ndarray) -> Posture:
+        """The pose standing on `feet` (all planted), facing `forward`, for placement."""
+        near = self.segment_legs
+        if not near.active:
+            return posture_from_feet(feet, self.layout, self.params.body_height, forward, up)
+        pose = near.root_pose(feet, feet, forward, up, self.params.body_height)
+        # The trunk laid straight behind it, clear of the support under it (a branch's
+        # top stands above the feet on its flanks): all of it up by what its parts lack.
+        for _ in range(2):
+            R = pose.rotation
+            places = pose.position + self.morphology_origins @ R.T
+            floor, _ = self.clearance.floors(
+                self.backend, places, np.broadcast_to(R, (len(places), 3, 3))
+            )
+            short = np.nan_to_num(((floor - places) @ pose.up), nan=0.0).max()
+            if short <= 0.0:
+                break
+            pose = Posture(pose.position + short * pose.up, pose.forward, pose.up, frame=R)
+        return pose
 
     def _turned(self, direction: np.ndarray, up: np.ndarray, sign: float) -> np.ndarray:
         """`direction` turned about `up` by `sign` × the walking heading."""

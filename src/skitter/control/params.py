@@ -32,6 +32,9 @@ class StepParams:
     search_seconds: float  # how long the gait waits for searching feet
     body_height: float
     footholds: np.ndarray  # (L, 3) body frame: the nominal footholds
+    # (L, 3) each in the frame of the trunk segment its leg hangs from, the frame it walks
+    # the command in; `footholds` itself on a rigid trunk.
+    own_footholds: np.ndarray
     reach: np.ndarray  # (L,) how far a foot may be from its hip
     max_stride: float
     max_speed: float  # fastest a foot may travel under the body
@@ -49,6 +52,9 @@ class StepParams:
         step_height = g.step_height
         body_height = morphology.posture.body_height
         footholds = chains.nominal_footholds(body_height)
+        own = footholds
+        if chains.segment.any():
+            own = footholds - morphology.segment_origins[chains.segment]
         max_stride = g.stride_length
         # The whole stride within one stance.
         max_speed = max_stride / (g.duty_factor * period)
@@ -64,11 +70,13 @@ class StepParams:
             search_seconds=g.search_seconds,
             body_height=body_height,
             footholds=footholds,
+            own_footholds=own,
             reach=0.97 * chains.lengths.sum(axis=1),
             max_stride=max_stride,
             max_speed=max_speed,
-            # Turning in place, the outermost nominal foothold moves fastest.
-            max_yaw_rate=max_speed / float(np.sqrt((footholds[:, :2] ** 2).sum(axis=1)).max()),
+            # Turning in place, the outermost nominal foothold moves fastest (on a trunk of
+            # segments, each turns about its own joint).
+            max_yaw_rate=max_speed / float(np.sqrt((own[:, :2] ** 2).sum(axis=1)).max()),
             search_step=2.0 * step_height / swing_seconds * control_dt,
             touch_slack=1e-3 * length,
             clearance=morphology.foot_radius,

@@ -3,6 +3,8 @@ on a foothold, its legs posed by IK, the engine's creature set to match."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from skitter.backend.interface import Backend
@@ -16,7 +18,7 @@ from skitter.control.stepping import plant
 from skitter.gait import GaitClock
 from skitter.geometry import matrix_to_quat, normalize
 from skitter.kinematics import LegChains
-from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_feet
+from skitter.posture import Posture, PostureFilter
 
 __all__ = ["place"]
 
@@ -45,7 +47,7 @@ def place(
     params: StepParams,
     legs: LegState,
     landing: Landing,
-    layout: FootLayout,
+    stand: Callable[[np.ndarray, np.ndarray, np.ndarray], Posture],
     smoothing: PostureFilter,
     clock: GaitClock,
     display: KinematicDisplay,
@@ -71,7 +73,7 @@ def place(
         raise ValueError(f"legs {', '.join(missing)} find nothing to stand on at the start")
     legs.feet = holds.point
     plant(backend, legs, every, holds.body, holds.point)  # attached below, once posed
-    posture = smoothing.reset(posture_from_feet(legs.feet, layout, params.body_height, forward, up))
+    posture = smoothing.reset(stand(legs.feet, forward, up))  # the posture rule's pose
     R = posture.rotation
     base_pos, base_rot = chains.bases(posture.position, R)
     ik = chains.solve(

@@ -5,10 +5,14 @@ behind it has its joint on that track at its rest distance behind the root (the 
 joint spacings before it), faces along the track toward the one ahead, and shares the
 root's up; so a long body bends around a turn and each segment passes where the root
 passed. Walking backward, the root takes its track back (the points it recrosses are
-dropped). The joints' yaw and pitch, relative to the segment ahead and within their limits,
-are the dynamic servos' targets; and each dynamic segment is pulled after its kinematic
-place by the root's force law (per kg, horizontal only), so its weight still loads the
-supports. With no segments behind the root, nothing here does anything.
+dropped). Segments that carry legs (a centipede's) stand, each, at body height over their
+own and their neighbours' feet, along the root's up where it passed there (the track keeps
+it), and pitch along the line to the joint behind, so the trunk follows a support's bends
+and slopes under it rather than the root's tilt. The joints' yaw and pitch, relative to
+the segment ahead and within their limits, are the dynamic servos' targets; and each
+dynamic segment is pulled after its kinematic place by the root's force law (per kg,
+horizontal only), so its weight still loads the supports. With no segments behind the
+root, nothing here does anything.
 """
 
 from __future__ import annotations
@@ -22,6 +26,11 @@ from skitter.posture import Posture
 
 __all__ = ["TrunkTrain"]
 
+STAND_REACH = 2  # segments on each side whose feet a segment's height is fitted through
+# Where the track is sampled around each point read from it, in segment spacings (a box
+# filter one spacing long), on a trunk whose segments carry legs.
+_SMEAR = np.linspace(-0.5, 0.5, 5)
+
 
 class TrunkTrain:
     def __init__(
@@ -30,7 +39,7 @@ class TrunkTrain:
         followers = morphology.segments[1:]
         self.backend = backend
         self.count = len(followers)
-        self.mass = np.array([sum(p.mass for p in seg.parts) for seg in followers])
+        self.mass = morphology.segment_mass[1:]  # parts and legs
         self.follower_mass = float(self.mass.sum())
         self.world_up = world_up
         self.vertical = vertical
@@ -49,6 +58,17 @@ class TrunkTrain:
         # next joint's, where there is one).
         self.lookback = np.concatenate([self.spacing[1:], self.spacing[-1:]])
         self._distances = np.concatenate([self.behind, self.behind + self.lookback])
+        # Which feet each segment stands over: its own legs' and those of the two segments
+        # on each side (row b for segment b + 1); none on a trunk whose legs all hang from
+        # the root.
+        on = np.array([leg.segment for leg in morphology.legs])
+        near = np.abs(on[None, :] - np.arange(1, k + 1)[:, None]) <= STAND_REACH
+        self.stands = bool(near.any()) and bool((on > 0).any())
+        self.over = near.astype(float)
+        self.count_over = np.maximum(self.over.sum(axis=1), 1.0)
+        smear = _SMEAR * float(self.spacing.min())
+        self.smear_reach = float(smear.max()) if self.stands else 0.0
+        self._smeared = np.maximum((self._distances[None, :] + smear[:, None]).ravel(), 0.0)
         self._before = np.empty((k, 3, 3))  # each segment's frame ahead of it
         self.limits = np.array([[j.yaw_limit, j.pitch_limit] for j in joints if j is not None])
         kp, ki, kd = morphology.body_pid.for_mass(1.0)
@@ -58,6 +78,8 @@ class TrunkTrain:
         self.last_error: np.ndarray | None = None
         self.track = np.zeros((0, 3))
         self.step = 0.05 * float(self.spacing.min())  # a new track point every so far
+        self.body_height = morphology.posture.body_height
+        self.smoothing = morphology.posture.ema_per_tick
 
     def place(self, root: Posture) -> None:
         """Lay the segments straight behind the root at rest, and their track with them."""
@@ -68,43 +90,68 @@ class TrunkTrain:
         for a in self.attach:
             points.append(points[-1] + R @ a)
         points.append(points[-1] - R[:, 0] * self.spacing[-1])
-        self.track = np.array(points)
+        # Each track point with the root's up there (columns 3-5).
+        self.track = np.hstack([np.array(points), np.tile(root.up, (len(points), 1))])
         self.update(root)
         self.last_error = None
 
-    def update(self, root: Posture) -> None:
-        """The segments' kinematic places and joint angles for the root at `root`."""
+    def update(
+        self, root: Posture, touched: np.ndarray | None = None, floor: np.ndarray | None = None
+    ) -> None:
+        """The segments' kinematic places and joint angles for the root at `root`; segments
+        that carry legs stand over where their feet last `touched` the support (world), not
+        below their `floor` (the lowest places their joints may take, clearance.py)."""
         if not self.count:
             return
         o, up = root.position, root.up
+        here = np.concatenate([o, up])
         track = self.track
         # Points the root has walked back over are dropped; a new point every `step`.
-        while len(track) > 2 and float((o - track[1]) @ (track[0] - track[1])) < 0.0:
+        while len(track) > 2 and float((o - track[1, :3]) @ (track[0, :3] - track[1, :3])) < 0.0:
             track = track[1:]
-        if float(np.linalg.norm(o - track[0])) > self.step:
-            track = np.vstack([o, track])
+        if float(np.linalg.norm(o - track[0, :3])) > self.step:
+            track = np.vstack([here, track])
         else:
-            track = np.vstack([o, track[1:]])
-        lengths = np.sqrt((np.diff(track, axis=0) ** 2).sum(axis=1))
+            track = np.vstack([here, track[1:]])
+        lengths = np.sqrt((np.diff(track[:, :3], axis=0) ** 2).sum(axis=1))
         along = np.concatenate([[0.0], np.cumsum(lengths)])
-        need = float(self.behind[-1] + self.lookback[-1])
+        need = float(self.behind[-1] + self.lookback[-1]) + self.smear_reach
         if along[-1] < need:  # too short (walking back past the rest): extend it straight
-            tail = track[-1] - track[-2]
+            tail = track[-1, :3] - track[-2, :3]
             tail /= max(float(np.linalg.norm(tail)), 1e-12)
-            track = np.vstack([track, track[-1] + tail * (need - along[-1] + self.step)])
+            end = track[-1, :3] + tail * (need - along[-1] + self.step)
+            track = np.vstack([track, np.concatenate([end, track[-1, 3:]])])
             along = np.append(along, need + self.step)
-        keep = int(np.searchsorted(along, need + 2.0 * self.step)) + 2
+        keep = int(np.searchsorted(along, need + 2.0 * self.step + self.smear_reach)) + 2
         self.track = track[:keep]
-        points = self._at(track, along, self._distances)
-        joints, ahead = points[: self.count], points[self.count :]
-        # Each segment faces along the track toward its joint, normal to the root's up.
-        forward = joints - ahead
-        forward -= (forward @ up)[:, None] * up
-        forward /= np.maximum(np.sqrt((forward * forward).sum(axis=1)), 1e-12)[:, None]
+        if self.stands:
+            # Averaged over a segment's length of track: the root sways by millimetres at
+            # every step (its feet's centre moves as they land), and segments a step apart
+            # would take that up as a zigzag of tens of degrees.
+            points = self._at(track, along, self._smeared).reshape(len(_SMEAR), -1, 6)
+            points = points.mean(axis=0)
+        else:
+            points = self._at(track, along, self._distances)
+        joints, ahead = points[: self.count, :3].copy(), points[self.count :, :3]
         rot = self.rot
-        rot[:, :, 0] = forward
-        rot[:, :, 1] = cross(np.broadcast_to(up, forward.shape), forward)
-        rot[:, :, 2] = up
+        if self.stands and touched is not None:
+            # Each segment's up: the root's when it passed there.
+            ups = points[: self.count, 3:]
+            ups = ups / np.maximum(np.sqrt((ups * ups).sum(axis=1)), 1e-12)[:, None]
+            joints, forward = self._stand(joints, ahead, ups, touched, floor)
+            left = cross(ups, forward)
+            left /= np.maximum(np.sqrt((left * left).sum(axis=1)), 1e-12)[:, None]
+            rot[:, :, 0] = forward
+            rot[:, :, 1] = left
+            rot[:, :, 2] = cross(forward, left)
+        else:
+            # Each segment faces along the track toward its joint, normal to the root's up.
+            forward = joints - ahead
+            forward -= (forward @ up)[:, None] * up
+            forward /= np.maximum(np.sqrt((forward * forward).sum(axis=1)), 1e-12)[:, None]
+            rot[:, :, 0] = forward
+            rot[:, :, 1] = cross(np.broadcast_to(up, forward.shape), forward)
+            rot[:, :, 2] = up
         # Yaw then pitch of each against the one ahead (the root for the first).
         before = self._before
         before[0] = root.rotation
@@ -116,9 +163,53 @@ class TrunkTrain:
         np.clip(self.q, -self.limits, self.limits, out=self.q)
         self.pos = joints
 
+    def _stand(
+        self,
+        joints: np.ndarray,
+        ahead: np.ndarray,
+        ups: np.ndarray,
+        touched: np.ndarray,
+        floor: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The joints moved along their `ups` to body height over the support under them
+        (smoothed as the root's posture is), and each segment's forward: from the joint
+        behind it (the last: its track point) to its own, so it pitches with the feet.
+
+        The support's height at a joint: the mean height, along the segment's up (the
+        root's up where it passed there: the support's normal, from its feet), of the
+        places its segment's feet and its neighbours' (`STAND_REACH`) last touched it (a
+        foot in the air counts where it lifted off), so it moves only as feet land. Along
+        the support's normal, the feet's stagger along a slope does not count."""
+        target = (self.over * (ups @ touched.T)).sum(axis=1) / self.count_over
+        target += self.body_height
+        # Smoothed along the trunk too ([1, 2, 1] / 4): each mean moves as a foot of its
+        # window lands, and neighbours' feet land at other times of the wave.
+        if len(target) > 2:
+            target[1:-1] = 0.25 * (target[:-2] + target[2:]) + 0.5 * target[1:-1]
+        # The lift off the track, unsmoothed: the track carries the root's bob, a step
+        # long, which segments a step apart would take up as a zigzag; the feet's heights
+        # change only as feet land (and boards move), smoothed along the trunk above.
+        lift = target - (joints * ups).sum(axis=1)
+        if floor is not None:  # and never below the floor (NaN: none found there)
+            least = ((floor - joints) * ups).sum(axis=1)
+            lift = np.where(least > lift, least, lift)
+        joints = joints + lift[:, None] * ups
+        behind = np.vstack([joints[1:], ahead[-1:] + lift[-1] * ups[-1]])
+        forward = joints - behind
+        forward /= np.maximum(np.sqrt((forward * forward).sum(axis=1)), 1e-12)[:, None]
+        return joints, forward
+
+    def poses(self, root: Posture) -> tuple[np.ndarray, np.ndarray]:
+        """Every segment's kinematic pose, the root's (`root`) first: (B, 3), (B, 3, 3)."""
+        return (
+            np.vstack([root.position[None], self.pos]),
+            np.concatenate([root.rotation[None], self.rot]),
+        )
+
     @staticmethod
     def _at(track: np.ndarray, along: np.ndarray, distances: np.ndarray) -> np.ndarray:
-        """Points (N, 3) at `distances` along the polyline `track` (cumulative `along`)."""
+        """Points (N, 6: place and up) at `distances` along the polyline `track`
+        (cumulative `along`)."""
         i = np.clip(np.searchsorted(along, distances) - 1, 0, len(along) - 2)
         w = ((distances - along[i]) / np.maximum(along[i + 1] - along[i], 1e-15))[:, None]
         return track[i] + w * (track[i + 1] - track[i])
