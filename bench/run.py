@@ -46,6 +46,7 @@ CASES = [
     ("ant_bridge", []),
     ("crab_bridge", []),
     ("scorpion_slope", []),
+    ("centipede_bridge", []),
     # Ten ants on the bridge: ten controllers a tick, one engine step for all.
     ("colony", []),
 ]
@@ -63,6 +64,9 @@ TARGETS = [
     ("colony", "realtime_factor", ">=", 1.0),  # issue 10
 ]
 STARTUP_TARGET_S = 1.5  # `skitter run flat --seconds 0.5 --no-video` over `import mujoco`
+# Cost linear in legs (issue 10): the controller's µs a tick a leg for the centipede, at most
+# this times the spider's on the bridge.
+PER_LEG_TARGET = ("centipede_bridge", "bridge", 1.25)
 
 
 def startup_seconds() -> dict:
@@ -99,6 +103,13 @@ def judged(results: list[dict], startup: dict | None) -> list[dict]:
         met = got >= value if how == ">=" else got <= value
         out.append({"case": scene, "figure": key, "target": f"{how} {value:g}", "measured": got,
                     "met": met})  # fmt: skip
+    many, spider, factor = PER_LEG_TARGET
+    rows = {r["scene"]: r for r in results if not r["overrides"]}
+    if many in rows and spider in rows:
+        key = "controller_us_per_tick_per_leg"
+        got = rows[many][key] / rows[spider][key]
+        out.append({"case": many, "figure": f"{key} / the spider's on {spider}",
+                    "target": f"<= {factor:g}", "measured": got, "met": got <= factor})  # fmt: skip
     if startup is not None:
         more = startup["more_s"]
         out.append({"case": "flat start-up", "figure": "seconds over import mujoco",
