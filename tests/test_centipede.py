@@ -12,7 +12,7 @@ import pytest
 
 from skitter.backend.mjcf import compose
 from skitter.config.load import find_file, load_run
-from skitter.control.clearance import Clearance
+from skitter.control.clearance import MARGIN, Clearance
 from skitter.control.segment_legs import SegmentLegs
 from skitter.control.trunk import TrunkTrain
 from skitter.geometry import frame_from_forward_up
@@ -143,7 +143,7 @@ def test_a_segment_rises_off_a_support_under_it() -> None:
     positions[5, 2] = part.size[2] + 0.001  # its bottom 1 mm above the ground
     positions[np.arange(B) != 5, 2] = 0.05
     floor, _ = clearance.floors(sim.backend, positions, rotations)
-    keep = 1.5 * part.size[2]
+    keep = (1.0 + MARGIN) * part.size[2]
     assert floor[5, 2] - positions[5, 2] == pytest.approx(keep - part.size[2] - 0.001, abs=1e-9)
     # The others stand higher than they need: their floors lie below them.
     others = np.arange(B) != 5

@@ -20,7 +20,7 @@ from skitter.morphology import Morphology
 
 __all__ = ["Clearance"]
 
-MARGIN = 0.5  # of a part's half height: the clearance kept beneath it
+MARGIN = 1.0  # of a part's half height: the clearance kept beneath it
 # The root's parts (the head) keep more: the root leads onto slopes the feet have not told
 # of yet, and its head is pushed down hardest where the support rises into it.
 ROOT_MARGIN = 1.5
