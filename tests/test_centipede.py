@@ -190,3 +190,18 @@ def test_the_trunk_follows_the_heads_path_around_the_s_curve(curve: Any) -> None
     angle = np.degrees(np.abs(np.arctan2(cross, (v[:, :-1] * v[:, 1:]).sum(-1))))
     assert float(angle[a["walking"]].max()) > 10.0
     assert metrics["gait"]["pattern"] == "metachronal"
+
+
+def test_a_leg_on_a_segment_that_is_not_there_is_bad_input(tmp_path: Path) -> None:
+    """One line naming the file, the field and the reason; the CLI exits 2."""
+    text = find_file("centipede", "creatures").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('segment = "t5"', 'segment = "t55"', 1))
+    from skitter.cli import main
+    from skitter.errors import ConfigError
+
+    with pytest.raises(ConfigError) as caught:
+        load_run("centipede_curve", str(bad))
+    assert caught.value.field == "legs[4].segment"
+    assert "t55" in str(caught.value)
+    assert main(["run", "centipede_curve", "--creature", str(bad), "--no-video"]) == 2
