@@ -12,7 +12,7 @@ import pytest
 
 from skitter.backend.mjcf import compose
 from skitter.config.load import find_file, load_run
-from skitter.control.clearance import Clearance
+from skitter.control.clearance import MARGIN, Clearance
 from skitter.control.segment_legs import SegmentLegs
 from skitter.control.trunk import TrunkTrain
 from skitter.geometry import frame_from_forward_up
@@ -143,7 +143,7 @@ def test_a_segment_rises_off_a_support_under_it() -> None:
     positions[5, 2] = part.size[2] + 0.001  # its bottom 1 mm above the ground
     positions[np.arange(B) != 5, 2] = 0.05
     floor, _ = clearance.floors(sim.backend, positions, rotations)
-    keep = 1.5 * part.size[2]
+    keep = (1.0 + MARGIN) * part.size[2]
     assert floor[5, 2] - positions[5, 2] == pytest.approx(keep - part.size[2] - 0.001, abs=1e-9)
     # The others stand higher than they need: their floors lie below them.
     others = np.arange(B) != 5
@@ -190,3 +190,18 @@ def test_the_trunk_follows_the_heads_path_around_the_s_curve(curve: Any) -> None
     angle = np.degrees(np.abs(np.arctan2(cross, (v[:, :-1] * v[:, 1:]).sum(-1))))
     assert float(angle[a["walking"]].max()) > 10.0
     assert metrics["gait"]["pattern"] == "metachronal"
+
+
+def test_a_leg_on_a_segment_that_is_not_there_is_bad_input(tmp_path: Path) -> None:
+    """One line naming the file, the field and the reason; the CLI exits 2."""
+    text = find_file("centipede", "creatures").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('segment = "t5"', 'segment = "t55"', 1))
+    from skitter.cli import main
+    from skitter.errors import ConfigError
+
+    with pytest.raises(ConfigError) as caught:
+        load_run("centipede_curve", str(bad))
+    assert caught.value.field == "legs[4].segment"
+    assert "t55" in str(caught.value)
+    assert main(["run", "centipede_curve", "--creature", str(bad), "--no-video"]) == 2
