@@ -151,16 +151,19 @@ class PostureFilter:
         """Move the filtered pose `height` along its up (keeping a body off a support that
         rose into it) and return it."""
         s = self.state
-        up = unit(s[2])
-        s[0] = s[0] + height * up
-        fwd = unit(s[1] - s[1].dot(up) * up)
-        return Posture(s[0].copy(), fwd, up)
+        s[0] = s[0] + height * unit(s[2])
+        return self._pose()
 
     def update(self, p: Posture) -> Posture:
         s, k = self.state, self.factor
         s[0] = s[0] + k * (p.position - s[0])
         s[1] = s[1] + k * (p.forward - s[1])
         s[2] = s[2] + k * (p.up - s[2])
+        return self._pose()
+
+    def _pose(self) -> Posture:
+        """The filtered pose, its forward and up re-orthonormalised."""
+        s = self.state
         up = unit(s[2])
         fwd = unit(s[1] - s[1].dot(up) * up)
         return Posture(s[0].copy(), fwd, up)

@@ -17,6 +17,7 @@ import numpy as np
 
 from skitter.backend.interface import Backend
 from skitter.morphology import Morphology
+from skitter.posture import Posture
 
 __all__ = ["Clearance"]
 
@@ -53,6 +54,7 @@ class Clearance:
         self.above = morphology.posture.body_height
         self.reach = self.above + 4.0 * float(self.keep.max()) + morphology.posture.body_height
         self.count = len(morphology.segments)
+        self.origins = morphology.segment_origins  # the straight trunk, in the root frame
 
     def floors(
         self, backend: Backend, positions: np.ndarray, rotations: np.ndarray
@@ -75,3 +77,17 @@ class Clearance:
         floor = np.full((self.count, 3), np.nan)
         floor[seen] = positions[seen] + worst[seen, None] * rotations[seen, :, 2]
         return floor, hits.point[found & (self.segment == 0)]
+
+    def lift_straight(self, backend: Backend, root: Posture) -> Posture:
+        """`root` raised along its up until the trunk laid straight behind it is clear of
+        the support under it (placement: a branch's top stands above the feet on its
+        flanks)."""
+        for _ in range(2):
+            R = root.rotation
+            places = root.position + self.origins @ R.T
+            floor, _ = self.floors(backend, places, np.broadcast_to(R, (len(places), 3, 3)))
+            short = float(np.nan_to_num((floor - places) @ root.up, nan=0.0).max())
+            if short <= 0.0:
+                break
+            root = Posture(root.position + short * root.up, root.forward, root.up, frame=R)
+        return root

@@ -50,6 +50,9 @@ from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_fee
 
 __all__ = ["HybridController", "LegMode", "Tick"]
 
+_NO_POINTS = np.zeros((0, 3))
+_NO_POINTS.flags.writeable = False
+
 
 @dataclass(frozen=True)
 class Tick:
@@ -120,7 +123,6 @@ class HybridController:
         )
         self.grip = Grip(morphology.grip, mass, gravity, params.body_height, self.world_up)
         self.clearance = Clearance(morphology)  # used on a trunk with legs behind the root
-        self.morphology_origins = morphology.segment_origins
         self.appendages = Appendages(morphology, backend)
         self.display = KinematicDisplay(backend, chains, self.appendages, self.trunk)
         self.body: KinematicBody | None = None  # set by place()
@@ -161,10 +163,17 @@ class HybridController:
             self.segment_legs.steer(legs.direction, self.walk.own_direction)
             self.stepper.advance(legs, body.target, body.posture, self._ticks)
         planted = legs.planted  # the touch-downs and lift-offs of this tick are done
-        # 3. Foot targets. The anchors are read from the engine first (and, on a trunk
-        # with legs behind the root, the near feet's last anchors: segment_legs.py).
+        # 3. Foot targets. The anchors are read from the engine first: on a trunk with
+        # legs behind the root, every foot's last one (segment_legs.py).
         near = self.segment_legs
-        anchors, touched = near.anchors(backend, legs, planted)
+        touched: np.ndarray | None = None
+        if near.active:
+            touched = backend.to_world(legs.anchor_body, legs.anchor_local)
+            anchors = touched[planted]
+        elif planted.any():
+            anchors = backend.to_world(legs.anchor_body[planted], legs.anchor_local[planted])
+        else:
+            anchors = _NO_POINTS
         progress = swing_progress(legs, self.clock, self.clock.cycles)
         feet = self.swings.foot_targets(legs, body.target, anchors, progress, self._ticks)
         legs.feet = feet
@@ -229,19 +238,7 @@ class HybridController:
         if not near.active:
             return posture_from_feet(feet, self.layout, self.params.body_height, forward, up)
         pose = near.root_pose(feet, feet, forward, up, self.params.body_height)
-        # The trunk laid straight behind it, clear of the support under it (a branch's
-        # top stands above the feet on its flanks): all of it up by what its parts lack.
-        for _ in range(2):
-            R = pose.rotation
-            places = pose.position + self.morphology_origins @ R.T
-            floor, _ = self.clearance.floors(
-                self.backend, places, np.broadcast_to(R, (len(places), 3, 3))
-            )
-            short = np.nan_to_num(((floor - places) @ pose.up), nan=0.0).max()
-            if short <= 0.0:
-                break
-            pose = Posture(pose.position + short * pose.up, pose.forward, pose.up, frame=R)
-        return pose
+        return self.clearance.lift_straight(self.backend, pose)
 
     def _turned(self, direction: np.ndarray, up: np.ndarray, sign: float) -> np.ndarray:
         """`direction` turned about `up` by `sign` × the walking heading."""

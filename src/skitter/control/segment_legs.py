@@ -33,8 +33,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from skitter.backend.interface import Backend
-from skitter.control.legs import LegState
 from skitter.control.trunk import TrunkTrain
 from skitter.geometry import frame_from_forward_up, unit
 from skitter.kinematics import LegChains
@@ -44,9 +42,6 @@ __all__ = ["NEAR_PAIRS", "SegmentLegs"]
 
 NEAR_PAIRS = 4  # the leg pairs whose feet the root's pose follows
 UP_PAIRS = 3  # of those, the pairs whose footprint gives its up and height
-
-_NO_POINTS = np.zeros((0, 3))
-_NO_POINTS.flags.writeable = False
 
 
 class SegmentLegs:
@@ -77,20 +72,6 @@ class SegmentLegs:
         self.holds = own_footholds[self.legs].copy()
         self.relative = np.tile(np.eye(3), (len(self.legs), 1, 1))  # segment -> root frame
 
-    def anchors(
-        self, backend: Backend, legs: LegState, planted: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray | None]:
-        """The planted feet's anchors in the world now (P, 3); and on a trunk with legs
-        behind the root, every foot's last anchor (L, 3): where it stands, or where it
-        lifted off, on the support as the support stands now (None on a rigid trunk). One
-        engine query."""
-        if not self.active:
-            if not planted.any():
-                return _NO_POINTS, None
-            return backend.to_world(legs.anchor_body[planted], legs.anchor_local[planted]), None
-        touched = backend.to_world(legs.anchor_body, legs.anchor_local)
-        return touched[planted], touched
-
     def root_pose(
         self,
         feet: np.ndarray,
@@ -101,7 +82,8 @@ class SegmentLegs:
         ground: np.ndarray | None = None,
     ) -> Posture:
         """The root's target pose from the feet's targets (L, 3) and last anchors
-        (`touched`), heading along `forward` (the last heading, turned as walked) with `up`
+        (`touched`: where each stands, or where it lifted off, on the support as it stands
+        now), heading along `forward` (the last heading, turned as walked) with `up`
         the last up (for the plane's side). The plane of its up takes in `ground` too: the
         support found under its head (clearance.py)."""
         points = touched[self.front]

@@ -79,7 +79,6 @@ class TrunkTrain:
         self.track = np.zeros((0, 3))
         self.step = 0.05 * float(self.spacing.min())  # a new track point every so far
         self.body_height = morphology.posture.body_height
-        self.smoothing = morphology.posture.ema_per_tick
 
     def place(self, root: Posture) -> None:
         """Lay the segments straight behind the root at rest, and their track with them."""
@@ -171,8 +170,8 @@ class TrunkTrain:
         touched: np.ndarray,
         floor: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """The joints moved along their `ups` to body height over the support under them
-        (smoothed as the root's posture is), and each segment's forward: from the joint
+        """The joints moved along their `ups` to body height over the support under them,
+        and each segment's forward: from the joint
         behind it (the last: its track point) to its own, so it pitches with the feet.
 
         The support's height at a joint: the mean height, along the segment's up (the
