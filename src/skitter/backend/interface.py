@@ -160,6 +160,11 @@ class Backend(Protocol):
 
     def to_world(self, bodies: np.ndarray, local_points: np.ndarray) -> np.ndarray: ...
 
+    def body_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every body's world position (B, 3) and row-major frame (B, 9), the engine's own
+        arrays (live, not copies): what `to_world` reads, for a compiled kernel to read."""
+        ...
+
     def to_local(self, bodies: np.ndarray, world_points: np.ndarray) -> np.ndarray: ...
 
     def attach_feet(

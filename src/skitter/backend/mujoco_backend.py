@@ -304,6 +304,7 @@ class MujocoCreature:
         self.cast_fans = world.cast_fans
         self.nearest_support_points = world.nearest_support_points
         self.to_world = world.to_world
+        self.body_poses = world.body_poses
         self.to_local = world.to_local
         self.instability = world.instability
         self.support_state = world.support_state
@@ -636,7 +637,7 @@ class MujocoBackend:
         # MjData makes a new array object, a few hundred ns that the hot loop would pay.
         d = self.data
         self._geom_xpos, self._geom_xmat = d.geom_xpos, d.geom_xmat
-        self._site_xpos, self._xpos = d.site_xpos, d.xpos
+        self._site_xpos, self._xpos, self._xmat = d.site_xpos, d.xpos, d.xmat
         # The narrow supports' nearest-point geometry (kernels/footholds.py `Narrow`).
         g = self._narrow
         self._narrow_tables = (
@@ -845,6 +846,9 @@ class MujocoBackend:
         surface = closest[rows, best] + toward * radius[best][:, None]
         found = gap - radius[best] <= max_distance
         return found, surface, self.model.geom_bodyid[g[best]]
+
+    def body_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._xpos, self._xmat
 
     def to_world(self, bodies: np.ndarray, local_points: np.ndarray) -> np.ndarray:
         d = self.data

@@ -38,6 +38,7 @@ from skitter.control.landing import Landing
 from skitter.control.legs import LegMode, LegState
 from skitter.control.params import StepParams
 from skitter.control.placement import place
+from skitter.control.rigid_tick import RigidTick
 from skitter.control.segment_legs import SegmentLegs
 from skitter.control.stepping import Stepper, swing_progress
 from skitter.control.swing import Swings
@@ -125,6 +126,14 @@ class HybridController:
         self.clearance = Clearance(morphology)  # used on a trunk with legs behind the root
         self.appendages = Appendages(morphology, backend)
         self.display = KinematicDisplay(backend, chains, self.appendages, self.trunk)
+        # Steps 3-6 in one compiled call on a rigid trunk (rigid_tick.py); the step-by-step
+        # path below is its reference, and runs on a trunk with legs behind its root.
+        self.rigid: RigidTick | None = None
+        if self.compiled and not self.segment_legs.active:
+            self.rigid = RigidTick(
+                backend, params, chains, self.layout, self.smoothing, self.swings,
+                self.joints, self.follow,
+            )  # fmt: skip
         self.body: KinematicBody | None = None  # set by place()
         self._ticks = 0
 
@@ -163,6 +172,13 @@ class HybridController:
             self.segment_legs.steer(legs.direction, self.walk.own_direction)
             self.stepper.advance(legs, body.target, body.posture, self._ticks)
         planted = legs.planted  # the touch-downs and lift-offs of this tick are done
+        tables = None if self.rigid is None else self.rigid.tables()
+        if tables is not None:
+            assert self.rigid is not None
+            progress = swing_progress(legs, self.clock, self.clock.cycles)
+            kin_feet, force = self.rigid.run(body, legs, progress, state, self._ticks, tables)
+            self.trunk.update(body.posture)
+            return self._finish(body, state, kin_feet, planted, force)
         # 3. Foot targets. The anchors are read from the engine first: on a trunk with
         # legs behind the root, every foot's last one (segment_legs.py).
         near = self.segment_legs
@@ -206,13 +222,26 @@ class HybridController:
         plans = body.target.rotation  # next tick's foot paths (segment_legs.py)
         holds = params.footholds
         near.lay(kinematic.position, plans, self.trunk, chains.attach, chains.frame, holds)
-        self.display.stale = True
         # 6. Drive the dynamic model: joints, body force, grip; the appendages sway.
         self.joints.drive(backend, body.q, state, params.dt, self.compiled)
-        self.appendages.drive(state.time)
-        self.trunk.drive(state, params.dt)
         position = body.posture.position
         force = self.follow.force(backend, position, state, params.dt, self.compiled)
+        return self._finish(body, state, kin_feet, planted, force)
+
+    def _finish(
+        self,
+        body: KinematicBody,
+        state: DynamicState,
+        kin_feet: np.ndarray,
+        planted: np.ndarray,
+        force: np.ndarray,
+    ) -> Tick:
+        """The end of a tick, the joints driven and the body force applied: the trunk's
+        segments, the appendages and the grip driven; what the tick decided."""
+        legs, params, backend = self.legs, self.params, self.backend
+        self.display.stale = True
+        self.appendages.drive(state.time)
+        self.trunk.drive(state, params.dt)
         if self.control.grip:
             held = legs.anchor_body[planted]
             weight = body.target.line_weight
@@ -224,7 +253,7 @@ class HybridController:
             body.posture.rotation,
             kin_feet,
             planted,
-            np.where(planted[:, None], feet, np.nan),
+            np.where(planted[:, None], legs.feet, np.nan),
             force,
             torque,
             self.walk.value.copy(),

@@ -65,15 +65,7 @@ class Swings:
         p = target
         R = p.rotation
         u = clamp(u, 0.0, 1.0)
-        # The support under the end point moves; look again in the swing's second half, when
-        # the bend toward it carries most weight (the first look is at lift-off): every
-        # third tick, then every tick over the last 15%, so that the foot comes down on the
-        # surface and not above it, which would stall the gait while it reaches down.
-        # (Looking only a few times and riding the foothold on its body in between was
-        # tried: it costs a quarter of the bridge's distance, as feet arrive off target.)
-        late = (u >= 0.85) | ((u >= 0.5) & (tick % 3 == 0))
-        if late.any():
-            self.landing.aim(legs, which[late], self.end(legs, which[late], p), p)
+        self.aim_late(legs, which, u, p, tick)
         if self.backend.compiled:  # the compiled kernel (kernels/swing.py)
             points: np.ndarray = kernel("swing", "arc_points")(
                 p.position, R, np.ascontiguousarray(which, np.int64), u, self.params.footholds,
@@ -90,6 +82,21 @@ class Swings:
             + (rel + (1.0 - w) * legs.liftoff_offset[which]) @ R.T
             + w * legs.touch_adjust[which]
         )
+
+    def aim_late(
+        self, legs: LegState, which: np.ndarray, u: np.ndarray, target: Posture, tick: int
+    ) -> None:
+        """Search again for the footholds of swinging legs `which`, at progress `u` (in
+        [0, 1]), late in their swings (`Landing.aim`)."""
+        # The support under the end point moves; look again in the swing's second half, when
+        # the bend toward it carries most weight (the first look is at lift-off): every
+        # third tick, then every tick over the last 15%, so that the foot comes down on the
+        # surface and not above it, which would stall the gait while it reaches down.
+        # (Looking only a few times and riding the foothold on its body in between was
+        # tried: it costs a quarter of the bridge's distance, as feet arrive off target.)
+        late = (u >= 0.85) | ((u >= 0.5) & (tick % 3 == 0))
+        if late.any():
+            self.landing.aim(legs, which[late], self.end(legs, which[late], target), target)
 
     def end(self, legs: LegState, which: np.ndarray, target: Posture) -> np.ndarray:
         """Nominal touch-down points (world): the front of each ellipse."""

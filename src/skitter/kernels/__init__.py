@@ -20,7 +20,17 @@ from skitter.errors import ConfigError
 __all__ = ["MODULES", "kernel"]
 
 # Every kernel module (each has a `warm_up`); `python -m skitter.kernels` builds them all.
-MODULES = ("ccd", "posture", "rays", "paths", "footholds", "swing", "drive", "stepping")
+MODULES = (
+    "ccd",
+    "posture",
+    "rays",
+    "paths",
+    "footholds",
+    "swing",
+    "drive",
+    "stepping",
+    "tick",
+)
 
 
 @functools.cache

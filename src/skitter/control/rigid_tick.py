@@ -1,0 +1,106 @@
+"""Steps 3-6 of a tick on a rigid trunk in one compiled call (kernels/tick.py).
+
+The controller's step-by-step path (swing.py, body.py, drive.py) is the reference: it runs
+with the kernels off, on a trunk with legs behind its root, and where the supports' shapes
+are not all the compiled caster's. Here the queries of those steps are answered first (the
+late foothold searches, `Swings.aim_late`); the rest reads only arrays: the leg state, the
+engine's body poses and geometry tables, the posture filter's state, the integrals. What
+the kernel returns is put back where the step-by-step path would leave it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skitter.backend.interface import Backend, DynamicState
+from skitter.control.body import KinematicBody
+from skitter.control.drive import BodyFollow, JointDrive
+from skitter.control.legs import SWING, LegState
+from skitter.control.params import IK_SWEEPS, StepParams
+from skitter.control.swing import Swings
+from skitter.geometry import clamp
+from skitter.kernels import kernel
+from skitter.kinematics import LegChains
+from skitter.posture import FootLayout, Posture, PostureFilter
+
+__all__ = ["RigidTick"]
+
+
+class RigidTick:
+    """The compiled foot targets, posture, IK and drive of one controller."""
+
+    def __init__(
+        self,
+        backend: Backend,
+        params: StepParams,
+        chains: LegChains,
+        layout: FootLayout,
+        smoothing: PostureFilter,
+        swings: Swings,
+        joints: JointDrive,
+        follow: BodyFollow,
+    ) -> None:
+        self.backend = backend
+        self.params = params
+        self.swings = swings
+        self.smoothing = smoothing
+        self.joints = joints
+        self.follow = follow
+        self.run_kernel = kernel("tick", "rigid_tick")
+        self.xpos, self.xmat = backend.body_poses()
+        p = params
+        self.swing_constants = (
+            p.footholds,
+            p.step_height,
+            p.search_depth,
+            p.touch_slack,
+            p.clearance,
+        )
+        self.layout = (layout.ring, layout.forward_weights, p.body_height)
+        axes, lengths, lo, hi = chains.kernel_tables
+        self.chain_tables = (chains.attach, chains.frame, axes, lengths, lo, hi)
+
+    def tables(self) -> tuple[np.ndarray, ...] | None:
+        """The supports' geometry for the kernel's swing moves, or None where the compiled
+        caster cannot see them all (the step-by-step path then runs)."""
+        return self.backend.ray_tables(cloth=False)
+
+    def run(
+        self,
+        body: KinematicBody,
+        legs: LegState,
+        progress: np.ndarray,
+        state: DynamicState,
+        tick: int,
+        tables: tuple[np.ndarray, ...],
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The tick's steps 3-6, from the last tick's target pose; returns the feet the
+        kinematic legs reach (L, 3) and the body force (3,), both applied to the engine."""
+        target = body.target
+        swing = np.flatnonzero(legs.mode == SWING)
+        if len(swing):
+            self.swings.aim_late(legs, swing, clamp(progress[swing], 0.0, 1.0), target, tick)
+        joints, follow = self.joints.integral, self.follow
+        (
+            feet, position, forward, up, line, frame, k_pos, k_fwd, k_up, k_frame,
+            q, points, joint_axes, base_pos, base_rot, reached, joint_targets, force,
+        ) = self.run_kernel(
+            target.position, target.rotation, legs.mode, legs.feet, legs.free_feet,
+            legs.anchor_body, legs.anchor_local, legs.hold_rel, progress, legs.stride,
+            legs.direction, legs.liftoff_offset, legs.touch_adjust, legs.search_left,
+            *self.swing_constants, tables, self.xpos, self.xmat, *self.layout,
+            target.forward, body.start_up, self.smoothing.state, self.smoothing.factor,
+            *self.chain_tables, body.q, body.q_before, IK_SWEEPS, self.params.ik_tolerance,
+            state.joint_q, joints.integral, self.joints.i_ratio, joints.limit,
+            self.params.dt, follow.prev_kin_pos, state.root_pos, state.root_vel,
+            follow.pid.integral, follow.gains, follow.pid.limit, follow.world_up,
+            follow.vertical, follow.weight_feedforward,
+        )  # fmt: skip
+        legs.feet = feet
+        body.target = Posture(position, forward, up, line, frame)
+        body.posture = Posture(k_pos, k_fwd, k_up, frame=k_frame)
+        body.q_before, body.q, body.chain = body.q, q, (points, joint_axes)
+        body.base_pos, body.base_rot = base_pos, base_rot
+        self.backend.set_joint_targets(joint_targets)
+        self.backend.apply_root_force(force)
+        return reached, force

@@ -1,0 +1,241 @@
+"""A control tick's numeric part in one compiled call, once its queries are answered.
+
+After the gait steps and the foothold searches (which ask the supports), the rest of a
+tick on a rigid trunk is arithmetic over arrays: the foot targets (planted feet on their
+anchors, read from the engine's body poses; hanging feet held in the body's frame; swinging
+feet on their arcs, kept out of solids against the supports' geometry tables), the posture
+from the feet and its filter, CCD IK, the joint targets and the body force. Run as separate
+kernels with Python between them, the calls and the glue cost several times the arithmetic.
+
+The numpy reference is the controller's own step-by-step path with the kernels off
+(`sim.kernels = "numpy"`): `Swings.foot_targets`, `follow_feet`, `pose_legs`,
+`JointDrive.drive`, `BodyFollow.force`. This calls the same compiled kernels those steps
+call when compiled, in the same order, so it equals them to the bit; the tests hold both
+to the reference.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from skitter.kernels.ccd import pose_legs
+from skitter.kernels.drive import body_force, joint_targets
+from skitter.kernels.posture import follow_feet
+from skitter.kernels.rays import Tables, example_tables
+from skitter.kernels.swing import arc_points, clear_moves
+
+__all__ = ["HANGING", "PLANTED", "SEARCH", "SWING", "rigid_tick", "warm_up"]
+
+# control/legs.py LegMode, as the kernel reads it.
+PLANTED, HANGING, SWING, SEARCH = 0, 1, 2, 3
+
+
+@njit(cache=True, nogil=True)
+def foot_targets(
+    t_pos: np.ndarray,
+    t_rot: np.ndarray,
+    mode: np.ndarray,
+    last_feet: np.ndarray,
+    free_feet: np.ndarray,
+    anchor_body: np.ndarray,
+    anchor_local: np.ndarray,
+    hold_rel: np.ndarray,
+    progress: np.ndarray,
+    stride: np.ndarray,
+    direction: np.ndarray,
+    liftoff_offset: np.ndarray,
+    touch_adjust: np.ndarray,
+    search_left: np.ndarray,
+    footholds: np.ndarray,
+    step_height: float,
+    search_depth: float,
+    slack: float,
+    clearance: float,
+    tables: Tables,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+) -> np.ndarray:
+    """`Swings.foot_targets` after its aim: (L, 3) world targets in the target frame
+    `t_pos`, `t_rot`. `free_feet` and `search_left` are updated in place, as there."""
+    L = mode.shape[0]
+    feet = last_feet.copy()
+    n_swing = 0
+    n_air = 0
+    for leg in range(L):
+        m = mode[leg]
+        if m == PLANTED:  # on its anchor: the body's pose (row-major frame) on the point
+            b = anchor_body[leg]
+            for i in range(3):
+                feet[leg, i] = xpos[b, i] + (
+                    xmat[b, 3 * i] * anchor_local[leg, 0]
+                    + xmat[b, 3 * i + 1] * anchor_local[leg, 1]
+                    + xmat[b, 3 * i + 2] * anchor_local[leg, 2]
+                )
+        elif m == HANGING:  # held still in the body's frame
+            for i in range(3):
+                feet[leg, i] = t_pos[i] + (
+                    hold_rel[leg, 0] * t_rot[i, 0]
+                    + hold_rel[leg, 1] * t_rot[i, 1]
+                    + hold_rel[leg, 2] * t_rot[i, 2]
+                )
+        if m == SWING:
+            n_swing += 1
+        if HANGING <= m <= SWING:  # in the air, as the reference's `swinging | hanging`
+            n_air += 1
+    if n_swing:
+        swing = np.empty(n_swing, dtype=np.int64)
+        u = np.empty(n_swing)
+        k = 0
+        for leg in range(L):
+            if mode[leg] == SWING:
+                swing[k] = leg
+                u[k] = progress[leg]
+                k += 1
+        points = arc_points(
+            t_pos, t_rot, swing, u, footholds, stride, direction, step_height, liftoff_offset,
+            touch_adjust,
+        )  # fmt: skip
+        for k in range(n_swing):
+            feet[swing[k]] = points[k]
+            search_left[swing[k]] = search_depth
+    moving = np.empty(n_air, dtype=np.int64)
+    k = 0
+    for leg in range(L):
+        if HANGING <= mode[leg] <= SWING:
+            moving[k] = leg
+            k += 1
+        else:  # on a foothold, or reaching down to one
+            free_feet[leg] = feet[leg]
+    if n_air:
+        starts = np.empty((n_air, 3))
+        ends = np.empty((n_air, 3))
+        for k in range(n_air):
+            starts[k] = free_feet[moving[k]]
+            ends[k] = feet[moving[k]]
+        out, free = clear_moves(starts, ends, slack, clearance, tables)
+        for k in range(n_air):
+            if free[k]:
+                free_feet[moving[k]] = out[k]
+            feet[moving[k]] = out[k]
+    return feet
+
+
+@njit(cache=True, nogil=True)
+def rigid_tick(
+    t_pos: np.ndarray,
+    t_rot: np.ndarray,
+    mode: np.ndarray,
+    last_feet: np.ndarray,
+    free_feet: np.ndarray,
+    anchor_body: np.ndarray,
+    anchor_local: np.ndarray,
+    hold_rel: np.ndarray,
+    progress: np.ndarray,
+    stride: np.ndarray,
+    direction: np.ndarray,
+    liftoff_offset: np.ndarray,
+    touch_adjust: np.ndarray,
+    search_left: np.ndarray,
+    footholds: np.ndarray,
+    step_height: float,
+    search_depth: float,
+    slack: float,
+    clearance: float,
+    tables: Tables,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    ring: np.ndarray,
+    forward_weights: np.ndarray,
+    body_height: float,
+    t_forward: np.ndarray,
+    start_up: np.ndarray,
+    filtered: np.ndarray,
+    factor: float,
+    attach: np.ndarray,
+    frame: np.ndarray,
+    axes: np.ndarray,
+    lengths: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    q: np.ndarray,
+    q_before: np.ndarray,
+    sweeps: int,
+    tolerance: float,
+    joint_q: np.ndarray,
+    joint_integral: np.ndarray,
+    i_ratio: np.ndarray,
+    joint_limit: float,
+    dt: float,
+    prev_kin_pos: np.ndarray,
+    root_pos: np.ndarray,
+    root_vel: np.ndarray,
+    force_integral: np.ndarray,
+    gains: np.ndarray,
+    force_limit: float,
+    world_up: np.ndarray,
+    vertical: bool,
+    feedforward: np.ndarray,
+) -> tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray,
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+]:  # fmt: skip
+    """Steps 3-6 of `HybridController.tick` on a rigid trunk, from the last tick's target
+    pose `t_pos`, `t_rot`, `t_forward`: foot targets, posture, IK, drive.
+
+    Updated in place as the reference updates them: `free_feet`, `search_left`, the
+    posture filter's `filtered`, both integrals and `prev_kin_pos`. Returns the feet (L, 3);
+    the target's position, forward, up, line weight and frame; the kinematic (filtered)
+    position, forward, up and frame; the angles (L, J), the chain's points and axes, the
+    bases' positions and frames, the feet reached; the joint targets (L, J) and the body
+    force (3,)."""
+    feet = foot_targets(
+        t_pos, t_rot, mode, last_feet, free_feet, anchor_body, anchor_local, hold_rel,
+        progress, stride, direction, liftoff_offset, touch_adjust, search_left, footholds,
+        step_height, search_depth, slack, clearance, tables, xpos, xmat,
+    )  # fmt: skip
+    # On a line of footholds the roll is kept from the start (control/body.py follow_feet).
+    forward = t_forward
+    s = start_up[0] * forward[0] + start_up[1] * forward[1] + start_up[2] * forward[2]
+    keep_up = start_up - s * forward
+    planted = mode == PLANTED
+    position, fwd, up, line, t_frame, k_pos, k_fwd, k_up, k_frame = follow_feet(
+        feet, ring, forward_weights, planted, body_height, forward, keep_up, filtered, factor
+    )
+    q_new, points, joint_axes, base_pos, base_rot, reached = pose_legs(
+        k_pos, k_frame, attach, frame, axes, lengths, lo, hi, feet, q, q_before, sweeps,
+        tolerance,
+    )  # fmt: skip
+    targets = joint_targets(q_new, joint_q, joint_integral, i_ratio, joint_limit, dt)
+    force = body_force(
+        k_pos, prev_kin_pos, root_pos, root_vel, force_integral, gains, force_limit, world_up,
+        vertical, feedforward, dt,
+    )  # fmt: skip
+    prev_kin_pos[:] = k_pos
+    return (
+        feet, position, fwd, up, line, t_frame, k_pos, k_fwd, k_up, k_frame, q_new, points,
+        joint_axes, base_pos, base_rot, reached, targets, force,
+    )  # fmt: skip
+
+
+def warm_up() -> None:
+    """Build it for the argument types every call passes: one one-joint leg over a box,
+    in swing."""
+    tables = example_tables()
+    eye = np.eye(3)
+    one3, one1 = np.zeros((1, 3)), np.ones((1, 1))
+    axes = np.ones((1, 1, 3)) / np.sqrt(3.0)
+    idx = np.zeros(1, dtype=np.int64)
+    v = np.zeros(3)
+    rigid_tick(
+        np.array([0.0, 0.0, 0.3]), eye, np.full(1, SWING, dtype=np.int64), one3.copy(),
+        np.array([[0.0, 0.0, 0.3]]), idx, one3, one3, np.full(1, 0.5), np.ones(1), one3,
+        one3, one3, np.zeros(1), one3, 0.01, 0.01, 1e-3, 5e-3, tables, np.zeros((1, 3)),
+        np.eye(3).reshape(1, 9), idx, np.ones(1), 0.01, np.array([1.0, 0.0, 0.0]),
+        np.array([0.0, 0.0, 1.0]),
+        np.array([[0.0, 0.0, 0.3], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]), 0.5, one3, eye[None],
+        axes, one1, -one1, one1, np.zeros((1, 1)), np.zeros((1, 1)), 1, 1e-3,
+        np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), 0.2, 0.01, v.copy(), v, v,
+        v.copy(), np.ones(3), 1.0, np.array([0.0, 0.0, 1.0]), False, v,
+    )  # fmt: skip
