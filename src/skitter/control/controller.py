@@ -164,7 +164,7 @@ class HybridController:
 
     def tick(self, state: DynamicState, walking: bool) -> Tick:
         body = self._placed()
-        legs, params, backend = self.legs, self.params, self.backend
+        legs = self.legs
         self._ticks += 1
         # 1-2. The gait clock, touch-downs and lift-offs (in the last tick's frame).
         if walking:
@@ -172,13 +172,24 @@ class HybridController:
             self.segment_legs.steer(legs.direction, self.walk.own_direction)
             self.stepper.advance(legs, body.target, body.posture, self._ticks)
         planted = legs.planted  # the touch-downs and lift-offs of this tick are done
+        # 3-6. Foot targets, posture, IK and drive: in one compiled call on a rigid trunk.
         tables = None if self.rigid is None else self.rigid.tables()
         if tables is not None:
             assert self.rigid is not None
             progress = swing_progress(legs, self.clock, self.clock.cycles)
             kin_feet, force = self.rigid.run(body, legs, progress, state, self._ticks, tables)
             self.trunk.update(body.posture)
-            return self._finish(body, state, kin_feet, planted, force)
+        else:
+            kin_feet, force = self.step_by_step(body, state, walking, planted)
+        return self._finish(body, state, kin_feet, planted, force)
+
+    def step_by_step(
+        self, body: KinematicBody, state: DynamicState, walking: bool, planted: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Steps 3-6 one by one, each by its compiled kernel or its numpy reference: the
+        reference of the one compiled call (rigid_tick.py), and the path of a trunk with
+        legs behind its root. Returns the feet the kinematic legs reach and the body force."""
+        legs, params, backend = self.legs, self.params, self.backend
         # 3. Foot targets. The anchors are read from the engine first: on a trunk with
         # legs behind the root, every foot's last one (segment_legs.py).
         near = self.segment_legs
@@ -226,7 +237,7 @@ class HybridController:
         self.joints.drive(backend, body.q, state, params.dt, self.compiled)
         position = body.posture.position
         force = self.follow.force(backend, position, state, params.dt, self.compiled)
-        return self._finish(body, state, kin_feet, planted, force)
+        return kin_feet, force
 
     def _finish(
         self,

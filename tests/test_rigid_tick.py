@@ -1,0 +1,113 @@
+"""The one compiled call for a tick's steps 3-6 on a rigid trunk (kernels/tick.py, through
+control/rigid_tick.py) against its reference: the step-by-step path with every kernel off
+(`HybridController.step_by_step` in numpy), compared on the spot on every tick of real
+runs, from the same state: the feet, the poses, the angles, the integrals, the joint
+targets and the force the engine is given."""
+
+from __future__ import annotations
+
+from dataclasses import fields, replace
+from typing import Any
+
+import numpy as np
+import pytest
+
+from skitter.config.load import load_run
+from skitter.control.controller import HybridController
+from skitter.simulation import Simulation
+
+SECONDS = 3.0
+TOLERANCE = 1e-9
+
+
+def _state(c: HybridController) -> dict[str, Any]:
+    """Everything steps 3-6 change, copied."""
+    assert c.body is not None
+    out: dict[str, Any] = {
+        f"legs.{f.name}": np.copy(getattr(c.legs, f.name)) for f in fields(c.legs)
+    }
+    b = c.body
+    out.update(
+        {
+            "target.position": b.target.position.copy(),
+            "target.rotation": b.target.rotation.copy(),
+            "target.line_weight": b.target.line_weight,
+            "posture.position": b.posture.position.copy(),
+            "posture.rotation": b.posture.rotation.copy(),
+            "q": b.q.copy(),
+            "q_before": b.q_before.copy(),
+            "base_pos": b.base_pos.copy(),
+            "base_rot": b.base_rot.copy(),
+            "filter": c.smoothing.state.copy(),
+            "joint_integral": c.joints.integral.integral.copy(),
+            "force_integral": c.follow.pid.integral.copy(),
+            "prev_kin_pos": c.follow.prev_kin_pos.copy(),
+        }
+    )
+    inputs = c.backend.inputs()
+    out["joint_targets"] = inputs.joint_targets.copy()
+    out["wrenches"] = inputs.wrenches.copy()
+    return out
+
+
+def _restore(c: HybridController, saved: dict[str, Any], body: Any) -> None:
+    for f in fields(c.legs):
+        setattr(c.legs, f.name, np.copy(saved[f"legs.{f.name}"]))
+    c.smoothing.state[:] = saved["filter"]
+    c.joints.integral.integral[:] = saved["joint_integral"]
+    c.follow.pid.integral[:] = saved["force_integral"]
+    c.follow.prev_kin_pos = saved["prev_kin_pos"].copy()
+    c.body = body
+
+
+def _differences(got: dict[str, Any], want: dict[str, Any]) -> list[str]:
+    bad = []
+    for key, a in got.items():
+        b = want[key]
+        a, b = np.asarray(a), np.asarray(b)
+        if a.dtype.kind == "f":
+            if a.shape != b.shape or not np.allclose(a, b, rtol=0.0, atol=TOLERANCE):
+                bad.append(key)
+        elif not np.array_equal(a, b):
+            bad.append(key)
+    return bad
+
+
+@pytest.mark.parametrize("scene", ["bridge", "thread", "grass", "wall"])
+def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
+    sim = Simulation(load_run(scene))
+    c = sim.walkers[0].controller
+    assert c.rigid is not None
+    compiled_run = c.rigid.run
+    compared: list[int] = []
+
+    def both(body: Any, legs: Any, progress: np.ndarray, state: Any, tick: int, tables: Any) -> Any:
+        before, kept = _state(c), replace(body)
+        reached, force = compiled_run(body, legs, progress, state, tick, tables)
+        got = _state(c)
+        got["reached"], got["force"] = reached, force
+        _restore(c, before, replace(kept))
+        chains, backend = c.chains, c.backend
+        c.compiled, backend.compiled = False, False
+        c.chains = replace(chains, compiled=False)
+        try:
+            want_reached, want_force = c.step_by_step(c._placed(), state, True, legs.planted)
+        finally:
+            c.compiled, backend.compiled, c.chains = True, True, chains
+        want = _state(c)
+        want["reached"], want["force"] = want_reached, want_force
+        bad = _differences(got, want)
+        assert not bad, f"{scene} tick {tick}: {bad}"
+        compared.append(int((c.legs.mode == 2).sum()))
+        # Go on from the compiled result, as a run would.
+        _restore(c, got, body)
+        c.backend.set_joint_targets(got["joint_targets"])
+        c.backend.apply_root_force(force)
+        return reached, force
+
+    c.rigid.run = both  # type: ignore[method-assign]
+    result = sim.execute(SECONDS)
+    assert result.status == "ok"
+    # Every tick compared, with legs in swing on most of them.
+    assert len(compared) >= round(SECONDS * sim.scene.sim.control_hz) - 1
+    assert sum(n > 0 for n in compared) > 0.5 * len(compared)
