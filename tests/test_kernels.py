@@ -573,3 +573,35 @@ def test_a_whole_run_with_the_kernels_equals_the_numpy_run() -> None:
     assert np.array_equal(compiled["foot_attached"], numpy_run["foot_attached"])
     for key in ("body_pos", "kin_body_pos", "kin_foot_pos", "support_pos"):
         assert float(np.abs(compiled[key] - numpy_run[key]).max()) < 1e-6, key
+
+
+@pytest.mark.parametrize("scene", ["bridge", "thread"])
+def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
+    """kernels/stepping.py `clock` against `Stepper.advance`'s numpy start (the phases
+    before and after the clock moves, and the legs landing), on every tick of a 3 s run,
+    to the bit; touch-downs among them."""
+    from skitter.control.legs import SEARCH
+    from skitter.control.stepping import Stepper, swing_progress
+
+    landings = []
+    sim = Simulation(load_run(scene))
+    stepper: Stepper = sim.walkers[0].controller.stepper
+    legs, clock = sim.walkers[0].controller.legs, stepper.clock
+    compiled = stepper.compiled_clock
+    assert compiled is not None
+
+    def both(*args: Any) -> Any:
+        landing, old, new = compiled(*args)
+        new_cycles = args[4]
+        assert np.array_equal(old, clock.phases())
+        assert np.array_equal(new, clock.phases(new_cycles))
+        want = legs.airborne & (
+            (legs.mode == SEARCH) | (swing_progress(legs, clock, new_cycles) >= 1.0 - 1e-9)
+        )
+        assert np.array_equal(landing, want)
+        landings.append(int(want.sum()))
+        return landing, old, new
+
+    stepper.compiled_clock = both
+    sim.execute(SECONDS)
+    assert len(landings) >= 200 and sum(landings) > 10, (len(landings), sum(landings))

@@ -51,7 +51,8 @@ class StepParams:
         period = g.period
         step_height = g.step_height
         body_height = morphology.posture.body_height
-        footholds = chains.nominal_footholds(body_height)
+        # C-ordered, as the compiled kernels are built for (another layout is another build).
+        footholds = np.ascontiguousarray(chains.nominal_footholds(body_height))
         own = footholds
         if chains.segment.any():
             own = footholds - morphology.segment_origins[chains.segment]

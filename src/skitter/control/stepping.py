@@ -97,17 +97,27 @@ class Stepper:
         self.swings = swings
         self.landing = landing
         self.stalled = 0.0  # seconds the clock has waited for searching feet
+        # The compiled kernels, resolved once (None: the numpy references).
+        self.compiled_clock = kernel("stepping", "clock") if backend.compiled else None
+        self.compiled_lift_off = kernel("stepping", "lift_off") if backend.compiled else None
 
     def advance(self, legs: LegState, target: Posture, posture: Posture, tick: int) -> None:
         """One control period of the gait: touch-downs, then the clock, then lift-offs.
         `target` is the last tick's unfiltered posture, `posture` the filtered one."""
         clock, params = self.clock, self.params
-        old = clock.phases()
         new_cycles = clock.cycles + params.dt / clock.period
-        new = clock.phases(new_cycles)
-        landing = legs.airborne & (
-            (legs.mode == SEARCH) | (swing_progress(legs, clock, new_cycles) >= 1.0 - 1e-9)
-        )
+        if self.compiled_clock is not None:
+            mode = legs.mode
+            landing, old, new = self.compiled_clock(
+                mode >= SWING, mode == SEARCH, legs.swing_start, clock.cycles, new_cycles,
+                clock.offsets, clock.duty,
+            )  # fmt: skip
+        else:
+            old = clock.phases()
+            new = clock.phases(new_cycles)
+            landing = legs.airborne & (
+                (legs.mode == SEARCH) | (swing_progress(legs, clock, new_cycles) >= 1.0 - 1e-9)
+            )
         if landing.any():
             self.touch_down(legs, np.nonzero(landing)[0], target, posture.up, tick)
             waiting = landing & ~legs.stance
@@ -118,7 +128,7 @@ class Stepper:
                 self.give_up(legs, np.nonzero(waiting)[0], target)
         self.stalled = 0.0
         clock.cycles = new_cycles
-        decide = kernel("stepping", "lift_off") if self.backend.compiled else lift_off
+        decide = self.compiled_lift_off or lift_off
         lift = decide(
             legs.stance, old, new, clock.duty, legs.feet, target.position, target.rotation,
             params.footholds, legs.stride, params.max_stride,

@@ -15,7 +15,33 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["lift_off", "warm_up"]
+__all__ = ["clock", "lift_off", "warm_up"]
+
+
+@njit(cache=True, nogil=True)
+def clock(
+    airborne: np.ndarray,
+    searching: np.ndarray,
+    swing_start: np.ndarray,
+    cycles: float,
+    new_cycles: float,
+    offsets: np.ndarray,
+    duty: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The start of `Stepper.advance`: each leg's phase before and after the clock moves
+    from `cycles` to `new_cycles` (`GaitClock.phases`), and the legs that land this tick:
+    in the air (`airborne`), and searching for the support or at the end of their swing.
+    The same arithmetic as numpy's, to the bit."""
+    n = offsets.shape[0]
+    old = np.empty(n)
+    new = np.empty(n)
+    landing = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        old[i] = np.mod(cycles + offsets[i], 1.0)
+        new[i] = np.mod(new_cycles + offsets[i], 1.0)
+        ended = (new_cycles - swing_start[i]) / (1.0 - duty) >= 1.0 - 1e-9
+        landing[i] = airborne[i] and (searching[i] or ended)
+    return landing, old, new
 
 
 @njit(cache=True, nogil=True)
@@ -72,8 +98,9 @@ def lift_off(
 
 
 def warm_up() -> None:
-    """Build it for the argument types every call passes, on two legs."""
+    """Build both for the argument types every call passes, on two legs."""
     yes = np.ones(2, dtype=np.bool_)
+    clock(yes, yes, np.zeros(2), 0.0, 0.1, np.zeros(2), 0.5)
     lift_off(
         yes, np.zeros(2), np.ones(2), 0.5, np.zeros((2, 3)), np.zeros(3), np.eye(3),
         np.ones((2, 3)), np.ones(2), 0.1,
