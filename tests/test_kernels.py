@@ -351,8 +351,51 @@ def test_compiled_foothold_search_equals_numpy_on_every_call(scene: str) -> None
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(landing, "find_footholds", both)
-        Simulation(load_run(scene)).execute(SECONDS)
+        sim = Simulation(load_run(scene))
+        # Every search through find_footholds, not in the aim's one compiled call (its
+        # own test follows).
+        sim.walkers[0].controller.landing.compiled_aim = None
+        sim.execute(SECONDS)
     assert len(searches) > 30 and sum(searches) > 30, searches
+
+
+_AIMED = ("held_by_distance", "hold_found", "hold_point", "hold_body", "touch_adjust")
+
+
+@pytest.mark.parametrize("scene", ["bridge", "branch", "grass", "thread", "pole", "steps"])
+def test_compiled_aim_equals_numpy_on_every_call(scene: str) -> None:
+    """kernels/landing.py (the search and its gap check in one call) against
+    `Landing.aim`'s numpy steps with the kernels off, on every aim of a 3 s run (lift-offs,
+    late swings, touch-downs), from the same state: the footholds found, their points,
+    bodies and flags, and the swings' bends toward them, within 1e-9."""
+    from skitter.control.landing import Landing
+
+    real = Landing.aim
+    aims = []
+
+    def both(self: Landing, legs: Any, which: np.ndarray, ends: np.ndarray, target: Any) -> None:
+        assert self.compiled_aim is not None and self.backend.foothold_tables() is not None
+        saved = {f: getattr(legs, f).copy() for f in _AIMED}
+        real(self, legs, which, ends, target)
+        got = {f: getattr(legs, f).copy() for f in _AIMED}
+        for f in _AIMED:
+            getattr(legs, f)[...] = saved[f]
+        compiled, self.compiled_aim = self.compiled_aim, None
+        self.backend.compiled = False
+        try:
+            real(self, legs, which, ends, target)
+        finally:
+            self.compiled_aim, self.backend.compiled = compiled, True
+        for f in _AIMED:
+            a, b = got[f], getattr(legs, f)
+            same = np.allclose(a, b, rtol=0.0, atol=1e-9) if a.dtype.kind == "f" else (a == b).all()
+            assert same, (f, which)
+        aims.append(int(legs.hold_found[which].sum()))
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(Landing, "aim", both)
+        Simulation(load_run(scene)).execute(SECONDS)
+    assert len(aims) > 30 and sum(aims) > 30, aims
 
 
 @pytest.mark.parametrize("scene", ["bridge", "steps", "slope", "pole", "hammock"])

@@ -32,7 +32,7 @@ from skitter.kernels import kernel
 __all__ = ["FAN_DEGREES", "Footholds", "Path", "find_footholds", "first_entry"]
 
 FAN_DEGREES = (25.0, 45.0, 60.0, 72.0, 82.0)
-_FAN = np.stack([np.cos(np.radians(FAN_DEGREES)), np.sin(np.radians(FAN_DEGREES))], axis=1)
+FAN_COS_SIN = np.stack([np.cos(np.radians(FAN_DEGREES)), np.sin(np.radians(FAN_DEGREES))], axis=1)
 
 
 def _within(points: np.ndarray, hips: np.ndarray, reach: np.ndarray) -> np.ndarray:
@@ -196,7 +196,7 @@ def find_footholds(
             np.ascontiguousarray(reach, f64), float(span),
             np.ascontiguousarray(preferred_bodies, np.int64),
             np.zeros(n, bool) if distance_first is None else np.ascontiguousarray(distance_first),
-            float(clearance), _FAN, *geometry,
+            float(clearance), FAN_COS_SIN, *geometry,
         )  # fmt: skip
         return Footholds(found, point, body, by_distance)
     out = Footholds(np.zeros(n, bool), nominal.copy(), np.zeros(n, int), np.zeros(n, bool))
@@ -330,7 +330,7 @@ def _by_rays(backend: Backend, q: _Query, legs: np.ndarray, out: Footholds, belo
     if not len(looking):
         return
     toward = q.toward_body[legs[looking]]
-    dirs = toward[:, None] * _FAN[None, :, 1:2] - q.up * _FAN[None, :, 0:1]
+    dirs = toward[:, None] * FAN_COS_SIN[None, :, 1:2] - q.up * FAN_COS_SIN[None, :, 0:1]
     fan = backend.cast_fans(origin[looking], dirs, 4.0 * q.span)
     close = np.isfinite(fan.distance) & _facing(fan.normal, dirs)
     close &= _within(fan.point, hips[looking, None], reach[looking, None])

@@ -12,7 +12,8 @@ import numpy as np
 from skitter.backend.interface import Backend
 from skitter.control.legs import LegState
 from skitter.control.params import StepParams
-from skitter.footholds import Footholds, find_footholds
+from skitter.footholds import FAN_COS_SIN, Footholds, find_footholds
+from skitter.kernels import kernel
 from skitter.kinematics import LegChains
 from skitter.posture import Posture
 
@@ -31,6 +32,11 @@ class Landing:
         self.backend = backend
         self.chains = chains
         self.params = params
+        # The search and its gap check in one compiled call (kernels/landing.py), with the
+        # arrays as it was built for; None: the numpy steps below, its reference.
+        self.compiled_aim = kernel("landing", "aim") if backend.compiled else None
+        self._side = np.ascontiguousarray(chains.side, np.float64)
+        self._reach = np.ascontiguousarray(params.reach, np.float64)
 
     def _inward(
         self, which: np.ndarray, nominal: np.ndarray, toward: np.ndarray, p: Posture
@@ -70,9 +76,21 @@ class Landing:
         """Bend each swing's end onto the foothold found near its nominal end point, or,
         where there is none or it lies down in a gap (between boards, off an edge), onto
         the nearest one found along the swing's direction, ahead or behind."""
-        holds = self.search(legs, which, ends, target)
-        found, point = holds.found, holds.point
-        lost = ~found | (self._in_gap(target, ends, point) & ~holds.by_distance)
+        geometry = None if self.compiled_aim is None else self.backend.foothold_tables()
+        if geometry is not None:
+            assert self.compiled_aim is not None
+            p, params = target, self.params
+            found, point, lost = self.compiled_aim(
+                np.ascontiguousarray(which, np.int64), np.ascontiguousarray(ends, np.float64),
+                p.position, p.rotation, p.up, self.chains.attach, self._side, self._reach,
+                params.step_height, params.search_depth, params.clearance,
+                legs.anchor_body[legs.planted], legs.held_by_distance, legs.hold_found,
+                legs.hold_point, legs.hold_body, FAN_COS_SIN, *geometry,
+            )  # fmt: skip
+        else:
+            holds = self.search(legs, which, ends, target)
+            found, point = holds.found, holds.point
+            lost = ~found | (self._in_gap(target, ends, point) & ~holds.by_distance)
         rows = np.nonzero(lost)[0]
         if len(rows):
             rows = rows[~self._foot_spans(legs, target, which[rows], ends[rows])]

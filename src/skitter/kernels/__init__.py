@@ -30,6 +30,7 @@ MODULES = (
     "drive",
     "stepping",
     "tick",
+    "landing",
 )
 
 

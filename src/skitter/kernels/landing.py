@@ -1,0 +1,132 @@
+"""A swing's foothold search and its gap check in one compiled call (`Landing.aim`'s
+common part): the hips and the fans' bounds from the body's pose, the whole search
+(kernels/footholds.py `find`), and which footholds lie down in a gap (`Landing._in_gap`:
+the rays and the narrow supports' nearest points it asks for, in the same call).
+
+The numpy reference is `Landing.search` and `Landing._in_gap` with the kernels off, which
+this mirrors operation for operation; only rounding differs (numpy's products with the
+body frame are BLAS's). What is left to Python is the rare rest: footholds lost to a gap,
+looked for along the stride.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from skitter.kernels.footholds import Narrow, find, nearest
+from skitter.kernels.rays import Tables, example_tables, hits
+
+__all__ = ["aim", "warm_up"]
+
+
+@njit(cache=True, nogil=True)
+def aim(
+    which: np.ndarray,
+    ends: np.ndarray,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    up: np.ndarray,
+    attach: np.ndarray,
+    side: np.ndarray,
+    reach: np.ndarray,
+    step_height: float,
+    search_depth: float,
+    clearance: float,
+    preferred_bodies: np.ndarray,
+    held_by_distance: np.ndarray,
+    hold_found: np.ndarray,
+    hold_point: np.ndarray,
+    hold_body: np.ndarray,
+    fan: np.ndarray,
+    tables: Tables,
+    narrow: Narrow,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Footholds for legs `which` near their nominal `ends` (n, 3), the body at
+    `position`, `rotation`: written into the legs' `held_by_distance`, `hold_found`,
+    `hold_point`, `hold_body` (L, ...) as `Landing.search` writes them. Returns found (n,),
+    the points (n, 3) and which are lost: not found, or down in a gap."""
+    n = which.shape[0]
+    hips = np.empty((n, 3))
+    toward = np.empty((n, 3))
+    inward = np.empty(n)
+    legs_reach = np.empty(n)
+    first = np.empty(n, dtype=np.bool_)
+    for k in range(n):
+        leg = which[k]
+        for i in range(3):
+            hips[k, i] = position[i] + (
+                attach[leg, 0] * rotation[i, 0]
+                + attach[leg, 1] * rotation[i, 1]
+                + attach[leg, 2] * rotation[i, 2]
+            )
+            toward[k, i] = -side[leg] * rotation[i, 1]
+        # As far toward the midline as it, plus half the hip's offset from it.
+        own_side = -(
+            (ends[k, 0] - position[0]) * toward[k, 0]
+            + (ends[k, 1] - position[1]) * toward[k, 1]
+            + (ends[k, 2] - position[2]) * toward[k, 2]
+        )
+        inward[k] = max(own_side, 0.0) + 0.5 * abs(attach[leg, 1])
+        legs_reach[k] = reach[leg]
+        first[k] = held_by_distance[leg]
+    span = step_height + search_depth
+    found, point, body, by_distance = find(
+        ends, up, toward, inward, hips, legs_reach, span, preferred_bodies, first, clearance,
+        fan, tables, narrow,
+    )  # fmt: skip
+    for k in range(n):
+        leg = which[k]
+        held_by_distance[leg] = by_distance[k]
+        hold_found[leg] = found[k]
+        hold_point[leg, :] = point[k]
+        hold_body[leg] = body[k]
+    # Down in a gap (Landing._in_gap): deeper than a foot looks; or more than a step below
+    # on a face turned from up; unless on a narrow support.
+    deep = np.zeros(n, dtype=np.bool_)
+    low = np.zeros(n, dtype=np.bool_)
+    for k in range(n):
+        depth = (
+            (ends[k, 0] - point[k, 0]) * up[0]
+            + (ends[k, 1] - point[k, 1]) * up[1]
+            + (ends[k, 2] - point[k, 2]) * up[2]
+        )
+        deep[k] = depth > span
+        low[k] = depth > step_height and not deep[k]
+    rows = np.nonzero(low)[0]
+    if rows.shape[0]:
+        origins = np.empty((rows.shape[0], 3))
+        down = np.empty((rows.shape[0], 3))
+        for r in range(rows.shape[0]):
+            origins[r] = point[rows[r]] + up * step_height
+            down[r] = -up
+        dist, _, _, normal = hits(origins, down, tables, 2.0 * step_height)
+        for r in range(rows.shape[0]):
+            facing = normal[r, 0] * up[0] + normal[r, 1] * up[1] + normal[r, 2] * up[2]
+            deep[rows[r]] = not np.isfinite(dist[r]) or facing < 0.5
+    rows = np.nonzero(deep)[0]
+    if rows.shape[0]:
+        on_narrow, _, _ = nearest(point[rows], clearance, narrow)
+        for r in range(rows.shape[0]):
+            deep[rows[r]] = not on_narrow[r]
+    lost = np.empty(n, dtype=np.bool_)
+    for k in range(n):
+        lost[k] = not found[k] or (deep[k] and not by_distance[k])
+    return found, point, lost
+
+
+def warm_up() -> None:
+    """Build it for the argument types every call passes: one leg over a box."""
+    tables = example_tables()
+    no_narrow = (
+        np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0),
+        np.zeros(0), tables[5], tables[6],
+    )  # fmt: skip
+    one = np.zeros(1, dtype=np.int64)
+    fan = np.array([[1.0, 0.0], [0.8, 0.6]])
+    aim(
+        one, np.array([[0.0, 0.0, 0.1]]), np.array([0.0, 0.0, 0.2]), np.eye(3),
+        np.array([0.0, 0.0, 1.0]), np.zeros((1, 3)), np.ones(1), np.full(1, 0.3), 0.02,
+        0.02, 1e-3, one, np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_),
+        np.zeros((1, 3)), one.copy(), fan, tables, no_narrow,
+    )  # fmt: skip
