@@ -28,6 +28,15 @@ SECONDS = 3.0
 TOLERANCE = 1e-9
 
 
+def _step_by_step(sim: Simulation) -> Simulation:
+    """`sim` with each controller's steps 3-6 run one kernel at a time (the one compiled
+    call composing them is held to numpy in test_rigid_tick.py), so that the kernels
+    patched here are called."""
+    for walker in sim.walkers:
+        walker.controller.rigid = None
+    return sim
+
+
 @dataclass
 class Recorded:
     """The inputs a short run of `scene` gave each kernel, copied as they were."""
@@ -83,7 +92,7 @@ def recorded(request: pytest.FixtureRequest) -> Recorded:
         patch.setattr(LegChains, "solve_local", record_ccd)
         patch.setattr(controller, "follow_feet", record_posture)
         patch.setattr(controller, "pose_legs", record_pose)
-        Simulation(load_run(request.param)).execute(SECONDS)
+        _step_by_step(Simulation(load_run(request.param))).execute(SECONDS)
     return out
 
 
@@ -423,7 +432,7 @@ def test_compiled_clear_moves_equal_numpy_on_every_call(scene: str) -> None:
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(Swings, "clear_moves", both)
-        Simulation(load_run(scene)).execute(SECONDS)
+        _step_by_step(Simulation(load_run(scene))).execute(SECONDS)
     assert len(moves) > 100, len(moves)
     if scene in ("steps", "slope"):
         assert sum(moves) > 0  # some targets were put back onto a face
@@ -497,7 +506,8 @@ def test_compiled_drive_equals_numpy_on_every_tick(scene: str) -> None:
         with pytest.MonkeyPatch.context() as patch:
             patch.setattr(JointDrive, "drive", both_joints)
             patch.setattr(BodyFollow, "force", both_force)
-            Simulation(load_run(scene, overrides=parse_overrides(overrides))).execute(SECONDS)
+            sim = Simulation(load_run(scene, overrides=parse_overrides(overrides)))
+            _step_by_step(sim).execute(SECONDS)
     assert len(ticks) > 250 and max(ticks) > 0.0
 
 
@@ -542,7 +552,7 @@ def test_compiled_arc_points_equal_numpy_on_every_call(scene: str) -> None:
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(swing_module, "kernel", recording)
-        Simulation(load_run(scene)).execute(SECONDS)
+        _step_by_step(Simulation(load_run(scene))).execute(SECONDS)
     assert len(calls) > 150, len(calls)
     worst = 0.0
     for (position, R, which, u, holds, stride, direction, h, lift, adjust), got in calls:
