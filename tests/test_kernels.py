@@ -586,7 +586,9 @@ def test_compiled_lift_off_equals_numpy_on_every_tick(scene: str) -> None:
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(stepping, "kernel", recording)
-        Simulation(load_run(scene)).execute(SECONDS)
+        sim = Simulation(load_run(scene))
+        sim.walkers[0].controller.stepper.compiled_clock = None  # every tick decides here
+        sim.execute(SECONDS)
     assert len(decisions) >= 200 and sum(decisions) > 10, (len(decisions), sum(decisions))
 
 
@@ -628,15 +630,15 @@ def test_a_whole_run_with_the_kernels_equals_the_numpy_run() -> None:
         assert float(np.abs(compiled[key] - numpy_run[key]).max()) < 1e-6, key
 
 
-@pytest.mark.parametrize("scene", ["bridge", "thread"])
+@pytest.mark.parametrize("scene", ["bridge", "square", "thread"])
 def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
-    """kernels/stepping.py `clock` against `Stepper.advance`'s numpy start (the phases
-    before and after the clock moves, and the legs landing), on every tick of a 3 s run,
-    to the bit; touch-downs among them."""
+    """kernels/stepping.py `clock` against `Stepper.advance`'s numpy steps: the phases
+    before and after the clock moves and the legs landing, on every tick of a 3 s run, to
+    the bit; and where none lands, the legs lifting (`stepping.lift_off`)."""
     from skitter.control.legs import SEARCH
-    from skitter.control.stepping import Stepper, swing_progress
+    from skitter.control.stepping import Stepper, lift_off, swing_progress
 
-    landings = []
+    landings, lifts = [], []
     sim = Simulation(load_run(scene))
     stepper: Stepper = sim.walkers[0].controller.stepper
     legs, clock = sim.walkers[0].controller.legs, stepper.clock
@@ -644,8 +646,8 @@ def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
     assert compiled is not None
 
     def both(*args: Any) -> Any:
-        landing, old, new = compiled(*args)
-        new_cycles = args[4]
+        landing, old, new, lift = compiled(*args)
+        new_cycles = args[3]
         assert np.array_equal(old, clock.phases())
         assert np.array_equal(new, clock.phases(new_cycles))
         want = legs.airborne & (
@@ -653,8 +655,13 @@ def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
         )
         assert np.array_equal(landing, want)
         landings.append(int(want.sum()))
-        return landing, old, new
+        if not want.any():
+            assert np.array_equal(lift, lift_off(legs.stance, old, new, clock.duty, *args[6:]))
+            lifts.append(int(lift.sum()))
+        return landing, old, new, lift
 
     stepper.compiled_clock = both
     sim.execute(SECONDS)
     assert len(landings) >= 200 and sum(landings) > 10, (len(landings), sum(landings))
+    # Most lifts come on a tick when other legs land (asked again after them), some not.
+    assert len(lifts) >= 150 and sum(lifts) > 0, (len(lifts), sum(lifts))

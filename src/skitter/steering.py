@@ -109,7 +109,7 @@ class CommandSchedule:
             self.values.append(v)
 
     def at(self, t: float) -> np.ndarray:
-        i = int(np.searchsorted(self.times, t, side="right")) - 1
+        i = bisect.bisect_right(self.times, t) - 1  # searchsorted's, without an array made
         return self.values[max(i, 0)]
 
 

@@ -25,6 +25,7 @@ class WalkCommand:
         self.target = np.zeros(3)  # asked for, scaled into the feet's limit
         self._given: np.ndarray | None = None
         self._walked: np.ndarray | None = None  # the command the ellipses were laid for
+        self._steady = False  # the limiter has reached the target, and it stands
         # Each ellipse's direction in its leg's segment frame (the root's on a rigid trunk).
         self.own_direction = np.tile([1.0, 0.0, 0.0], (len(params.footholds), 1))
 
@@ -38,14 +39,18 @@ class WalkCommand:
         if target is self._given:
             return  # the same command as last tick (a schedule hands out the same array)
         self._given = target
+        self._steady = False
         body = walking_to_body(np.asarray(target, float), self.heading)
         self.target = clip_to_limit(body, self.params.own_footholds, self.params.max_speed)
 
     def follow(self, legs: LegState) -> None:
         """Lay each leg's ellipse along its foot's stance velocity, stride from its speed."""
+        if self._steady:
+            return  # a steady command: the ellipses stand as laid
         command = self.limiter.update(self.target)
         if self._walked is not None and (command == self._walked).all():
-            return  # a steady command: the ellipses stand as laid
+            self._steady = bool((command == self.target).all())
+            return
         self._walked = command
         # Each leg's in its own segment's frame (control/segment_legs.py turns those on
         # the segments behind the root into the root's, tick by tick).

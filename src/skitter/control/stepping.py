@@ -106,11 +106,12 @@ class Stepper:
         `target` is the last tick's unfiltered posture, `posture` the filtered one."""
         clock, params = self.clock, self.params
         new_cycles = clock.cycles + params.dt / clock.period
+        lift: np.ndarray | None = None  # known already where none lands (compiled)
         if self.compiled_clock is not None:
-            mode = legs.mode
-            landing, old, new = self.compiled_clock(
-                mode >= SWING, mode == SEARCH, legs.swing_start, clock.cycles, new_cycles,
-                clock.offsets, clock.duty,
+            landing, old, new, lift = self.compiled_clock(
+                legs.mode, legs.swing_start, clock.cycles, new_cycles, clock.offsets,
+                clock.duty, legs.feet, target.position, target.rotation, params.footholds,
+                legs.stride, params.max_stride,
             )  # fmt: skip
         else:
             old = clock.phases()
@@ -119,6 +120,7 @@ class Stepper:
                 (legs.mode == SEARCH) | (swing_progress(legs, clock, new_cycles) >= 1.0 - 1e-9)
             )
         if landing.any():
+            lift = None
             self.touch_down(legs, np.nonzero(landing)[0], target, posture.up, tick)
             waiting = landing & ~legs.stance
             if waiting.any():
@@ -128,11 +130,12 @@ class Stepper:
                 self.give_up(legs, np.nonzero(waiting)[0], target)
         self.stalled = 0.0
         clock.cycles = new_cycles
-        decide = self.compiled_lift_off or lift_off
-        lift = decide(
-            legs.stance, old, new, clock.duty, legs.feet, target.position, target.rotation,
-            params.footholds, legs.stride, params.max_stride,
-        )  # fmt: skip
+        if lift is None:
+            decide = self.compiled_lift_off or lift_off
+            lift = decide(
+                legs.stance, old, new, clock.duty, legs.feet, target.position,
+                target.rotation, params.footholds, legs.stride, params.max_stride,
+            )  # fmt: skip
         if lift.any():
             self.lift(legs, np.nonzero(lift)[0], target)
 

@@ -19,32 +19,6 @@ __all__ = ["clock", "lift_off", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
-def clock(
-    airborne: np.ndarray,
-    searching: np.ndarray,
-    swing_start: np.ndarray,
-    cycles: float,
-    new_cycles: float,
-    offsets: np.ndarray,
-    duty: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The start of `Stepper.advance`: each leg's phase before and after the clock moves
-    from `cycles` to `new_cycles` (`GaitClock.phases`), and the legs that land this tick:
-    in the air (`airborne`), and searching for the support or at the end of their swing.
-    The same arithmetic as numpy's, to the bit."""
-    n = offsets.shape[0]
-    old = np.empty(n)
-    new = np.empty(n)
-    landing = np.zeros(n, dtype=np.bool_)
-    for i in range(n):
-        old[i] = np.mod(cycles + offsets[i], 1.0)
-        new[i] = np.mod(new_cycles + offsets[i], 1.0)
-        ended = (new_cycles - swing_start[i]) / (1.0 - duty) >= 1.0 - 1e-9
-        landing[i] = airborne[i] and (searching[i] or ended)
-    return landing, old, new
-
-
-@njit(cache=True, nogil=True)
 def lift_off(
     stance: np.ndarray,
     old_phase: np.ndarray,
@@ -97,11 +71,54 @@ def lift_off(
     return lift
 
 
+@njit(cache=True, nogil=True)
+def clock(
+    mode: np.ndarray,
+    swing_start: np.ndarray,
+    cycles: float,
+    new_cycles: float,
+    offsets: np.ndarray,
+    duty: float,
+    feet: np.ndarray,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    footholds: np.ndarray,
+    stride: np.ndarray,
+    max_stride: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`Stepper.advance` but its touch-downs: each leg's phase before and after the clock
+    moves from `cycles` to `new_cycles` (`GaitClock.phases`); the legs that land this tick
+    (in the air, and searching for the support or at the end of their swing); and, where
+    none lands, the legs that lift (`lift_off`; where some land, none yet: the caller asks
+    `lift_off` again after their touch-downs). `mode` holds LegMode values (control/legs.py:
+    0 planted, 1 hanging, 2 swing, 3 search). The same arithmetic as numpy's, to the bit."""
+    n = offsets.shape[0]
+    old = np.empty(n)
+    new = np.empty(n)
+    landing = np.zeros(n, dtype=np.bool_)
+    stance = np.zeros(n, dtype=np.bool_)
+    any_landing = False
+    for i in range(n):
+        old[i] = np.mod(cycles + offsets[i], 1.0)
+        new[i] = np.mod(new_cycles + offsets[i], 1.0)
+        ended = (new_cycles - swing_start[i]) / (1.0 - duty) >= 1.0 - 1e-9
+        landing[i] = mode[i] >= 2 and (mode[i] == 3 or ended)
+        any_landing = any_landing or landing[i]
+        stance[i] = mode[i] <= 1
+    if any_landing:
+        return landing, old, new, np.zeros(n, dtype=np.bool_)
+    lift = lift_off(stance, old, new, duty, feet, position, rotation, footholds, stride, max_stride)
+    return landing, old, new, lift
+
+
 def warm_up() -> None:
     """Build both for the argument types every call passes, on two legs."""
     yes = np.ones(2, dtype=np.bool_)
-    clock(yes, yes, np.zeros(2), 0.0, 0.1, np.zeros(2), 0.5)
     lift_off(
         yes, np.zeros(2), np.ones(2), 0.5, np.zeros((2, 3)), np.zeros(3), np.eye(3),
         np.ones((2, 3)), np.ones(2), 0.1,
+    )  # fmt: skip
+    clock(
+        np.zeros(2, dtype=np.int64), np.zeros(2), 0.0, 0.1, np.zeros(2), 0.5, np.zeros((2, 3)),
+        np.zeros(3), np.eye(3), np.ones((2, 3)), np.ones(2), 0.1,
     )  # fmt: skip
