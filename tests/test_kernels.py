@@ -403,7 +403,8 @@ def test_compiled_aim_equals_numpy_on_every_call(scene: str) -> None:
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(Landing, "aim", both)
-        Simulation(load_run(scene)).execute(SECONDS)
+        # Every aim through Landing.aim, the late ones too (their own test follows).
+        _step_by_step(Simulation(load_run(scene))).execute(SECONDS)
     assert len(aims) > 30 and sum(aims) > 30, aims
 
 
@@ -665,3 +666,47 @@ def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
     assert len(landings) >= 200 and sum(landings) > 10, (len(landings), sum(landings))
     # Most lifts come on a tick when other legs land (asked again after them), some not.
     assert len(lifts) >= 150 and sum(lifts) > 0, (len(lifts), sum(lifts))
+
+
+@pytest.mark.parametrize("scene", ["bridge", "grass", "thread", "steps"])
+def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
+    """kernels/landing.py `aim_late` (which swings search again, their ends, the search,
+    the bends), with numpy's settling past a gap, against `Swings.aim_late` with the kernels
+    off, on every tick of a 3 s run, from the same state: within 1e-9."""
+    from skitter.control.legs import SWING
+    from skitter.geometry import clamp
+
+    sim = Simulation(load_run(scene))
+    c = sim.walkers[0].controller
+    assert c.rigid is not None
+    compiled, legs, landing = c.rigid.aim_late, c.legs, c.landing
+    searched = []
+
+    def both(*args: Any) -> Any:
+        progress, tick = args[1], args[2]
+        target = c._placed().target
+        saved = {f: getattr(legs, f).copy() for f in _AIMED}
+        which, ends, found, point, lost = compiled(*args)
+        if lost.any():
+            landing.settle(legs, which, ends, target, found, point, lost)
+        got = {f: getattr(legs, f).copy() for f in _AIMED}
+        for f in _AIMED:
+            getattr(legs, f)[...] = saved[f]
+        kept, landing.compiled_aim = landing.compiled_aim, None
+        c.backend.compiled = False
+        try:
+            swing = np.flatnonzero(legs.mode == SWING)
+            if len(swing):
+                c.swings.aim_late(legs, swing, clamp(progress[swing], 0.0, 1.0), target, tick)
+        finally:
+            landing.compiled_aim, c.backend.compiled = kept, True
+        for f in _AIMED:
+            a, b = got[f], getattr(legs, f)
+            same = np.allclose(a, b, rtol=0.0, atol=1e-9) if a.dtype.kind == "f" else (a == b).all()
+            assert same, (f, tick)
+        searched.append(len(which))
+        return which, ends, found, point, np.zeros_like(lost)  # settled already
+
+    c.rigid.aim_late = both
+    sim.execute(SECONDS)
+    assert len(searched) >= 250 and sum(n > 0 for n in searched) > 50, searched

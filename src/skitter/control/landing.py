@@ -32,11 +32,11 @@ class Landing:
         self.backend = backend
         self.chains = chains
         self.params = params
-        # The search and its gap check in one compiled call (kernels/landing.py), with the
+        # The search and its gap check in one compiled call (kernels/landing.py), and the
         # arrays as it was built for; None: the numpy steps below, its reference.
         self.compiled_aim = kernel("landing", "aim") if backend.compiled else None
-        self._side = np.ascontiguousarray(chains.side, np.float64)
-        self._reach = np.ascontiguousarray(params.reach, np.float64)
+        self.side = np.ascontiguousarray(chains.side, np.float64)
+        self.reach = np.ascontiguousarray(params.reach, np.float64)
 
     def _inward(
         self, which: np.ndarray, nominal: np.ndarray, toward: np.ndarray, p: Posture
@@ -82,7 +82,7 @@ class Landing:
             p, params = target, self.params
             found, point, lost = self.compiled_aim(
                 np.ascontiguousarray(which, np.int64), np.ascontiguousarray(ends, np.float64),
-                p.position, p.rotation, p.up, self.chains.attach, self._side, self._reach,
+                p.position, p.rotation, p.up, self.chains.attach, self.side, self.reach,
                 params.step_height, params.search_depth, params.clearance,
                 legs.anchor_body[legs.planted], legs.held_by_distance, legs.hold_found,
                 legs.hold_point, legs.hold_body, FAN_COS_SIN, *geometry,
@@ -91,6 +91,20 @@ class Landing:
             holds = self.search(legs, which, ends, target)
             found, point = holds.found, holds.point
             lost = ~found | (self._in_gap(target, ends, point) & ~holds.by_distance)
+        self.settle(legs, which, ends, target, found, point, lost)
+
+    def settle(
+        self,
+        legs: LegState,
+        which: np.ndarray,
+        ends: np.ndarray,
+        target: Posture,
+        found: np.ndarray,
+        point: np.ndarray,
+        lost: np.ndarray,
+    ) -> None:
+        """The end of `aim`, its search done (`found`, `point`): footholds `lost` (none,
+        or down in a gap) looked for along the stride; each swing bent toward its own."""
         rows = np.nonzero(lost)[0]
         if len(rows):
             rows = rows[~self._foot_spans(legs, target, which[rows], ends[rows])]

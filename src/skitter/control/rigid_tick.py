@@ -3,7 +3,8 @@
 The controller's step-by-step path (swing.py, body.py, drive.py) is the reference: it runs
 with the kernels off, on a trunk with legs behind its root, and where the supports' shapes
 are not all the compiled caster's. Here the queries of those steps are answered first (the
-late foothold searches, `Swings.aim_late`); the rest reads only arrays: the leg state, the
+late foothold searches, `Swings.aim_late`: by kernels/landing.py where no cloth is seen,
+with numpy's help past a gap); the rest reads only arrays: the leg state, the
 engine's body poses and geometry tables, the posture filter's state, the integrals. What
 the kernel returns is put back where the step-by-step path would leave it.
 """
@@ -18,6 +19,7 @@ from skitter.control.drive import BodyFollow, JointDrive
 from skitter.control.legs import SWING, LegState
 from skitter.control.params import IK_SWEEPS, StepParams
 from skitter.control.swing import Swings
+from skitter.footholds import FAN_COS_SIN
 from skitter.geometry import clamp
 from skitter.kernels import kernel
 from skitter.kinematics import LegChains
@@ -47,6 +49,7 @@ class RigidTick:
         self.joints = joints
         self.follow = follow
         self.run_kernel = kernel("tick", "rigid_tick")
+        self.aim_late = kernel("landing", "aim_late")
         self.xpos, self.xmat = backend.body_poses()
         p = params
         self.swing_constants = (
@@ -77,9 +80,23 @@ class RigidTick:
         """The tick's steps 3-6, from the last tick's target pose; returns the feet the
         kinematic legs reach (L, 3) and the body force (3,), both applied to the engine."""
         target = body.target
-        swing = np.flatnonzero(legs.mode == SWING)
-        if len(swing):
-            self.swings.aim_late(legs, swing, clamp(progress[swing], 0.0, 1.0), target, tick)
+        geometry = self.backend.foothold_tables()
+        if geometry is not None:  # the late searches in one compiled call too
+            landing, p = self.swings.landing, self.params
+            which, ends, found, point, lost = self.aim_late(
+                legs.mode, progress, tick, target.position, target.rotation, target.up,
+                p.footholds, legs.stride, legs.direction, landing.chains.attach,
+                landing.side, landing.reach, p.step_height, p.search_depth, p.clearance,
+                legs.anchor_body, legs.held_by_distance, legs.hold_found, legs.hold_point,
+                legs.hold_body, legs.touch_adjust, FAN_COS_SIN, *geometry,
+            )  # fmt: skip
+            if lost.any():  # a gap: the rest of the search is numpy's (landing.py)
+                landing.settle(legs, which, ends, target, found, point, lost)
+        else:
+            swing = np.flatnonzero(legs.mode == SWING)
+            if len(swing):
+                u = clamp(progress[swing], 0.0, 1.0)
+                self.swings.aim_late(legs, swing, u, target, tick)
         joints, follow = self.joints.integral, self.follow
         (
             feet, position, forward, up, line, frame, k_pos, k_fwd, k_up, k_frame,

@@ -17,7 +17,7 @@ from numba import njit
 from skitter.kernels.footholds import Narrow, find, nearest
 from skitter.kernels.rays import Tables, example_tables, hits
 
-__all__ = ["aim", "warm_up"]
+__all__ = ["aim", "aim_late", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -115,6 +115,87 @@ def aim(
     return found, point, lost
 
 
+@njit(cache=True, nogil=True)
+def aim_late(
+    mode: np.ndarray,
+    progress: np.ndarray,
+    tick: int,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    up: np.ndarray,
+    footholds: np.ndarray,
+    stride: np.ndarray,
+    direction: np.ndarray,
+    attach: np.ndarray,
+    side: np.ndarray,
+    reach: np.ndarray,
+    step_height: float,
+    search_depth: float,
+    clearance: float,
+    anchor_body: np.ndarray,
+    held_by_distance: np.ndarray,
+    hold_found: np.ndarray,
+    hold_point: np.ndarray,
+    hold_body: np.ndarray,
+    touch_adjust: np.ndarray,
+    fan: np.ndarray,
+    tables: Tables,
+    narrow: Narrow,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`Swings.aim_late` on a rigid trunk: the swinging legs (`mode` 2) late in their
+    swings at `progress` (every third tick past half way, every tick over the last 15%)
+    search again near their nominal ends (`Swings.end`), by `aim`. Where none is lost, each
+    swing's bend toward its foothold (`touch_adjust`) is written as `Landing.aim` writes it;
+    where some are, nothing is, and the caller settles them (`Landing.settle`). Returns the
+    legs searched, their ends, found, points and lost."""
+    L = mode.shape[0]
+    count = 0
+    late = np.zeros(L, dtype=np.bool_)
+    for leg in range(L):
+        if mode[leg] == 2:
+            u = min(max(progress[leg], 0.0), 1.0)
+            late[leg] = u >= 0.85 or (u >= 0.5 and tick % 3 == 0)
+            count += late[leg]
+    which = np.empty(count, dtype=np.int64)
+    ends = np.empty((count, 3))
+    k = 0
+    for leg in range(L):
+        if late[leg]:
+            which[k] = leg
+            for i in range(3):
+                rel = footholds[leg, i] + 0.5 * stride[leg] * direction[leg, i]
+                ends[k, i] = rel
+            k += 1
+    for k in range(count):
+        e0, e1, e2 = ends[k, 0], ends[k, 1], ends[k, 2]
+        for i in range(3):
+            ends[k, i] = position[i] + (
+                e0 * rotation[i, 0] + e1 * rotation[i, 1] + e2 * rotation[i, 2]
+            )
+    if count == 0:
+        none = np.zeros(0, dtype=np.bool_)
+        return which, ends, none, ends.copy(), none
+    n_planted = 0
+    for leg in range(L):
+        n_planted += mode[leg] == 0
+    preferred = np.empty(n_planted, dtype=np.int64)
+    k = 0
+    for leg in range(L):
+        if mode[leg] == 0:
+            preferred[k] = anchor_body[leg]
+            k += 1
+    found, point, lost = aim(
+        which, ends, position, rotation, up, attach, side, reach, step_height, search_depth,
+        clearance, preferred, held_by_distance, hold_found, hold_point, hold_body, fan,
+        tables, narrow,
+    )  # fmt: skip
+    if not lost.any():
+        for k in range(count):
+            for i in range(3):
+                touch_adjust[which[k], i] = point[k, i] - ends[k, i] if found[k] else 0.0
+    return which, ends, found, point, lost
+
+
 def warm_up() -> None:
     """Build it for the argument types every call passes: one leg over a box."""
     tables = example_tables()
@@ -129,4 +210,11 @@ def warm_up() -> None:
         np.array([0.0, 0.0, 1.0]), np.zeros((1, 3)), np.ones(1), np.full(1, 0.3), 0.02,
         0.02, 1e-3, one, np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_),
         np.zeros((1, 3)), one.copy(), fan, tables, no_narrow,
+    )  # fmt: skip
+    v = np.zeros((1, 3))
+    aim_late(
+        np.full(1, 2, dtype=np.int64), np.ones(1), 0, np.array([0.0, 0.0, 0.2]), np.eye(3),
+        np.array([0.0, 0.0, 1.0]), v, np.ones(1), v, v, np.ones(1), np.full(1, 0.3), 0.02,
+        0.02, 1e-3, one, np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_), v.copy(),
+        one.copy(), v.copy(), fan, tables, no_narrow,
     )  # fmt: skip
