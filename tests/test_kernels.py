@@ -360,9 +360,9 @@ def test_compiled_foothold_search_equals_numpy_on_every_call(scene: str) -> None
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(landing, "find_footholds", both)
-        sim = Simulation(load_run(scene))
-        # Every search through find_footholds, not in the aim's one compiled call (its
-        # own test follows).
+        sim = _step_by_step(Simulation(load_run(scene)))
+        # Every search through find_footholds, not in the aim's compiled calls (their
+        # own tests follow).
         sim.walkers[0].controller.landing.compiled_aim = None
         sim.execute(SECONDS)
     assert len(searches) > 30 and sum(searches) > 30, searches

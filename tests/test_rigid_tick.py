@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from seams import body_differences
 from skitter.config.load import load_run
 from skitter.control.controller import HybridController
 from skitter.simulation import Simulation
@@ -60,12 +61,15 @@ def _restore(c: HybridController, saved: dict[str, Any], body: Any) -> None:
     c.body = body
 
 
-def _differences(got: dict[str, Any], want: dict[str, Any]) -> list[str]:
+def _differences(backend: Any, got: dict[str, Any], want: dict[str, Any]) -> list[str]:
     bad = []
     for key, a in got.items():
         b = want[key]
         a, b = np.asarray(a), np.asarray(b)
-        if a.dtype.kind == "f":
+        if key == "legs.hold_body":  # either, at a seam of two supports (seams.py)
+            if len(body_differences(backend, a, b, got["legs.hold_point"])):
+                bad.append(key)
+        elif a.dtype.kind == "f":
             if a.shape != b.shape or not np.allclose(a, b, rtol=0.0, atol=TOLERANCE):
                 bad.append(key)
         elif not np.array_equal(a, b):
@@ -96,8 +100,9 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
             c.compiled, backend.compiled, c.chains = True, True, chains
         want = _state(c)
         want["reached"], want["force"] = want_reached, want_force
-        bad = _differences(got, want)
-        assert not bad, f"{scene} tick {tick}: {bad}"
+        bad = _differences(c.backend, got, want)
+        shown = " ".join(f"{k}: {got[k]} vs {want[k]}" for k in bad)
+        assert not bad, f"{scene} tick {tick}: {shown}"
         compared.append(int((c.legs.mode == 2).sum()))
         # Go on from the compiled result, as a run would.
         _restore(c, got, body)
@@ -111,3 +116,20 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
     # Every tick compared, with legs in swing on most of them.
     assert len(compared) >= round(SECONDS * sim.scene.sim.control_hz) - 1
     assert sum(n > 0 for n in compared) > 0.5 * len(compared)
+
+
+def test_seam_check_takes_either_body_only_where_the_point_lies_on_both() -> None:
+    """tests/seams.py: a point where two thread segments' capsules meet may be on either;
+    one on a segment's middle may not be on its neighbour's."""
+    sim = Simulation(load_run("thread"))
+    b = sim.backend
+    m, d = b.model, b.data
+    first, second = (int(m.geom_bodyid[g]) for g in np.flatnonzero(m.geom_type == 3)[:2])
+    g = int(np.flatnonzero(m.geom_bodyid == first)[0])
+    axis = d.geom_xmat[g].reshape(3, 3)[:, 2]
+    up = np.cross(axis, [1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.cross(axis, [0, 1.0, 0])
+    up /= np.linalg.norm(up)
+    middle = d.geom_xpos[g] + m.geom_size[g, 0] * up  # on the first capsule's flank
+    both = np.array([first]), np.array([second])
+    assert len(body_differences(b, *both, middle[None])) == 1
+    assert len(body_differences(b, both[0], both[0], middle[None])) == 0
