@@ -2,11 +2,15 @@
 
 Some walks amplify rounding: a swaying thread or a cloth turns a 1e-15 difference into
 centimetres of distance. So beside each scene's figures (its default run) this records their
-spread: the largest difference from them over runs started 1 and 2 nm to either side along
-x. A later run may differ from the figures by that spread, or 2% (tests/test_supports.py),
-whichever is more; for the stable scenes the spread is nothing and 2% decides.
+spread: the largest difference from them over runs started 1 and 2 nm (or up to `--shifts`
+nm) to either side along x. A later run may differ from the figures by that spread, or 2%
+(tests/test_supports.py), whichever is more; for the stable scenes the spread is nothing
+and 2% decides.
 
-    .venv/bin/python scripts/record_figures.py [SCENE ...] [--workers N]
+    .venv/bin/python scripts/record_figures.py [SCENE ...] [--workers N] [--shifts N]
+
+(`--shifts 5` for a scene whose figures scatter: ten nearby starts see more of the spread
+than four.)
 
 writes tests/data/scene_figures.json (the scenes named, or all). Takes a few minutes.
 """
@@ -24,7 +28,14 @@ from typing import Any
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 OUT = Path(__file__).resolve().parent.parent / "tests" / "data" / "scene_figures.json"
-SHIFTS_M = (0.0, 1e-9, -1e-9, 2e-9, -2e-9)  # the first is the default run
+SHIFT_M = 1e-9  # the starts are moved by whole multiples of this, to either side
+
+
+def shifts(count: int) -> tuple[float, ...]:
+    """The starts' moves along x: none first (the default run), then ±1 .. ±count nm."""
+    return (0.0, *(sign * k * SHIFT_M for k in range(1, count + 1) for sign in (1.0, -1.0)))
+
+
 KEYS = ("distance_m", "weight_support_ratio", "sag_m", "slip_m")
 
 
@@ -59,19 +70,23 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenes", nargs="*")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--shifts", type=int, default=2, help="starts moved ±1 .. ±N nm")
     args = parser.parse_args()
+    moves = shifts(args.shifts)
     # A scene of several creatures (colony) has its figures in tests/test_colony.py.
     scenes = args.scenes or [s for s in packaged_names("scenes") if not load_run(s).members]
-    jobs = [(scene, shift) for scene in scenes for shift in SHIFTS_M]
+    jobs = [(scene, shift) for scene in scenes for shift in moves]
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(run_one, jobs))
     recorded = json.loads(OUT.read_text()) if OUT.exists() else {}
     for i, scene in enumerate(scenes):
-        runs = results[i * len(SHIFTS_M) : (i + 1) * len(SHIFTS_M)]
+        runs = results[i * len(moves) : (i + 1) * len(moves)]
         base = runs[0]
         spread = {k: max(abs(r[k] - base[k]) for r in runs[1:]) for k in KEYS}
         statuses = sorted({r["status"] for r in runs})
-        recorded[scene] = {**base, "spread": spread, "statuses_seen": statuses}
+        recorded[scene] = {
+            **base, "spread": spread, "statuses_seen": statuses, "starts": len(moves)
+        }  # fmt: skip
         print(scene, base["status"], {k: round(v, 5) for k, v in spread.items()}, statuses)
     OUT.write_text(json.dumps(recorded, indent=2, sort_keys=True) + "\n")
 

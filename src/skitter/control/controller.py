@@ -123,7 +123,9 @@ class HybridController:
             control.follow_vertical,
         )
         self.grip = Grip(morphology.grip, mass, gravity, params.body_height, self.world_up)
-        self.clearance = Clearance(morphology)  # used on a trunk with legs behind the root
+        # Keeping the trunk's parts off the support under them (clearance.py): every
+        # segment's on a trunk with legs behind the root, else the root's.
+        self.clearance = Clearance(morphology, rigid=not self.segment_legs.active)
         self.appendages = Appendages(morphology, backend)
         self.display = KinematicDisplay(backend, chains, self.appendages, self.trunk)
         # Steps 3-6 in one compiled call on a rigid trunk (rigid_tick.py); the step-by-step
@@ -132,7 +134,7 @@ class HybridController:
         if self.compiled and not self.segment_legs.active:
             self.rigid = RigidTick(
                 backend, params, chains, self.layout, self.smoothing, self.swings,
-                self.joints, self.follow,
+                self.joints, self.follow, self.clearance,
             )  # fmt: skip
         self.body: KinematicBody | None = None  # set by place()
         self._ticks = 0
@@ -207,10 +209,17 @@ class HybridController:
         # 4. Posture follows the feet: the root's its near ones on a trunk with legs behind
         # it (segment_legs.py), whose segments follow its track, standing over theirs.
         if touched is None:
+            last = body.posture  # the support under its parts is looked for from there
+            floor, _ = self.clearance.floors(
+                backend, last.position[None], last.rotation[None], cloth=False
+            )
             follow_feet(
                 body, feet, planted, self.layout, self.smoothing, params.body_height,
                 self.compiled,
             )  # fmt: skip
+            short = float((floor[0] - body.posture.position) @ body.posture.up)
+            if short > 0.0:  # up off a support that rose into a part, the filter with it
+                body.posture = self.smoothing.raise_by(short)
         else:
             floor, ground = self.clearance.floors(backend, *self.trunk.poses(body.posture))
             turn = float(self.walk.value[2]) * params.dt if walking else 0.0

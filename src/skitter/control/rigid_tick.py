@@ -15,6 +15,7 @@ import numpy as np
 
 from skitter.backend.interface import Backend, DynamicState
 from skitter.control.body import KinematicBody
+from skitter.control.clearance import Clearance
 from skitter.control.drive import BodyFollow, JointDrive
 from skitter.control.legs import SWING, LegState
 from skitter.control.params import IK_SWEEPS, StepParams
@@ -41,6 +42,7 @@ class RigidTick:
         swings: Swings,
         joints: JointDrive,
         follow: BodyFollow,
+        clearance: Clearance,
     ) -> None:
         self.backend = backend
         self.params = params
@@ -62,6 +64,11 @@ class RigidTick:
         self.layout = (layout.ring, layout.forward_weights, p.body_height)
         axes, lengths, lo, hi = chains.kernel_tables
         self.chain_tables = (chains.attach, chains.frame, axes, lengths, lo, hi)
+        c = clearance
+        self.clear = (
+            np.ascontiguousarray(c.centre, np.float64), c.keep.astype(np.float64),
+            float(c.above), float(c.reach),
+        )  # fmt: skip
 
     def tables(self) -> tuple[np.ndarray, ...] | None:
         """The supports' geometry for the kernel's swing moves, or None where the compiled
@@ -111,7 +118,8 @@ class RigidTick:
             state.joint_q, joints.integral, self.joints.i_ratio, joints.limit,
             self.params.dt, follow.prev_kin_pos, state.root_pos, state.root_vel,
             follow.pid.integral, follow.gains, follow.pid.limit, follow.world_up,
-            follow.vertical, follow.weight_feedforward,
+            follow.vertical, follow.weight_feedforward, body.posture.position,
+            body.posture.rotation, *self.clear,
         )  # fmt: skip
         legs.feet = feet
         body.target = Posture(position, forward, up, line, frame)

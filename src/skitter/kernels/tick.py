@@ -21,11 +21,11 @@ from numba import njit
 
 from skitter.kernels.ccd import pose_legs
 from skitter.kernels.drive import body_force, joint_targets
-from skitter.kernels.posture import follow_feet
-from skitter.kernels.rays import Tables, example_tables
+from skitter.kernels.posture import _dot, _frame, _unit, follow_feet
+from skitter.kernels.rays import Tables, example_tables, hits
 from skitter.kernels.swing import arc_points, clear_moves
 
-__all__ = ["HANGING", "PLANTED", "SEARCH", "SWING", "rigid_tick", "warm_up"]
+__all__ = ["HANGING", "PLANTED", "SEARCH", "SWING", "rigid_tick", "root_floor", "warm_up"]
 
 # control/legs.py LegMode, as the kernel reads it.
 PLANTED, HANGING, SWING, SEARCH = 0, 1, 2, 3
@@ -122,6 +122,39 @@ def foot_targets(
 
 
 @njit(cache=True, nogil=True)
+def root_floor(
+    position: np.ndarray,
+    rotation: np.ndarray,
+    samples: np.ndarray,
+    keep: np.ndarray,
+    above: float,
+    reach: float,
+    tables: Tables,
+) -> float:
+    """`Clearance.floors` for a rigid trunk: how far along its up (`rotation[:, 2]`) the
+    root at `position` must move for its parts (sampled at `samples` (K, 3), root frame)
+    to keep `keep` (K,) above the support under them; -inf where none lies under them."""
+    K = samples.shape[0]
+    origins = np.empty((K, 3))
+    down = np.empty((K, 3))
+    for k in range(K):
+        for i in range(3):
+            centre = position[i] + (
+                rotation[i, 0] * samples[k, 0]
+                + rotation[i, 1] * samples[k, 1]
+                + rotation[i, 2] * samples[k, 2]
+            )
+            origins[k, i] = centre + above * rotation[i, 2]
+            down[k, i] = -rotation[i, 2]
+    dist, _, _, _ = hits(origins, down, tables, reach)
+    worst = -np.inf
+    for k in range(K):
+        if np.isfinite(dist[k]):
+            worst = max(worst, keep[k] + above - dist[k])
+    return worst
+
+
+@njit(cache=True, nogil=True)
 def rigid_tick(
     t_pos: np.ndarray,
     t_rot: np.ndarray,
@@ -176,13 +209,20 @@ def rigid_tick(
     world_up: np.ndarray,
     vertical: bool,
     feedforward: np.ndarray,
+    last_pos: np.ndarray,
+    last_rot: np.ndarray,
+    clear_samples: np.ndarray,
+    clear_keep: np.ndarray,
+    clear_above: float,
+    clear_reach: float,
 ) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray,
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
     np.ndarray, np.ndarray, np.ndarray, np.ndarray,
 ]:  # fmt: skip
     """Steps 3-6 of `HybridController.tick` on a rigid trunk, from the last tick's target
-    pose `t_pos`, `t_rot`, `t_forward`: foot targets, posture, IK, drive.
+    pose `t_pos`, `t_rot`, `t_forward`: foot targets, posture (kept off the support under
+    the parts of the last kinematic pose `last_pos`, `last_rot`: `root_floor`), IK, drive.
 
     Updated in place as the reference updates them: `free_feet`, `search_left`, the
     posture filter's `filtered`, both integrals and `prev_kin_pos`. Returns the feet (L, 3);
@@ -190,6 +230,9 @@ def rigid_tick(
     position, forward, up and frame; the angles (L, J), the chain's points and axes, the
     bases' positions and frames, the feet reached; the joint targets (L, J) and the body
     force (3,)."""
+    floor_height = root_floor(
+        last_pos, last_rot, clear_samples, clear_keep, clear_above, clear_reach, tables
+    )
     feet = foot_targets(
         t_pos, t_rot, mode, last_feet, free_feet, anchor_body, anchor_local, hold_rel,
         progress, stride, direction, liftoff_offset, touch_adjust, search_left, footholds,
@@ -203,6 +246,15 @@ def rigid_tick(
     position, fwd, up, line, t_frame, k_pos, k_fwd, k_up, k_frame = follow_feet(
         feet, ring, forward_weights, planted, body_height, forward, keep_up, filtered, factor
     )
+    if floor_height > -np.inf:  # up off a support that rose into a part, the filter too
+        last_up = last_rot[:, 2].copy()
+        short = _dot(last_pos + floor_height * last_up - k_pos, k_up)
+        if short > 0.0:  # PostureFilter.raise_by
+            filtered[0] = filtered[0] + short * _unit(filtered[2])
+            k_up = _unit(filtered[2])
+            k_fwd = _unit(filtered[1] - _dot(filtered[1], k_up) * k_up)
+            k_pos = filtered[0].copy()
+            k_frame = _frame(k_fwd, k_up)
     q_new, points, joint_axes, base_pos, base_rot, reached = pose_legs(
         k_pos, k_frame, attach, frame, axes, lengths, lo, hi, feet, q, q_before, sweeps,
         tolerance,
@@ -238,4 +290,5 @@ def warm_up() -> None:
         axes, one1, -one1, one1, np.zeros((1, 1)), np.zeros((1, 1)), 1, 1e-3,
         np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), 0.2, 0.01, v.copy(), v, v,
         v.copy(), np.ones(3), 1.0, np.array([0.0, 0.0, 1.0]), False, v,
+        np.array([0.0, 0.0, 0.3]), eye, np.zeros((1, 3)), np.full(1, 0.01), 0.05, 0.2,
     )  # fmt: skip
