@@ -264,6 +264,11 @@ SHARED_ARRAYS = (
     "support_anchor_height",
     "world_up",
     "control_dt",
+    "support_quat",
+    "scenery_names",
+    "scenery_pos",
+    "scenery_quat",
+    "cloth_pos",
 )
 
 

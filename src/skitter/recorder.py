@@ -15,10 +15,19 @@ if TYPE_CHECKING:
 __all__ = ["Recorder"]
 
 
-# Field name -> (shape per tick, given legs L, supports S, joints J (the most of any leg)
-# and appendage joints A; dtype).
+# Field name -> (shape per tick, given legs L, supports S, joints J (the most of any leg),
+# appendage joints A, trunk segments B, creature bodies P, moving scene bodies M and cloth
+# nodes N; dtype). The whole poses (for exporters) are single precision: a micrometre at
+# 10 m.
 def _fields(
-    legs: int, supports: int, joints: int = 0, appendage_joints: int = 0, segments: int = 1
+    legs: int,
+    supports: int,
+    joints: int = 0,
+    appendage_joints: int = 0,
+    segments: int = 1,
+    parts: int = 0,
+    scenery: int = 0,
+    cloth_nodes: int = 0,
 ) -> dict[str, tuple[tuple[int, ...], type]]:
     return {
         "t": ((), float),
@@ -40,7 +49,28 @@ def _fields(
         "q": ((legs, joints), float),
         "appendage_q": ((appendage_joints,), float),
         "trunk_pos": ((segments, 3), float),
+        "part_pos": ((parts, 3), np.float32),
+        "part_quat": ((parts, 4), np.float32),
+        "kin_part_pos": ((parts, 3), np.float32),
+        "kin_part_quat": ((parts, 4), np.float32),
+        "support_quat": ((supports, 4), np.float32),
+        "scenery_pos": ((scenery, 3), np.float32),
+        "scenery_quat": ((scenery, 4), np.float32),
+        "cloth_pos": ((cloth_nodes, 3), np.float32),
     }
+
+
+# The whole poses, recorded for exporters (`Recorder.observe`).
+_POSES = (
+    "part_pos",
+    "part_quat",
+    "kin_part_pos",
+    "kin_part_quat",
+    "support_quat",
+    "scenery_pos",
+    "scenery_quat",
+    "cloth_pos",
+)
 
 
 _FIRST_CHUNK = 1024  # ticks; the record doubles when full, so long runs cost what they use
@@ -58,18 +88,32 @@ class Recorder:
         joints: int = 0,
         appendage_joints: int = 0,
         segments: int = 1,
+        parts: int = 0,
+        scenery: int = 0,
+        cloth_nodes: int = 0,
     ) -> None:
         self.n = 0
-        self._fields = _fields(legs, supports, joints, appendage_joints, segments)
+        self._fields = _fields(
+            legs, supports, joints, appendage_joints, segments, parts, scenery, cloth_nodes
+        )
         self._rows: dict[str, np.ndarray] = {}  # field name -> (capacity, *shape)
         self._allocate(min(max(ticks, 1), _FIRST_CHUNK) + 1)
 
     @staticmethod
     def bytes_per_tick(
-        legs: int, supports: int, joints: int = 0, appendage_joints: int = 0, segments: int = 1
+        legs: int,
+        supports: int,
+        joints: int = 0,
+        appendage_joints: int = 0,
+        segments: int = 1,
+        parts: int = 0,
+        scenery: int = 0,
+        cloth_nodes: int = 0,
     ) -> int:
         """Memory one recorded tick takes, for budgeting a run up front."""
-        fields = _fields(legs, supports, joints, appendage_joints, segments)
+        fields = _fields(
+            legs, supports, joints, appendage_joints, segments, parts, scenery, cloth_nodes
+        )
         return sum(
             int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
             for shape, dtype in fields.values()
@@ -85,8 +129,25 @@ class Recorder:
 
     def observe(self, sim: Simulation, state: DynamicState, tick: Tick, walking: bool) -> None:
         """Record a control tick of the creature ticking (`Simulation.ticking`): a
-        `Simulation.hooks.after_tick` hook."""
-        self.add(state, tick, sim.ticking.backend.creature_momentum(), walking)
+        `Simulation.hooks.after_tick` hook. The creature's kinematic copy is posed first
+        (it is only seen, so this moves nothing) and every body's pose recorded with it.
+
+        The poses go in the row `add` fills next."""
+        w = sim.ticking
+        w.controller.pose_display()
+        r, i = self._rows, self.n
+        if r["part_pos"].size:
+            r["part_pos"][i], r["part_quat"][i], r["kin_part_pos"][i], r["kin_part_quat"][i] = (
+                w.backend.part_poses()
+            )
+        world = sim.backend
+        if r["support_quat"].size:
+            r["support_quat"][i] = world.support_quats()
+        if r["scenery_pos"].size:
+            r["scenery_pos"][i], r["scenery_quat"][i] = world.scenery_poses()
+        if r["cloth_pos"].size:
+            r["cloth_pos"][i] = world.cloth_nodes()
+        self.add(state, tick, w.backend.creature_momentum(), walking)
 
     def add(self, state: DynamicState, tick: Tick, momentum: np.ndarray, walking: bool) -> None:
         i = self.n
@@ -146,6 +207,7 @@ class Recorder:
             "q",
             "appendage_q",
             "trunk_pos",
+            *_POSES,
         ]
         out = {k: self._rows[k][:n].copy() for k in names}
         momentum = self._rows["momentum"][: n + 1].copy()

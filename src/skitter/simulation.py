@@ -364,9 +364,12 @@ class Simulation:
                 f"{free / 2**30:.1f} GiB of memory free; run shorter or at a lower control_hz",
             )
 
-    def _record_shape(self, walker: Walker | None = None) -> tuple[int, int, int, int, int]:
-        """Legs, supports, joints (the most of any leg), appendage joints and trunk
-        segments, as recorded (of `walker`, default the first)."""
+    def _record_shape(
+        self, walker: Walker | None = None
+    ) -> tuple[int, int, int, int, int, int, int, int]:
+        """Legs, supports, joints (the most of any leg), appendage joints, trunk segments,
+        bodies, moving scene bodies and cloth nodes, as recorded (of `walker`, default the
+        first)."""
         w = walker if walker is not None else self.walkers[0]
         c, m = w.chains, w.morphology
         appendage_joints = sum(a.n_joints for a in m.appendages)
@@ -376,6 +379,9 @@ class Simulation:
             c.n_joints,
             appendage_joints,
             len(m.segments),
+            len(w.backend.part_names),
+            len(self.backend.scenery_names),
+            self.backend.cloth_node_count,
         )
 
     def camera(self, lookat: np.ndarray) -> Camera:
@@ -468,6 +474,8 @@ class Simulation:
             leg_names=np.array(w.chains.names),
             appendage_joint_names=np.array(w.backend.appendage_joint_names),
             trunk_names=np.array([seg.name for seg in w.morphology.segments]),
+            part_names=np.array(w.backend.part_names),
+            scenery_names=np.array(self.backend.scenery_names),
             support_names=np.array(self.backend.support_names),
             support_rest_pos=self.rest_state.support_pos,
             walk_dir=w.walk_dir,

@@ -12,6 +12,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from skitter.backend.shapes import SceneShapes
 from skitter.units import length
 
 __all__ = [
@@ -225,6 +226,16 @@ class Backend(Protocol):
 
     def support_force(self) -> np.ndarray: ...
 
+    @property
+    def part_names(self) -> tuple[str, ...]:
+        """The engine names of every body of the creature, parents first."""
+        ...
+
+    def part_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """World poses of the creature's bodies (P, 3), (P, 4) w-first, then of their
+        kinematic copies as last posed (NaN where a body has none)."""
+        ...
+
     def creature_momentum(self) -> np.ndarray: ...
 
     def instability(self) -> str | None: ...
@@ -260,3 +271,22 @@ class World(Backend, Protocol):
 
     @property
     def creatures(self) -> tuple[Backend, ...]: ...
+
+    scenery_names: tuple[str, ...]  # every moving scene body (no creature's, no cloth node)
+    cloth_node_count: int
+
+    def support_quats(self) -> np.ndarray:
+        """(S, 4) w-first: the orientation of each support body (`support_names`)."""
+        ...
+
+    def scenery_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """(M, 3), (M, 4): every moving scene body's pose (`scenery_names`)."""
+        ...
+
+    def cloth_nodes(self) -> np.ndarray:
+        """(N, 3): every cloth node's position."""
+        ...
+
+    def shapes(self) -> SceneShapes:
+        """The model's shapes as plain data, for exporters."""
+        ...

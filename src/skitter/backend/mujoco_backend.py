@@ -33,6 +33,8 @@ from skitter.backend.mjcf import (
     ModelNames,
     compose,
 )
+from skitter.backend.mujoco_shapes import describe
+from skitter.backend.shapes import SceneShapes
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import SceneConfig
 from skitter.errors import EngineError
@@ -313,6 +315,32 @@ class MujocoCreature:
         d = self.data
         self._qpos, self._qvel, self._xmat = d.qpos, d.qvel, d.xmat
         self._site_xpos, self._xpos = d.site_xpos, d.xpos
+        # Its bodies (the root and everything under it, parents first) and the mocap body
+        # of each one's kinematic copy (-1 where it has none), for recording whole poses.
+        m, p = self.model, handle.prefix
+        self._parts = np.nonzero(handle.in_creature)[0]
+        self.part_names = tuple(
+            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(b)) or "" for b in self._parts
+        )
+        copies = []
+        for label in self.part_names:
+            own = label.removeprefix(p)
+            kin = f"{p}kin_root" if own == "creature" else f"{p}kin_{own}"
+            body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, kin)
+            copies.append(int(m.body_mocapid[body]) if body >= 0 else -1)
+        self._part_mocap = np.array(copies, dtype=int)
+
+    def part_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """World poses of every body of the creature (`part_names`), (P, 3) and (P, 4)
+        w-first, then of their kinematic copies as last posed (NaN where a body has none).
+        The dynamic ones are the engine's frames, computed at the start of the last step."""
+        d = self.data
+        kin_pos = np.full((len(self._parts), 3), np.nan)
+        kin_quat = np.full((len(self._parts), 4), np.nan)
+        has = self._part_mocap >= 0
+        kin_pos[has] = d.mocap_pos[self._part_mocap[has]]
+        kin_quat[has] = d.mocap_quat[self._part_mocap[has]]
+        return d.xpos[self._parts], d.xquat[self._parts], kin_pos, kin_quat
 
     @property
     def compiled(self) -> bool:
@@ -653,6 +681,21 @@ class MujocoBackend:
         )  # fmt: skip
         self._renderer: mujoco.Renderer | None = None
         self._subtree_fresh = False  # data.subtree_linvel holds the state now
+        # For recording whole poses (exporters): the support bodies, and every moving body
+        # of the scene that is no creature's and no cloth node (boards, rope, rods, blades).
+        self._support_body_ids = np.concatenate(
+            [m.site_bodyid[self._support_sites], self._support_xbodies]
+        ).astype(int)
+        flex_bodies = np.zeros(m.nbody, dtype=bool)
+        flex_bodies[m.flex_vertbodyid] = True
+        moving = (m.body_weldid != 0) & (m.body_mocapid < 0) & ~in_any & ~flex_bodies
+        moving[0] = False
+        self._scenery = np.nonzero(moving)[0]
+        self.scenery_names = tuple(
+            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(b)) or f"body{b}"
+            for b in self._scenery
+        )
+        self.cloth_node_count = int(m.nflexvert)
         mujoco.mj_forward(m, self.data)
 
     # -- stepping and state --------------------------------------------------------------
@@ -855,6 +898,30 @@ class MujocoBackend:
         d = self.data
         R = d.xmat[bodies].reshape(-1, 3, 3)
         return ((world_points - d.xpos[bodies])[:, None] @ R)[:, 0]
+
+    # -- whole poses, for exporters ------------------------------------------------------
+    def support_quats(self) -> np.ndarray:
+        """(S, 4) w-first: the orientation of each support body (`support_names`)."""
+        return self.data.xquat[self._support_body_ids]
+
+    def scenery_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """(M, 3), (M, 4): every moving scene body's pose (`scenery_names`)."""
+        return self.data.xpos[self._scenery], self.data.xquat[self._scenery]
+
+    def cloth_nodes(self) -> np.ndarray:
+        """(N, 3): every cloth node's position, the flexes' vertices in order."""
+        return self.data.flexvert_xpos
+
+    def shapes(self) -> SceneShapes:
+        """The model's shapes as plain data (`backend.shapes`)."""
+        return describe(self.model)
+
+    @property
+    def part_names(self) -> tuple[str, ...]:
+        return self.creatures[0].part_names if self.creatures else ()
+
+    def part_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return self.creatures[0].part_poses()
 
     # -- the first creature's, for a scene with one (`creatures` for each) ---------------
     def read_state(self) -> DynamicState:
