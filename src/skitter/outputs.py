@@ -28,6 +28,7 @@ __all__ = [
     "check_target",
     "json_safe",
     "staged_output",
+    "write_atomic",
     "write_metrics",
     "write_trajectory",
 ]
@@ -204,4 +205,22 @@ def write_trajectory(folder: Path, arrays: dict[str, np.ndarray]) -> Path:
     # numpy's stub reads any keyword as possibly its `allow_pickle` flag; no array is named so.
     named: dict[str, Any] = dict(arrays)
     np.savez_compressed(path, **named)
+    return path
+
+
+def write_atomic(path: Path, data: bytes) -> Path:
+    """Write `data` to a temporary file beside `path`, then rename it into place: a reader
+    sees the old file or the whole new one, never half of one."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:_STAGE_NAME_CHARS]}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return path

@@ -27,7 +27,10 @@ def _geom(m: mujoco.MjModel, g: int) -> GeomShape | None:
     mat = int(m.geom_matid[g])
     if mat >= 0:  # a material's colour replaces the geom's
         rgba = m.mat_rgba[mat].copy()
-    return GeomShape(kind, m.geom_size[g].copy(), m.geom_pos[g].copy(), m.geom_quat[g].copy(), rgba)
+    label = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
+    return GeomShape(
+        label, kind, m.geom_size[g].copy(), m.geom_pos[g].copy(), m.geom_quat[g].copy(), rgba
+    )
 
 
 def describe(m: mujoco.MjModel) -> SceneShapes:

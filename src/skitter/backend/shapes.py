@@ -14,6 +14,7 @@ __all__ = ["BodyShape", "ClothShape", "GeomShape", "SceneShapes"]
 
 @dataclass(frozen=True)
 class GeomShape:
+    name: str  # the engine's geom name, "" where it has none
     kind: str  # plane, sphere, capsule, ellipsoid, cylinder, box
     size: np.ndarray  # (3,) the engine's size: half-extents, radius and half-length, ...
     pos: np.ndarray  # (3,) in its body's frame
