@@ -60,6 +60,26 @@ def _parser() -> argparse.ArgumentParser:
         help="override a scene field (sim.control_hz=50) or a creature field "
         "(creature.mass_scale=2); VALUE is read as TOML",
     )
+    run.add_argument(
+        "--export",
+        choices=("gltf", "bvh", "all"),
+        help="at the end of the run, export its motion into the run folder (skitter export)",
+    )
+    export = sub.add_parser("export", help="a run folder's motion as glTF (animation.glb), BVH")
+    export.add_argument("run_dir", type=Path, help="a folder `skitter run` wrote")
+    export.add_argument("--format", default="gltf", choices=("gltf", "bvh", "all"))
+    export.add_argument(
+        "--model",
+        default="kinematic",
+        choices=("kinematic", "dynamic"),
+        help="the kinematic model (the one displayed, default) or the dynamic one",
+    )
+    export.add_argument("--fps", type=float, default=30.0, help="key frames per second (30)")
+    export.add_argument(
+        "--out", type=Path, help="the file (default: RUN_DIR/animation.glb, skeleton.bvh)"
+    )
+    report = sub.add_parser("report", help="plots and report.html of a run folder")
+    report.add_argument("run_dir", type=Path, help="a folder `skitter run` wrote")
     view = sub.add_parser("view", help="walk the creature live in a window, steered by keys")
     view.add_argument("scene", help="packaged scene name or path to a .toml file")
     view.add_argument("--creature", help="packaged creature name or path")
@@ -103,6 +123,7 @@ def run_scene(
     progress: Any = None,
     overlays: frozenset[str] = frozenset(),
     watch: Callable[[], None] | None = None,
+    export: str | None = None,
 ) -> dict[str, Any]:
     """Run one scene and publish its outputs; returns the metrics. Raises ConfigError.
 
@@ -178,6 +199,10 @@ def run_scene(
             _write_resolved_crowd(stage, run, duration)
         else:
             _write_resolved(stage, replace(run.scene, seconds=duration), run.creature)
+        if export is not None:  # into the staged folder: published with the rest
+            from skitter.export import export_run
+
+            export_run(stage, export)
     sim.backend.close()
     return metrics
 
@@ -352,6 +377,25 @@ def _main(argv: list[str] | None, watch: Callable[[], None]) -> int:
 
         if args.command == "view":
             return _view(args)
+        if args.command == "export":
+            from skitter.export import export_run
+
+            written = export_run(
+                args.run_dir,
+                args.format,
+                args.model,
+                args.fps,
+                args.out,
+                _Progress(f"skitter export {args.run_dir}"),
+            )
+            print("exported: " + ", ".join(str(p) for p in written))
+            return EXIT_OK
+        if args.command == "report":
+            from skitter.report import write_report
+
+            written = write_report(args.run_dir, _Progress(f"skitter report {args.run_dir}"))
+            print("report: " + ", ".join(str(p) for p in written))
+            return EXIT_OK
 
         overlays = parse_overlays(args.overlay)
         metrics = run_scene(
@@ -364,6 +408,7 @@ def _main(argv: list[str] | None, watch: Callable[[], None]) -> int:
             _Progress(f"skitter run {args.scene}"),
             overlays,
             watch,
+            args.export,
         )
     except ConfigError as exc:
         sys.stderr.write(f"skitter: error: {_one_line(exc)}\n")
