@@ -16,6 +16,11 @@ __all__ = ["BUNDLE", "render_page"]
 # Built by `make setup` from viewer.js and the pinned npm `three` (package-lock.json).
 BUNDLE = Path(__file__).resolve().parents[3] / "build" / "viewer.bundle.js"
 
+# Nothing may be fetched: the page works from disk, offline.
+_POLICY = (
+    "default-src 'none'; img-src data:; style-src 'unsafe-inline'; "
+    "script-src 'unsafe-inline'; connect-src data:"
+)
 _STYLE = """
 body { font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 1000px; color: #222; }
 #view { width: 100%; height: 480px; display: block; border: 1px solid #aab; }
@@ -67,7 +72,7 @@ def render_page(metrics: dict[str, Any], glb: bytes, plots: dict[str, bytes], fo
     data = base64.b64encode(glb).decode()
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
-<meta http-equiv="Content-Security-Policy" content="default-src 'none'; img-src data:; style-src 'unsafe-inline'; script-src 'unsafe-inline'; connect-src data:">
+<meta http-equiv="Content-Security-Policy" content="{_POLICY}">
 <title>{html.escape(title)}</title><style>{_STYLE}</style></head>
 <body>
 <h1>{html.escape(title)}</h1>
