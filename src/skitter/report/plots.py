@@ -72,7 +72,12 @@ def _forces(a: dict[str, np.ndarray], weight: float, title: str) -> bytes:
     support = a["support_force"] @ up / weight
     body = a["root_force"]
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    top.plot(t, support, lw=0.8, color="tab:blue")
+    top.plot(t, support, lw=0.6, color="tab:blue", alpha=0.5, label="each control period")
+    width = max(1, round(float(a["gait_period"]) / float(a["control_dt"])))
+    if len(t) > width:
+        mean = np.convolve(support, np.ones(width) / width, mode="valid")
+        top.plot(t[width // 2 : width // 2 + len(mean)], mean, lw=1.5, color="navy",
+                 label="mean over a gait period")  # fmt: skip
     top.axhline(1.0, color="0.4", ls="--", lw=1, label="m·g")
     top.set_ylabel("support force along up / m·g")
     top.set_title(f"{title}: force the supports exert on the creature")
