@@ -11,7 +11,11 @@ const gltf = await new Promise((resolve, reject) =>
   new GLTFLoader().parse(buffer, "", resolve, reject));
 const clip = gltf.animations[0];
 const mixer = new THREE.AnimationMixer(gltf.scene);
-mixer.clipAction(clip).play();
+// Played once and held at its end: a time at the clip's end is its last pose, not its first.
+const action = mixer.clipAction(clip);
+action.setLoop(THREE.LoopOnce, 1);
+action.clampWhenFinished = true;
+action.play();
 const node = gltf.scene.getObjectByName(name);
 if (!node) throw new Error(`no node ${name}`);
 const positions = times.map((t) => {
