@@ -28,6 +28,15 @@ SECONDS = 3.0
 TOLERANCE = 1e-9
 
 
+def _step_by_step(sim: Simulation) -> Simulation:
+    """`sim` with each controller's steps 3-6 run one kernel at a time (the one compiled
+    call composing them is held to numpy in test_rigid_tick.py), so that the kernels
+    patched here are called."""
+    for walker in sim.walkers:
+        walker.controller.rigid = None
+    return sim
+
+
 @dataclass
 class Recorded:
     """The inputs a short run of `scene` gave each kernel, copied as they were."""
@@ -83,7 +92,7 @@ def recorded(request: pytest.FixtureRequest) -> Recorded:
         patch.setattr(LegChains, "solve_local", record_ccd)
         patch.setattr(controller, "follow_feet", record_posture)
         patch.setattr(controller, "pose_legs", record_pose)
-        Simulation(load_run(request.param)).execute(SECONDS)
+        _step_by_step(Simulation(load_run(request.param))).execute(SECONDS)
     return out
 
 
@@ -351,8 +360,52 @@ def test_compiled_foothold_search_equals_numpy_on_every_call(scene: str) -> None
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(landing, "find_footholds", both)
-        Simulation(load_run(scene)).execute(SECONDS)
+        sim = _step_by_step(Simulation(load_run(scene)))
+        # Every search through find_footholds, not in the aim's compiled calls (their
+        # own tests follow).
+        sim.walkers[0].controller.landing.compiled_aim = None
+        sim.execute(SECONDS)
     assert len(searches) > 30 and sum(searches) > 30, searches
+
+
+_AIMED = ("held_by_distance", "hold_found", "hold_point", "hold_body", "touch_adjust")
+
+
+@pytest.mark.parametrize("scene", ["bridge", "branch", "grass", "thread", "pole", "steps"])
+def test_compiled_aim_equals_numpy_on_every_call(scene: str) -> None:
+    """kernels/landing.py (the search and its gap check in one call) against
+    `Landing.aim`'s numpy steps with the kernels off, on every aim of a 3 s run (lift-offs,
+    late swings, touch-downs), from the same state: the footholds found, their points,
+    bodies and flags, and the swings' bends toward them, within 1e-9."""
+    from skitter.control.landing import Landing
+
+    real = Landing.aim
+    aims = []
+
+    def both(self: Landing, legs: Any, which: np.ndarray, ends: np.ndarray, target: Any) -> None:
+        assert self.compiled_aim is not None and self.backend.foothold_tables() is not None
+        saved = {f: getattr(legs, f).copy() for f in _AIMED}
+        real(self, legs, which, ends, target)
+        got = {f: getattr(legs, f).copy() for f in _AIMED}
+        for f in _AIMED:
+            getattr(legs, f)[...] = saved[f]
+        compiled, self.compiled_aim = self.compiled_aim, None
+        self.backend.compiled = False
+        try:
+            real(self, legs, which, ends, target)
+        finally:
+            self.compiled_aim, self.backend.compiled = compiled, True
+        for f in _AIMED:
+            a, b = got[f], getattr(legs, f)
+            same = np.allclose(a, b, rtol=0.0, atol=1e-9) if a.dtype.kind == "f" else (a == b).all()
+            assert same, (f, which)
+        aims.append(int(legs.hold_found[which].sum()))
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(Landing, "aim", both)
+        # Every aim through Landing.aim, the late ones too (their own test follows).
+        _step_by_step(Simulation(load_run(scene))).execute(SECONDS)
+    assert len(aims) > 30 and sum(aims) > 30, aims
 
 
 @pytest.mark.parametrize("scene", ["bridge", "steps", "slope", "pole", "hammock"])
@@ -380,7 +433,7 @@ def test_compiled_clear_moves_equal_numpy_on_every_call(scene: str) -> None:
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(Swings, "clear_moves", both)
-        Simulation(load_run(scene)).execute(SECONDS)
+        _step_by_step(Simulation(load_run(scene))).execute(SECONDS)
     assert len(moves) > 100, len(moves)
     if scene in ("steps", "slope"):
         assert sum(moves) > 0  # some targets were put back onto a face
@@ -454,7 +507,8 @@ def test_compiled_drive_equals_numpy_on_every_tick(scene: str) -> None:
         with pytest.MonkeyPatch.context() as patch:
             patch.setattr(JointDrive, "drive", both_joints)
             patch.setattr(BodyFollow, "force", both_force)
-            Simulation(load_run(scene, overrides=parse_overrides(overrides))).execute(SECONDS)
+            sim = Simulation(load_run(scene, overrides=parse_overrides(overrides)))
+            _step_by_step(sim).execute(SECONDS)
     assert len(ticks) > 250 and max(ticks) > 0.0
 
 
@@ -499,7 +553,7 @@ def test_compiled_arc_points_equal_numpy_on_every_call(scene: str) -> None:
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(swing_module, "kernel", recording)
-        Simulation(load_run(scene)).execute(SECONDS)
+        _step_by_step(Simulation(load_run(scene))).execute(SECONDS)
     assert len(calls) > 150, len(calls)
     worst = 0.0
     for (position, R, which, u, holds, stride, direction, h, lift, adjust), got in calls:
@@ -533,7 +587,9 @@ def test_compiled_lift_off_equals_numpy_on_every_tick(scene: str) -> None:
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(stepping, "kernel", recording)
-        Simulation(load_run(scene)).execute(SECONDS)
+        sim = Simulation(load_run(scene))
+        sim.walkers[0].controller.stepper.compiled_clock = None  # every tick decides here
+        sim.execute(SECONDS)
     assert len(decisions) >= 200 and sum(decisions) > 10, (len(decisions), sum(decisions))
 
 
@@ -573,3 +629,84 @@ def test_a_whole_run_with_the_kernels_equals_the_numpy_run() -> None:
     assert np.array_equal(compiled["foot_attached"], numpy_run["foot_attached"])
     for key in ("body_pos", "kin_body_pos", "kin_foot_pos", "support_pos"):
         assert float(np.abs(compiled[key] - numpy_run[key]).max()) < 1e-6, key
+
+
+@pytest.mark.parametrize("scene", ["bridge", "square", "thread"])
+def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
+    """kernels/stepping.py `clock` against `Stepper.advance`'s numpy steps: the phases
+    before and after the clock moves and the legs landing, on every tick of a 3 s run, to
+    the bit; and where none lands, the legs lifting (`stepping.lift_off`)."""
+    from skitter.control.legs import SEARCH
+    from skitter.control.stepping import Stepper, lift_off, swing_progress
+
+    landings, lifts = [], []
+    sim = Simulation(load_run(scene))
+    stepper: Stepper = sim.walkers[0].controller.stepper
+    legs, clock = sim.walkers[0].controller.legs, stepper.clock
+    compiled = stepper.compiled_clock
+    assert compiled is not None
+
+    def both(*args: Any) -> Any:
+        landing, old, new, lift = compiled(*args)
+        new_cycles = args[3]
+        assert np.array_equal(old, clock.phases())
+        assert np.array_equal(new, clock.phases(new_cycles))
+        want = legs.airborne & (
+            (legs.mode == SEARCH) | (swing_progress(legs, clock, new_cycles) >= 1.0 - 1e-9)
+        )
+        assert np.array_equal(landing, want)
+        landings.append(int(want.sum()))
+        if not want.any():
+            assert np.array_equal(lift, lift_off(legs.stance, old, new, clock.duty, *args[6:]))
+            lifts.append(int(lift.sum()))
+        return landing, old, new, lift
+
+    stepper.compiled_clock = both
+    sim.execute(SECONDS)
+    assert len(landings) >= 200 and sum(landings) > 10, (len(landings), sum(landings))
+    # Most lifts come on a tick when other legs land (asked again after them), some not.
+    assert len(lifts) >= 150 and sum(lifts) > 0, (len(lifts), sum(lifts))
+
+
+@pytest.mark.parametrize("scene", ["bridge", "grass", "thread", "steps"])
+def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
+    """kernels/landing.py `aim_late` (which swings search again, their ends, the search,
+    the bends), with numpy's settling past a gap, against `Swings.aim_late` with the kernels
+    off, on every tick of a 3 s run, from the same state: within 1e-9."""
+    from skitter.control.legs import SWING
+    from skitter.geometry import clamp
+
+    sim = Simulation(load_run(scene))
+    c = sim.walkers[0].controller
+    assert c.rigid is not None
+    compiled, legs, landing = c.rigid.aim_late, c.legs, c.landing
+    searched = []
+
+    def both(*args: Any) -> Any:
+        progress, tick = args[1], args[2]
+        target = c._placed().target
+        saved = {f: getattr(legs, f).copy() for f in _AIMED}
+        which, ends, found, point, lost = compiled(*args)
+        if lost.any():
+            landing.settle(legs, which, ends, target, found, point, lost)
+        got = {f: getattr(legs, f).copy() for f in _AIMED}
+        for f in _AIMED:
+            getattr(legs, f)[...] = saved[f]
+        kept, landing.compiled_aim = landing.compiled_aim, None
+        c.backend.compiled = False
+        try:
+            swing = np.flatnonzero(legs.mode == SWING)
+            if len(swing):
+                c.swings.aim_late(legs, swing, clamp(progress[swing], 0.0, 1.0), target, tick)
+        finally:
+            landing.compiled_aim, c.backend.compiled = kept, True
+        for f in _AIMED:
+            a, b = got[f], getattr(legs, f)
+            same = np.allclose(a, b, rtol=0.0, atol=1e-9) if a.dtype.kind == "f" else (a == b).all()
+            assert same, (f, tick)
+        searched.append(len(which))
+        return which, ends, found, point, np.zeros_like(lost)  # settled already
+
+    c.rigid.aim_late = both
+    sim.execute(SECONDS)
+    assert len(searched) >= 250 and sum(n > 0 for n in searched) > 50, searched
