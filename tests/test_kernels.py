@@ -371,6 +371,24 @@ def test_compiled_foothold_search_equals_numpy_on_every_call(scene: str) -> None
 _AIMED = ("held_by_distance", "hold_found", "hold_point", "hold_body", "touch_adjust")
 
 
+def _aimed(legs: Any) -> dict[str, np.ndarray]:
+    """A copy of what an aim writes into the leg state."""
+    return {f: getattr(legs, f).copy() for f in _AIMED}
+
+
+def _put_back(legs: Any, saved: dict[str, np.ndarray]) -> None:
+    for f in _AIMED:
+        getattr(legs, f)[...] = saved[f]
+
+
+def _assert_aimed_alike(got: dict[str, np.ndarray], legs: Any, where: Any) -> None:
+    """The leg state an aim left equal to `got`: within 1e-9, the flags and bodies equal."""
+    for f in _AIMED:
+        a, b = got[f], getattr(legs, f)
+        same = np.allclose(a, b, rtol=0.0, atol=1e-9) if a.dtype.kind == "f" else (a == b).all()
+        assert same, (f, where)
+
+
 @pytest.mark.parametrize("scene", ["bridge", "branch", "grass", "thread", "pole", "steps"])
 def test_compiled_aim_equals_numpy_on_every_call(scene: str) -> None:
     """kernels/landing.py (the search and its gap check in one call) against
@@ -384,21 +402,17 @@ def test_compiled_aim_equals_numpy_on_every_call(scene: str) -> None:
 
     def both(self: Landing, legs: Any, which: np.ndarray, ends: np.ndarray, target: Any) -> None:
         assert self.compiled_aim is not None and self.backend.foothold_tables() is not None
-        saved = {f: getattr(legs, f).copy() for f in _AIMED}
+        saved = _aimed(legs)
         real(self, legs, which, ends, target)
-        got = {f: getattr(legs, f).copy() for f in _AIMED}
-        for f in _AIMED:
-            getattr(legs, f)[...] = saved[f]
+        got = _aimed(legs)
+        _put_back(legs, saved)
         compiled, self.compiled_aim = self.compiled_aim, None
         self.backend.compiled = False
         try:
             real(self, legs, which, ends, target)
         finally:
             self.compiled_aim, self.backend.compiled = compiled, True
-        for f in _AIMED:
-            a, b = got[f], getattr(legs, f)
-            same = np.allclose(a, b, rtol=0.0, atol=1e-9) if a.dtype.kind == "f" else (a == b).all()
-            assert same, (f, which)
+        _assert_aimed_alike(got, legs, which)
         aims.append(int(legs.hold_found[which].sum()))
 
     with pytest.MonkeyPatch.context() as patch:
@@ -685,13 +699,12 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
     def both(*args: Any) -> Any:
         progress, tick = args[1], args[2]
         target = c._placed().target
-        saved = {f: getattr(legs, f).copy() for f in _AIMED}
+        saved = _aimed(legs)
         which, ends, found, point, lost = compiled(*args)
         if lost.any():
             landing.settle(legs, which, ends, target, found, point, lost)
-        got = {f: getattr(legs, f).copy() for f in _AIMED}
-        for f in _AIMED:
-            getattr(legs, f)[...] = saved[f]
+        got = _aimed(legs)
+        _put_back(legs, saved)
         kept, landing.compiled_aim = landing.compiled_aim, None
         c.backend.compiled = False
         try:
@@ -700,10 +713,7 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
                 c.swings.aim_late(legs, swing, clamp(progress[swing], 0.0, 1.0), target, tick)
         finally:
             landing.compiled_aim, c.backend.compiled = kept, True
-        for f in _AIMED:
-            a, b = got[f], getattr(legs, f)
-            same = np.allclose(a, b, rtol=0.0, atol=1e-9) if a.dtype.kind == "f" else (a == b).all()
-            assert same, (f, tick)
+        _assert_aimed_alike(got, legs, tick)
         searched.append(len(which))
         return which, ends, found, point, np.zeros_like(lost)  # settled already
 
