@@ -720,3 +720,30 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
     c.rigid.aim_late = both
     sim.execute(SECONDS)
     assert len(searched) >= 250 and sum(n > 0 for n in searched) > 50, searched
+
+
+@pytest.mark.parametrize(("scene", "creature"), [("bridge", None), ("bridge", "stick_insect")])
+def test_compiled_display_segments_equal_numpy_on_every_tick(scene: str, creature: str) -> None:
+    """kernels/display.py against `KinematicDisplay._segments` (numpy), on every tick the
+    recorder poses the kinematic copy in a 2 s run: each leg segment's start and turn
+    within 1e-12, on the spider and on the six-legged stick insect."""
+    from skitter.control.display import KinematicDisplay
+
+    sim = Simulation(load_run(scene, creature))
+    display: KinematicDisplay = sim.walkers[0].controller.display
+    compiled = display.compiled
+    assert compiled is not None
+    compared = []
+
+    def both(*args: Any) -> tuple[np.ndarray, np.ndarray]:
+        starts, quats = compiled(*args)
+        body = sim.walkers[0].controller._placed()
+        want_starts, want_quats = display._segments(body)
+        assert np.allclose(starts, want_starts, rtol=0.0, atol=1e-12)
+        assert np.allclose(quats, want_quats, rtol=0.0, atol=1e-12)
+        compared.append(float(np.abs(quats[..., 2:]).max()))
+        return starts, quats
+
+    display.compiled = both
+    sim.execute(2.0)
+    assert len(compared) >= 190 and max(compared) > 0.1

@@ -6,6 +6,7 @@ are index lookups and array writes.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import time
@@ -330,6 +331,9 @@ class MujocoCreature:
             body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, kin)
             copies.append(int(m.body_mocapid[body]) if body >= 0 else -1)
         self._part_mocap = np.array(copies, dtype=int)
+        # The parts with a copy, and their copies' mocap rows (resolved once, not per tick).
+        self._with_copy = np.flatnonzero(self._part_mocap >= 0)
+        self._copy_rows = self._part_mocap[self._with_copy]
 
     def part_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """World poses of every body of the creature (`part_names`), (P, 3) and (P, 4)
@@ -338,9 +342,8 @@ class MujocoCreature:
         d = self.data
         kin_pos = np.full((len(self._parts), 3), np.nan)
         kin_quat = np.full((len(self._parts), 4), np.nan)
-        has = self._part_mocap >= 0
-        kin_pos[has] = d.mocap_pos[self._part_mocap[has]]
-        kin_quat[has] = d.mocap_quat[self._part_mocap[has]]
+        kin_pos[self._with_copy] = d.mocap_pos[self._copy_rows]
+        kin_quat[self._with_copy] = d.mocap_quat[self._copy_rows]
         return d.xpos[self._parts], d.xquat[self._parts], kin_pos, kin_quat
 
     @property
@@ -666,6 +669,7 @@ class MujocoBackend:
         d = self.data
         self._geom_xpos, self._geom_xmat = d.geom_xpos, d.geom_xmat
         self._site_xpos, self._xpos, self._xmat = d.site_xpos, d.xpos, d.xmat
+        self._warning_counts = d.warning.number  # a view: the engine's own counts
         # The narrow supports' nearest-point geometry (kernels/footholds.py `Narrow`).
         g = self._narrow
         self._narrow_tables = (
@@ -1030,15 +1034,16 @@ class MujocoBackend:
         """The engine's newest instability warning since the last call, or a non-finite
         state, as a sentence; None while the simulation holds."""
         d = self.data
-        counts = d.warning.number[_BAD_WARNING_IDS].copy()
-        grew = np.nonzero(counts > self._warnings_seen)[0]
-        self._warnings_seen = counts
-        if grew.size:
+        counts = self._warning_counts[_BAD_WARNING_IDS]  # a copy (fancy indexing)
+        if (counts > self._warnings_seen).any():
+            grew = np.nonzero(counts > self._warnings_seen)[0]
+            self._warnings_seen = counts
             w = _BAD_WARNINGS[int(grew[0])]
             return self._warning_text(w, int(d.warning.lastinfo[int(w)]))
+        self._warnings_seen = counts
         # MuJoCo flags (and resets) a non-finite or exploding state itself; this catches
-        # what slips between its checks.
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        # what slips between its checks (one sum: a NaN or an overflow anywhere shows).
+        if not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum())):
             return "non-finite state"
         return None
 

@@ -31,6 +31,7 @@ MODULES = (
     "stepping",
     "tick",
     "landing",
+    "display",
 )
 
 
