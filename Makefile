@@ -4,7 +4,14 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test lint bench clean
+# The Blender test's venv: bpy 5.2 is Blender as a Python module and needs Python 3.13
+# exactly: the first python3.13 that runs (PATH, then pyenv's).
+BLENDER_VENV := .venv-blender
+BLENDER_STAMP := $(BLENDER_VENV)/.installed
+PYTHON313 ?= $(shell for p in python3.13 $(wildcard $(HOME)/.pyenv/versions/3.13*/bin/python3.13) \
+	/usr/local/bin/python3.13 /usr/bin/python3.13; do $$p -c '' >/dev/null 2>&1 && { echo $$p; break; }; done)
+
+.PHONY: setup blender demo test lint bench clean
 
 setup: $(STAMP)
 
@@ -20,6 +27,15 @@ $(STAMP): pyproject.toml constraints.txt scripts/system-deps.sh package.json pac
 		--legal-comments=none --log-level=warning --outfile=build/viewer.bundle.js
 	touch $(STAMP)
 
+blender: $(BLENDER_STAMP)
+
+$(BLENDER_STAMP): tests/blender/requirements.txt scripts/system-deps.sh
+	bash scripts/system-deps.sh
+	@test -n "$(PYTHON313)" || { echo "need python3.13 for bpy (the Blender test)"; exit 2; }
+	$(PYTHON313) -m venv $(BLENDER_VENV)
+	$(BLENDER_VENV)/bin/pip install --quiet -r tests/blender/requirements.txt
+	touch $(BLENDER_STAMP)
+
 demo: setup
 	$(BIN)/skitter run bridge --out out/bridge
 
@@ -28,11 +44,11 @@ lint: setup
 	$(BIN)/ruff format --check src tests bench scripts
 	$(BIN)/mypy src
 
-test: lint
+test: lint $(BLENDER_STAMP)
 	$(BIN)/python -m pytest -q
 
 bench: setup
 	taskset -c 0 $(BIN)/python bench/run.py
 
 clean:
-	rm -rf $(VENV) out bench/results.json node_modules build
+	rm -rf $(VENV) $(BLENDER_VENV) out bench/results.json node_modules build
