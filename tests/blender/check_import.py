@@ -2,9 +2,10 @@
 
 Run by the Blender venv's python (tests/test_blender.py):
     python check_import.py RUN_DIR FPS T1 T2 ...
-Prints one JSON object: the glb's frame range, `L1_tip`'s world position at each time
-(seconds from the clip's start, read at frame 1 + t·FPS, Blender's z-up world), and the
-BVH's bone count, frame range and its root's world position at each BVH frame.
+Prints `RESULT` and one JSON object: the glb's action frame range, `L1_tip`'s world
+position at each time (seconds from the clip's start, read at frame t·FPS, in Blender's
+z-up world), and the BVH's bone count, frame range, rate and its root's world position at
+each BVH frame. Positions are read from the evaluated depsgraph.
 """
 
 from __future__ import annotations
@@ -20,8 +21,9 @@ def _reset(fps: float) -> bpy.types.Scene:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     scene.frame_start = scene.frame_end = 1  # so the BVH importer's update sets the range
+    # The glTF importer keys glTF time t at frame t·fps·fps_base: a whole rate, base 1.
     scene.render.fps = round(fps)
-    scene.render.fps_base = round(fps) / fps
+    scene.render.fps_base = 1.0
     return scene
 
 
@@ -36,7 +38,8 @@ def glb(path: Path, fps: float, times: list[float]) -> dict:
     tip = bpy.data.objects.get("L1_tip")
     if tip is None:
         raise SystemExit(f"no L1_tip in {sorted(o.name for o in bpy.data.objects)[:20]}")
-    # The importer starts the clip at frame 1 (glTF time 0) and keys it at scene fps.
+    # The importer keys glTF time t at frame t·fps (time 0 at frame 0) and leaves the scene's
+    # frame range as it was: the action's range is the imported timeline.
     actions = list(bpy.data.actions)
     first = min(a.frame_range[0] for a in actions)
     last = max(a.frame_range[1] for a in actions)
