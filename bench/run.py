@@ -92,7 +92,30 @@ def startup_seconds() -> dict:
     return {"skitter_run_s": skitter, "import_mujoco_s": engine, "more_s": skitter - engine}
 
 
-def judged(results: list[dict], startup: dict | None) -> list[dict]:
+EXPORT_TARGET_S = 10.0  # issue 11: `skitter export` (glTF and BVH) of the 9 s bridge run
+
+
+def export_seconds() -> dict:
+    """Wall seconds of `skitter export RUN --format all` (glTF and BVH) of the bridge's
+    whole run (the scene's 9 s), best of three; the run itself is not timed."""
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = str(Path(tmp) / "bridge")
+        run = [sys.executable, "-m", "skitter", "run", "bridge", "--no-video", "--out", folder]
+        subprocess.run(run, check=True, capture_output=True)
+        export = [sys.executable, "-m", "skitter", "export", folder, "--format", "all"]
+        times = []
+        for _ in range(3):
+            start = time.perf_counter()
+            subprocess.run(export, check=True, capture_output=True)
+            times.append(time.perf_counter() - start)
+    seconds = load_run("bridge").scene.seconds
+    return {"scene": "bridge", "sim_seconds": seconds, "export_s": min(times)}
+
+
+def judged(results: list[dict], startup: dict | None, export: dict | None = None) -> list[dict]:
     """Each target with the figure measured and whether it is met."""
     out = []
     for scene, key, how, value in TARGETS:
@@ -115,6 +138,11 @@ def judged(results: list[dict], startup: dict | None) -> list[dict]:
         out.append({"case": "flat start-up", "figure": "seconds over import mujoco",
                     "target": f"<= {STARTUP_TARGET_S:g}", "measured": more,
                     "met": more <= STARTUP_TARGET_S})  # fmt: skip
+    if export is not None:
+        took = export["export_s"]
+        out.append({"case": "bridge export (9 s run)", "figure": "seconds, glTF and BVH",
+                    "target": f"<= {EXPORT_TARGET_S:g}", "measured": took,
+                    "met": took <= EXPORT_TARGET_S})  # fmt: skip
     return out
 
 
@@ -229,7 +257,8 @@ def main(argv: list[str]) -> int:
         ref = straight.get(baseline.get(r["scene"], r["scene"]), r["controller_us_per_tick"])
         r["controller_time_vs_straight"] = r["controller_us_per_tick"] / ref
     startup = None if argv else startup_seconds()
-    targets = judged(results, startup)
+    export = None if argv else export_seconds()
+    targets = judged(results, startup, export)
     payload = {
         "machine": {
             "python": sys.version.split()[0],
@@ -238,6 +267,7 @@ def main(argv: list[str]) -> int:
         },
         "targets": targets,
         "startup": startup,
+        "export": export,
         "columns": {
             "raw": "engine alone, creature standing, no controller",
             "replay": "engine alone, fed the walk's recorded inputs, no controller",

@@ -101,6 +101,6 @@ def build_bvh(c: CreatureRecord, shapes: SceneShapes, t: np.ndarray, fps: float 
             R = C @ (R_world[:, p].transpose(0, 2, 1) @ R_world[:, i]) @ C.T
         columns.append(np.degrees(np.unwrap(euler_zxy(R), axis=0)))
     motion = np.concatenate(columns, axis=1)
-    lines += ["MOTION", f"Frames: {len(keys)}", f"Frame Time: {1.0 / fps:.6f}"]
+    lines += ["MOTION", f"Frames: {len(keys)}", f"Frame Time: {1.0 / fps:.9f}"]
     lines += [" ".join(f"{v:.5f}" for v in row) for row in motion]
     return "\n".join(lines) + "\n"
