@@ -85,9 +85,9 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
     compiled_run = c.rigid.run
     compared: list[int] = []
 
-    def both(body: Any, legs: Any, progress: np.ndarray, state: Any, tick: int, tables: Any) -> Any:
+    def both(body: Any, legs: Any, progress: np.ndarray, state: Any, tick: int) -> Any:
         before, kept = _state(c), replace(body)
-        reached, force = compiled_run(body, legs, progress, state, tick, tables)
+        reached, force = compiled_run(body, legs, progress, state, tick)
         got = _state(c)
         got["reached"], got["force"] = reached, force
         _restore(c, before, replace(kept))

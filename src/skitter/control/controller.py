@@ -132,10 +132,11 @@ class HybridController:
         # path below is its reference, and runs on a trunk with legs behind its root.
         self.rigid: RigidTick | None = None
         if self.compiled and not self.segment_legs.active:
-            self.rigid = RigidTick(
+            rigid = RigidTick(
                 backend, params, chains, self.layout, self.smoothing, self.swings,
                 self.joints, self.follow, self.clearance,
             )  # fmt: skip
+            self.rigid = rigid if rigid.ray_tables is not None else None
         self.body: KinematicBody | None = None  # set by place()
         self._ticks = 0
 
@@ -175,11 +176,9 @@ class HybridController:
             self.stepper.advance(legs, body.target, body.posture, self._ticks)
         planted = legs.planted  # the touch-downs and lift-offs of this tick are done
         # 3-6. Foot targets, posture, IK and drive: in one compiled call on a rigid trunk.
-        tables = None if self.rigid is None else self.rigid.tables()
-        if tables is not None:
-            assert self.rigid is not None
+        if self.rigid is not None:
             progress = swing_progress(legs, self.clock, self.clock.cycles)
-            kin_feet, force = self.rigid.run(body, legs, progress, state, self._ticks, tables)
+            kin_feet, force = self.rigid.run(body, legs, progress, state, self._ticks)
             self.trunk.update(body.posture)
         else:
             kin_feet, force = self.step_by_step(body, state, walking, planted)

@@ -64,16 +64,17 @@ class RigidTick:
         self.layout = (layout.ring, layout.forward_weights, p.body_height)
         axes, lengths, lo, hi = chains.kernel_tables
         self.chain_tables = (chains.attach, chains.frame, axes, lengths, lo, hi)
+        # The supports' geometry, resolved once (views the engine keeps current): the
+        # caster's for the swing moves (None where it cannot see every support: then the
+        # step-by-step path runs), and the foothold search's (None with a cloth to see:
+        # then the late searches are numpy's).
+        self.ray_tables = backend.ray_tables(cloth=False)
+        self.foothold_tables = backend.foothold_tables()
         c = clearance
         self.clear = (
             np.ascontiguousarray(c.centre, np.float64), c.keep.astype(np.float64),
             float(c.above), float(c.reach),
         )  # fmt: skip
-
-    def tables(self) -> tuple[np.ndarray, ...] | None:
-        """The supports' geometry for the kernel's swing moves, or None where the compiled
-        caster cannot see them all (the step-by-step path then runs)."""
-        return self.backend.ray_tables(cloth=False)
 
     def run(
         self,
@@ -82,12 +83,11 @@ class RigidTick:
         progress: np.ndarray,
         state: DynamicState,
         tick: int,
-        tables: tuple[np.ndarray, ...],
     ) -> tuple[np.ndarray, np.ndarray]:
         """The tick's steps 3-6, from the last tick's target pose; returns the feet the
         kinematic legs reach (L, 3) and the body force (3,), both applied to the engine."""
         target = body.target
-        geometry = self.backend.foothold_tables()
+        geometry, tables = self.foothold_tables, self.ray_tables
         if geometry is not None:  # the late searches in one compiled call too
             landing, p = self.swings.landing, self.params
             which, ends, found, point, lost = self.aim_late(
