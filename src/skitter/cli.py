@@ -182,6 +182,7 @@ def run_scene(
         metrics["realtime_factor"] = metrics["sim_seconds"] / wall if wall > 0 else 0.0
         metrics.update(body)
         # Numeric warnings during the run (an overflow, say) are kept here, not printed.
+        metrics["events"] = result.info["events"]
         metrics["warnings"] = sorted({f"{w.category.__name__}: {w.message}" for w in caught})[:20]
         metrics["settings"] = {
             # the rates run, after the creature's scale (similarity.rate_factor)

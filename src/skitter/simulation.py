@@ -255,6 +255,8 @@ class Simulation:
         self.manual_command: np.ndarray | None = None  # steers the first creature
         self.hooks = Hooks()
         self.ticking = first  # the creature whose control tick runs (the hooks' subject)
+        # What happened during the run, each {"t": s, "kind": str, ...}: metrics.json `events`.
+        self.events: list[dict[str, Any]] = []
 
     def _walker(
         self, member: Member, morph: Morphology, chains: LegChains, view: Backend
@@ -436,6 +438,7 @@ class Simulation:
             "render_seconds": self.render_seconds,
             "engine": {"name": self.backend.engine, "version": self.backend.engine_version},
             "gravity": float(np.linalg.norm(scene.sim.gravity)),
+            "events": sorted(self.events, key=lambda e: e["t"]),
         }
         if not self.run.members:
             return RunResult(status, reason, each[0], info)
