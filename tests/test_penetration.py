@@ -208,20 +208,6 @@ def test_footholds_are_never_under_a_table() -> None:
     backend.close()
 
 
-def test_a_root_dragged_clean_through_a_support_is_caught() -> None:
-    """The contact check sees only what is inside a support now; a body pulled through a
-    thin support within one control period is caught by the root's own path."""
-    from skitter.simulation import Simulation
-
-    sim = Simulation(load_run("flat", overrides={"sim.settle_seconds": 0.0}))
-    assert sim._root_crossing(np.array([0.0, 0.0, 0.10])) == ""  # the first check: no path
-    assert sim._root_crossing(np.array([0.05, 0.0, 0.08])) == ""  # above the ground
-    reason = sim._root_crossing(np.array([0.06, 0.0, -0.02]))  # through the ground plane
-    assert "passed through a support" in reason
-    point = reason.split("(at ")[1].split(")")[0]
-    assert abs(json.loads(point)[2]) < 1e-6  # where it crossed: on the ground plane, z = 0
-
-
 def test_lengths_read_at_every_scale() -> None:
     from skitter.units import length
 

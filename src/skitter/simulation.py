@@ -33,7 +33,6 @@ from skitter.config.names import field_of
 from skitter.config.scene import MAX_PHYSICS_STEPS
 from skitter.controller import HybridController, Tick
 from skitter.errors import ConfigError, EngineError
-from skitter.footholds import first_entry
 from skitter.geometry import plane_axes
 from skitter.kinematics import LegChains
 from skitter.metrics import crowd_arrays
@@ -41,7 +40,7 @@ from skitter.morphology import Morphology, resolve
 from skitter.overlays import Overlay, build_overlay
 from skitter.recorder import Recorder
 from skitter.steering import CommandSchedule, HeadingHold, PurePursuit
-from skitter.units import length
+from skitter.watch import RunWatch
 
 __all__ = ["Hooks", "RunResult", "Simulation", "Walker"]
 
@@ -157,7 +156,6 @@ class Walker:
     status: str = "ok"  # ok | arrived | fell | penetrated | diverged
     reason: str = ""
     arrived_at: float | None = None  # simulated seconds
-    last_root: np.ndarray | None = None  # where its root was at the last check
 
     @property
     def body_length(self) -> float:
@@ -248,7 +246,9 @@ class Simulation:
             self.anchor_height = scene.rods[0].base[2] + scene.rods[0].radius
         else:
             self.anchor_height = scene.ground.height
-        self.extent = scene.ground.size + 2.0
+        # A root this far from the origin has left the scene.
+        extent = scene.ground.size + 2.0
+        self.watch = RunWatch(self.backend, np.array([w.body_length for w in self.walkers]), extent)
         self.controller_seconds = 0.0
         self.physics_seconds = 0.0
         self.render_seconds = 0.0
@@ -541,14 +541,16 @@ class Simulation:
             for w in self.walkers:
                 w.status, w.reason = "diverged", problem
             return "diverged", problem
+        ticks = [w.tick for w in self.walkers if w.tick is not None]
+        assert len(ticks) == len(self.walkers)  # every creature ticked before the steps
+        kin_roots = np.array([t.kin_root_pos for t in ticks])
+        kin_ups = np.array([t.kin_root_rot[:, 2] for t in ticks])
+        verdicts = self.watch.check(
+            self.backend.root_poses(), kin_roots, kin_ups, self.backend.time, self.control_dt
+        )
         arrived = True
-        roots = np.array([w.backend.root_position() for w in self.walkers])
-        crossings = self._root_crossings(self.walkers, roots)
-        for w, root, crossed in zip(self.walkers, roots, crossings, strict=True):
-            assert w.tick is not None  # ticked before the steps
+        for w, (status, reason) in zip(self.walkers, verdicts, strict=True):
             # An arrived creature stands, and is watched as before.
-            kin_root, kin_up = w.tick.kin_root_pos, w.tick.kin_root_rot[:, 2]
-            status, reason = self._status(w, root, crossed, kin_root, kin_up)
             if status != "ok":
                 w.status, w.reason = status, reason
                 named = f"{w.name}: {w.reason}" if self.run.members else w.reason
@@ -617,57 +619,3 @@ class Simulation:
             drawn.lines += one.lines
             drawn.dots += one.dots
         return drawn
-
-    def _root_crossing(self, root: np.ndarray, walker: Walker | None = None) -> str:
-        """Why a creature's (default the first's) dynamic root went through a support since
-        the last check, else "" (`_root_crossings`, for it alone)."""
-        w = walker if walker is not None else self.walkers[0]
-        return self._root_crossings([w], root[None])[0]
-
-    def _root_crossings(self, walkers: list[Walker], roots: np.ndarray) -> list[str]:
-        """Why each creature's dynamic root went through a support since the last check
-        (`roots` (N, 3) now), else "". The contact check sees only what is inside a support
-        now; a part dragged clean through a thin one within one control period would slip
-        past it, so the root's path is checked too: one ray each, all in one query."""
-        reasons = [""] * len(walkers)
-        checked = []
-        for i, w in enumerate(walkers):
-            if w.last_root is not None:
-                checked.append((i, w.last_root))
-            w.last_root = roots[i].copy()
-        if not checked:
-            return reasons
-        rows = [i for i, _ in checked]
-        path = first_entry(self.backend, np.array([last for _, last in checked]), roots[rows], 0.0)
-        t = self.backend.time
-        for k, i in enumerate(rows):
-            if path.blocked[k]:
-                reasons[i] = (
-                    f"the body passed through a support (at {np.round(path.point[k], 3).tolist()}) "
-                    f"between t={t - self.control_dt:.2f} s and t={t:.2f} s"
-                )
-        return reasons
-
-    def _status(
-        self, w: Walker, root: np.ndarray, crossed: str, kin_root: np.ndarray, kin_up: np.ndarray
-    ) -> tuple[str, str]:
-        """One creature's status after the steps, its dynamic root at `root`, `crossed` why
-        that went through a support (`_root_crossings`); the engine's instability is the
-        run's."""
-        b = w.backend
-        if float(np.abs(root).max()) > self.extent:
-            return "diverged", f"the creature left the scene (root at {np.round(root, 2).tolist()})"
-        sunk = b.penetration()
-        if sunk is not None:
-            return "penetrated", sunk.reason
-        if crossed:
-            return "penetrated", crossed
-        off = root - kin_root
-        gap = math.sqrt(float(off @ off))
-        if gap > w.body_length:
-            return "fell", f"the body dropped {length(gap)} away from its footing"
-        tilt = float(b.root_up() @ kin_up)
-        if tilt < 0.0:
-            angle = math.degrees(math.acos(max(tilt, -1.0)))
-            return "fell", f"the body rolled over, its up {angle:.0f} deg from the kinematic up"
-        return "ok", ""

@@ -292,6 +292,10 @@ class World(Backend, Protocol):
         """(N, 3): every cloth node's position."""
         ...
 
+    def root_poses(self) -> np.ndarray:
+        """(C, 7): each creature's root position and w-first quaternion (`creatures`)."""
+        ...
+
     def shapes(self) -> SceneShapes:
         """The model's shapes as plain data, for exporters."""
         ...

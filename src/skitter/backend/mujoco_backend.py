@@ -670,6 +670,11 @@ class MujocoBackend:
         self._geom_xpos, self._geom_xmat = d.geom_xpos, d.geom_xmat
         self._site_xpos, self._xpos, self._xmat = d.site_xpos, d.xpos, d.xmat
         self._warning_counts = d.warning.number  # a view: the engine's own counts
+        self._qpos = d.qpos
+        # Each creature's free joint: its position and w-first quaternion, one take for all.
+        self._root_columns = np.array(
+            [h.root_qpos + k for h in handles for k in range(7)], dtype=np.int64
+        )
         # The narrow supports' nearest-point geometry (kernels/footholds.py `Narrow`).
         g = self._narrow
         self._narrow_tables = (
@@ -1000,6 +1005,10 @@ class MujocoBackend:
 
     def creature_momentum(self) -> np.ndarray:
         return self.creatures[0].creature_momentum()
+
+    def root_poses(self) -> np.ndarray:
+        """(C, 7): each creature's root position and w-first quaternion, in one read."""
+        return self._qpos.take(self._root_columns).reshape(-1, 7)
 
     def penetration(self) -> Penetration | None:
         return self.creatures[0].penetration() if self.creatures else None

@@ -32,6 +32,7 @@ MODULES = (
     "tick",
     "landing",
     "display",
+    "status",
 )
 
 
