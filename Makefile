@@ -45,7 +45,7 @@ lint: setup
 	$(BIN)/mypy src
 
 test: lint $(BLENDER_STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 bench: setup
 	taskset -c 0 $(BIN)/python bench/run.py

@@ -317,6 +317,7 @@ class MujocoCreature:
         d = self.data
         self._qpos, self._qvel, self._xmat = d.qpos, d.qvel, d.xmat
         self._site_xpos, self._xpos = d.site_xpos, d.xpos
+        self._root_frame = d.xmat[handle.root_body].reshape(3, 3)  # a view, kept current
         # Its bodies (the root and everything under it, parents first) and the mocap body
         # of each one's kinematic copy (-1 where it has none), for recording whole poses.
         m, p = self.model, handle.prefix
@@ -371,7 +372,7 @@ class MujocoCreature:
             root_quat=qpos[r + 3 : r + 7].copy(),
             root_vel=qvel[v : v + 3].copy(),
             # A free joint's angular velocity is in the body frame.
-            root_angvel=self._xmat[h.root_body].reshape(3, 3) @ qvel[v + 3 : v + 6],
+            root_angvel=self._root_frame @ qvel[v + 3 : v + 6],
             root_up=self.root_up(),
             joint_q=self._per_leg(qpos[h.joint_qpos]),
             foot_pos=self._site_xpos[h.foot_sites],
@@ -729,6 +730,8 @@ class MujocoBackend:
         return float(self.data.time)
 
     def support_positions(self) -> np.ndarray:
+        if not len(self._support_xbodies):  # most scenes: one read, no joining
+            return self._site_xpos[self._support_sites]
         return np.concatenate(
             [self._site_xpos[self._support_sites], self._xpos[self._support_xbodies]]
         )
