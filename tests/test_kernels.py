@@ -747,3 +747,41 @@ def test_compiled_display_segments_equal_numpy_on_every_tick(scene: str, creatur
     display.compiled = both
     sim.execute(2.0)
     assert len(compared) >= 190 and max(compared) > 0.1
+
+
+@pytest.mark.parametrize("scene", ["centipede_bridge", "centipede_curve", "ant_bridge"])
+def test_compiled_trunk_equals_numpy_on_every_tick(scene: str) -> None:
+    """kernels/trunk.py against TrunkTrain.update in numpy, on every tick of a 3 s run of
+    a trunk whose segments stand over their feet (the centipede's, straight and turning)
+    and of one whose segments only follow (the ant's): the same track kept, the joints,
+    frames and angles within 1e-9."""
+    import copy
+
+    from skitter.control.trunk import TrunkTrain
+
+    sim = Simulation(load_run(scene))
+    train = sim.walkers[0].controller.trunk
+    assert train.count and train._follow is not None
+    compiled = train.update
+    worst, ticks, standing = 0.0, 0, 0
+
+    def both(root: Posture, touched: Any = None, floor: Any = None) -> None:
+        nonlocal worst, ticks, standing
+        twin = copy.copy(train)
+        twin._follow = None
+        twin.track, twin.rot, twin.q = train.track.copy(), train.rot.copy(), train.q.copy()
+        twin._before = np.empty_like(train._before)
+        TrunkTrain.update(twin, root, touched, floor)
+        compiled(root, touched, floor)
+        assert train.track.shape == twin.track.shape
+        for got, want in ((train.track, twin.track), (train.pos, twin.pos),
+                          (train.rot, twin.rot), (train.q, twin.q)):  # fmt: skip
+            worst = max(worst, float(np.abs(got - want).max()))
+        ticks += 1
+        standing += touched is not None
+
+    train.update = both  # type: ignore[method-assign]
+    sim.execute(SECONDS)
+    assert ticks >= 290, ticks
+    assert (standing > 0) == train.stands, (standing, train.stands)
+    assert worst <= TOLERANCE, worst

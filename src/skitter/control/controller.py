@@ -114,7 +114,9 @@ class HybridController:
         self.joints = JointDrive(morphology.joints, chains.n_legs, chains.n_joints)
         # The trunk's segments behind the root follow its track (trunk.py), each pulled by
         # the force law for its own mass; the root's pull is for the rest.
-        self.trunk = TrunkTrain(morphology, backend, self.world_up, control.follow_vertical)
+        self.trunk = TrunkTrain(
+            morphology, backend, self.world_up, control.follow_vertical, chains.compiled
+        )
         self.follow = BodyFollow(
             morphology.body_pid,
             mass - self.trunk.follower_mass,

@@ -21,6 +21,7 @@ import numpy as np
 
 from skitter.backend.interface import Backend, DynamicState
 from skitter.geometry import cross, matrix_to_quat
+from skitter.kernels import kernel
 from skitter.morphology import Morphology
 from skitter.posture import Posture
 
@@ -30,11 +31,17 @@ STAND_REACH = 2  # segments on each side whose feet a segment's height is fitted
 # Where the track is sampled around each point read from it, in segment spacings (a box
 # filter one spacing long), on a trunk whose segments carry legs.
 _SMEAR = np.linspace(-0.5, 0.5, 5)
+_NO_FEET = np.zeros((0, 3))  # the segments follow the track alone
 
 
 class TrunkTrain:
     def __init__(
-        self, morphology: Morphology, backend: Backend, world_up: np.ndarray, vertical: bool
+        self,
+        morphology: Morphology,
+        backend: Backend,
+        world_up: np.ndarray,
+        vertical: bool,
+        compiled: bool = False,
     ) -> None:
         followers = morphology.segments[1:]
         self.backend = backend
@@ -79,6 +86,10 @@ class TrunkTrain:
         self.track = np.zeros((0, 3))
         self.step = 0.05 * float(self.spacing.min())  # a new track point every so far
         self.body_height = morphology.posture.body_height
+        # `update` by its compiled kernel (kernels/trunk.py), unless the kernels are off.
+        self._follow = kernel("trunk", "follow") if compiled else None
+        self._read = self._smeared if self.stands else self._distances
+        self._no_floor = np.zeros((k, 3))
 
     def place(self, root: Posture) -> None:
         """Lay the segments straight behind the root at rest, and their track with them."""
@@ -102,6 +113,19 @@ class TrunkTrain:
         below their `floor` (the lowest places their joints may take, clearance.py)."""
         if not self.count:
             return
+        need = float(self.behind[-1] + self.lookback[-1]) + self.smear_reach
+        if self._follow is not None:
+            self.track, self.pos, rot, q = self._follow(
+                root.position, root.up, np.ascontiguousarray(root.rotation), self.track,
+                self.step, need, self.smear_reach, self.stands, self._read,
+                len(_SMEAR) if self.stands else 1, self.count,
+                _NO_FEET if touched is None else np.ascontiguousarray(touched),
+                self._no_floor if floor is None else np.ascontiguousarray(floor),
+                floor is not None, self.over, self.count_over, self.body_height, self.limits,
+            )  # fmt: skip
+            self.rot[...] = rot
+            self.q[...] = q
+            return
         o, up = root.position, root.up
         here = np.concatenate([o, up])
         track = self.track
@@ -114,7 +138,6 @@ class TrunkTrain:
             track = np.vstack([here, track[1:]])
         lengths = np.sqrt((np.diff(track[:, :3], axis=0) ** 2).sum(axis=1))
         along = np.concatenate([[0.0], np.cumsum(lengths)])
-        need = float(self.behind[-1] + self.lookback[-1]) + self.smear_reach
         if along[-1] < need:  # too short (walking back past the rest): extend it straight
             tail = track[-1, :3] - track[-2, :3]
             tail /= max(float(np.linalg.norm(tail)), 1e-12)

@@ -33,6 +33,7 @@ MODULES = (
     "landing",
     "display",
     "status",
+    "trunk",
 )
 
 
