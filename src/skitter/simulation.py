@@ -32,6 +32,7 @@ from skitter.config.load import LoadedRun, Member
 from skitter.config.names import field_of
 from skitter.config.scene import MAX_PHYSICS_STEPS
 from skitter.controller import HybridController, Tick
+from skitter.disturbances import Disturbances
 from skitter.errors import ConfigError, EngineError
 from skitter.footholds import first_entry
 from skitter.geometry import plane_axes
@@ -257,6 +258,8 @@ class Simulation:
         self.ticking = first  # the creature whose control tick runs (the hooks' subject)
         # What happened during the run, each {"t": s, "kind": str, ...}: metrics.json `events`.
         self.events: list[dict[str, Any]] = []
+        if scene.disturbances:  # pushes, wind, shaking: done by hooks (skitter/disturbances.py)
+            Disturbances(self).install(self)
 
     def _walker(
         self, member: Member, morph: Morphology, chains: LegChains, view: Backend

@@ -295,3 +295,24 @@ class World(Backend, Protocol):
     def shapes(self) -> SceneShapes:
         """The model's shapes as plain data, for exporters."""
         ...
+
+    # Disturbances (skitter/disturbances.py): ids resolved when they are set up.
+    def body_id(self, name: str) -> int:
+        """The engine id of the body named `name`, or -1."""
+        ...
+
+    def push(self, body: int, impulse: np.ndarray) -> None:
+        """An impulse (N·s, world) at body `body`'s centre of mass, at once."""
+        ...
+
+    def set_field(self, acceleration: np.ndarray) -> None:
+        """Every moving body accelerated by `acceleration` beside gravity (0: none)."""
+        ...
+
+    def anchor(self, support: str) -> tuple[int, np.ndarray]:
+        """A shaken support's anchor id and rest position; (-1, zeros) where none."""
+        ...
+
+    def move_anchor(self, row: int, position: np.ndarray) -> None:
+        """Put a shaken support's anchor at `position`."""
+        ...

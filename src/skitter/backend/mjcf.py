@@ -126,8 +126,11 @@ def _frame_quat(R: np.ndarray) -> str:
     return _f(matrix_to_quat(R))
 
 
-def _bridge_xml(b: Bridge, layout: BridgeLayout) -> tuple[str, str, list[str], list[str]]:
-    """World-body XML and equality XML of the bridge, with board body and joint names."""
+def _bridge_xml(
+    b: Bridge, layout: BridgeLayout, shaken: bool = False
+) -> tuple[str, str, list[str], list[str]]:
+    """World-body XML and equality XML of the bridge, with board body and joint names;
+    `shaken`: hung from anchors a shake moves (`_shaken_base`)."""
     length, width, thick = b.board_size
     coll = f'{SUPPORT_COLLISION} group="{GROUP_SUPPORT}" friction="{b.friction} 0.005 0.0001"'
     x0, y0, h = layout.x0, layout.y0, layout.height
@@ -178,12 +181,42 @@ def _bridge_xml(b: Bridge, layout: BridgeLayout) -> tuple[str, str, list[str], l
             + "</body>"
         )
         joints.insert(0, "bridge_rope")
+    end = "world"
+    if shaken:
+        chain, base_eq, base_joints = _shaken_base("bridge", [x0, y0, h], chain)
+        joints[:0] = base_joints
+        end = "bridge_anchor"
     parts.append(chain)
     eq = (
-        f'<connect name="bridge_end" body1="board{b.boards - 1}" body2="world" '
+        f'<connect name="bridge_end" body1="board{b.boards - 1}" body2="{end}" '
         f'anchor="{_f([length, 0, 0])}" solref="0.005 1"/>'
     )
+    if shaken:
+        eq += base_eq
     return "\n".join(parts), eq, bodies, joints
+
+
+def _shaken_base(name: str, pos: list[float], chain: str) -> tuple[str, str, list[str]]:
+    """A support's chain (its outermost body placed at `pos`) hung from an anchor a shake
+    moves (skitter/disturbances.py): the chain goes onto a light base on three slide joints,
+    and a connect pins the base to the mocap body `<name>_anchor`. Moving the anchor drags
+    the support after it through the constraint, with its inertia (a support re-placed by
+    hand each step would teleport, and its boards would never feel the shaking). The far
+    end's pin is the caller's, to the same anchor. Returns the base and anchor bodies, the
+    base's pin and its joints."""
+    slides = [(f"{name}_shake_{a}", axis) for a, axis in zip("xyz", ("1 0 0", "0 1 0", "0 0 1"))]
+    body = (
+        f'<body name="{name}_base" pos="{_f(pos)}">'
+        '<inertial pos="0 0 0" mass="0.005" diaginertia="1e-7 1e-7 1e-7"/>'
+        + "".join(f'<joint name="{j}" type="slide" axis="{axis}"/>' for j, axis in slides)
+        + chain.replace(f'pos="{_f(pos)}"', 'pos="0 0 0"', 1)
+        + f'</body><body name="{name}_anchor" mocap="true" pos="{_f(pos)}"/>'
+    )
+    pin = (
+        f'<connect name="{name}_base_pin" body1="{name}_base" body2="{name}_anchor" '
+        'anchor="0 0 0" solref="0.005 1"/>'
+    )
+    return body, pin, [j for j, _ in slides]
 
 
 def cloth_layout(c: Cloth) -> tuple[np.ndarray, list[int], list[int]]:
@@ -291,8 +324,9 @@ def grass_blades(g: Grass | None) -> list[Rod]:
     return blades
 
 
-def _rod_xml(r: Rod, dt: float) -> tuple[str, str, list[str], list[str]]:
-    """A rod's bodies (a chain from its base), its far-end pin, and body and joint names.
+def _rod_xml(r: Rod, dt: float, shaken: bool = False) -> tuple[str, str, list[str], list[str]]:
+    """A rod's bodies (a chain from its base), its far-end pin, and body and joint names;
+    `shaken`: hung from anchors a shake moves (`_shaken_base`).
 
     Thin, light segments on stiff hinges ring faster than the time step can follow, so each
     hinge gets an armature (rotor inertia) that holds its frequency to 1/(2 dt)."""
@@ -349,17 +383,20 @@ def _rod_xml(r: Rod, dt: float) -> tuple[str, str, list[str], list[str]]:
             + chain.replace(first, f'pos="0 0 0" quat="{_quat_y(slope[0])}"', 1)
             + "</body>"
         )
-    eq = ""
+    eq, end, base_joints = "", "world", []
+    if shaken:
+        chain, eq, base_joints = _shaken_base(r.name, list(r.base), chain)
+        end = f"{r.name}_anchor"
     if r.anchored == "both":
-        eq = (
-            f'<connect name="{r.name}_end" body1="{r.name}{n - 1}" body2="world" '
+        eq += (
+            f'<connect name="{r.name}_end" body1="{r.name}{n - 1}" body2="{end}" '
             f'anchor="{seg:.6g} 0 0" solref="0.005 1"/>'
         )
     bodies = [f"{r.name}{i}" for i in range(n)]
     joints = [f"{r.name}{i}_bend_{a}" for i in range(n) for a in "yz"]
     if r.anchored == "both" and r.stretch_stiffness > 0:
         joints.insert(0, f"{r.name}_stretch")
-    return chain, eq, bodies, joints
+    return chain, eq, bodies, base_joints + joints
 
 
 def _creature_xml(m: Morphology, chains: LegChains) -> tuple[str, str, str]:
@@ -651,15 +688,17 @@ def compose(
     equality, actuators = [], []
     support_bodies: list[str] = []
     support_joints: list[str] = []
+    # The supports a shake moves hang from anchors it can move (`_shaken_base`).
+    shaken = {d.target for d in scene.disturbances if d.kind == "shake"}
     if scene.bridge is not None:
         bx, beq, support_bodies, support_joints = _bridge_xml(
-            scene.bridge, bridge_layout(scene.bridge)
+            scene.bridge, bridge_layout(scene.bridge), "bridge" in shaken
         )
         world.append(bx)
         equality.append(beq)
     blades = grass_blades(scene.grass)
     for rod in [*scene.rods, *blades]:
-        rx, req, rbodies, rjoints = _rod_xml(rod, dt)
+        rx, req, rbodies, rjoints = _rod_xml(rod, dt, rod.name in shaken and rod not in blades)
         world.append(rx)
         equality.append(req)
         # A blade's reference point is its tip alone: hundreds of blades, one point each.

@@ -701,6 +701,7 @@ class MujocoBackend:
             for b in self._scenery
         )
         self.cloth_node_count = int(m.nflexvert)
+        self._gravity = m.opt.gravity.copy()  # as built: a wind's field is added to it
         mujoco.mj_forward(m, self.data)
 
     # -- stepping and state --------------------------------------------------------------
@@ -906,6 +907,49 @@ class MujocoBackend:
         d = self.data
         R = d.xmat[bodies].reshape(-1, 3, 3)
         return ((world_points - d.xpos[bodies])[:, None] @ R)[:, 0]
+
+    # -- disturbances (skitter/disturbances.py) ------------------------------------------
+    def body_id(self, name: str) -> int:
+        """The engine id of the body named `name`, or -1: resolved once, when a disturbance
+        is set up."""
+        return int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name))
+
+    def push(self, body: int, impulse: np.ndarray) -> None:
+        """Give body `body` the impulse `impulse` (N·s, world frame) at its centre of mass,
+        at once: the generalized velocities change by M⁻¹ Jᵀ impulse (J the Jacobian of
+        its centre of mass), the velocity change a force impulse/dt over one step of
+        length dt → 0 gives the joints' tree before any constraint answers. So the linear
+        momentum of the whole creature (or of whatever tree the body is in) changes by the
+        impulse exactly; its feet's constraints and contacts answer from the next step on.
+        The derived quantities are brought up to the pushed state."""
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)  # the mass matrix and Jacobian of the state now
+        jac = np.zeros((3, m.nv))
+        mujoco.mj_jacBodyCom(m, d, jac, None, body)
+        dq = np.zeros((1, m.nv))  # one right-hand side
+        mujoco.mj_solveM(m, d, dq, (jac.T @ np.asarray(impulse, float))[None, :])
+        d.qvel += dq[0]
+        mujoco.mj_forward(m, d)
+        self.moved()
+
+    def set_field(self, acceleration: np.ndarray) -> None:
+        """Accelerate every moving body by `acceleration` (m/s², world) beside gravity: a
+        uniform force field, m·a on each body (a wind, `disturbances.py`). Zero restores
+        gravity exactly."""
+        self.model.opt.gravity[:] = self._gravity + np.asarray(acceleration, float)
+
+    def anchor(self, support: str) -> tuple[int, np.ndarray]:
+        """The mocap row of the anchor a support named `support` hangs from when shaken
+        (`mjcf._shaken_base`), and its rest position; (-1, zeros) where there is none."""
+        body = self.body_id(f"{support}_anchor")
+        row = int(self.model.body_mocapid[body]) if body >= 0 else -1
+        rest = self.model.body_pos[body].copy() if row >= 0 else np.zeros(3)
+        return row, rest
+
+    def move_anchor(self, row: int, position: np.ndarray) -> None:
+        """Put a shaken support's anchor (`anchor`) at `position`; its constraints drag the
+        support after it in the next steps."""
+        self.data.mocap_pos[row] = position
 
     # -- whole poses, for exporters ------------------------------------------------------
     def support_quats(self) -> np.ndarray:

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from skitter.config.creature import CreatureConfig
+from skitter.config.disturbance_checks import check_disturbances
 from skitter.config.names import check_model_names
 from skitter.config.scene import (
     MAX_CLOTH_NODES,
@@ -548,6 +549,7 @@ def _check_scene(s: SceneConfig, source: str) -> None:
         need = 3 if t.shape == "box" else 2
         if len(t.size) != need:
             raise ConfigError(source, f"terrain[{i}].size", f"a {t.shape} needs {need} values")
+    check_disturbances(s, source)
 
 
 def _check_start(start: Start, gravity: Any, source: str, where: str) -> None:

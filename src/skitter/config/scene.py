@@ -13,6 +13,7 @@ __all__ = [
     "CommandStep",
     "Control",
     "CreatureEntry",
+    "Disturbance",
     "Goal",
     "Grass",
     "Ground",
@@ -40,6 +41,7 @@ MAX_CLOTH_NODES = 900
 MAX_LIST = 1000  # terrain pieces, waypoints, schedule steps
 MAX_CREATURES = 32  # entries of [[creatures]]
 MIN_SEGMENT = 1e-4  # metres: the shortest capsule of a rod or grass blade the engine is given
+MAX_DISTURBANCES = 1000  # entries of [[disturbances]]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -273,6 +275,37 @@ class CreatureEntry:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Disturbance:
+    """Something done to the scene at time `t` (`skitter/disturbances.py`): a `push` (an
+    impulse on the creature's trunk or on a named support body), `wind` (an acceleration
+    field on every moving body over [t, t_end], with seeded gusts) or `shake` (a support's
+    anchors moved sinusoidally over [t, t_end]). Each kind takes its own keys; the others
+    stay unset (checked in config.load). Unset keys of its own kind take the defaults in
+    `disturbances.py`."""
+
+    t: float = spec(ge=0.0, le=MAX_SECONDS)  # when it happens or starts, simulated seconds
+    kind: str = spec(choices=("push", "wind", "shake"))
+    # push: the body pushed ("" the creature's trunk) or shaken (a support: bridge or a rod)
+    target: str | None = spec(None)
+    impulse: tuple[float, ...] | None = spec(None, ge=-1e3, le=1e3, length=3)  # N·s, world
+    # push, instead of `impulse`: its size (N·s), horizontal, heading_deg counter-clockwise
+    # from the walking direction (unset: drawn from `seed`)
+    magnitude: float | None = spec(None, ge=0.0, le=1e3)
+    heading_deg: float | None = spec(None, ge=-360.0, le=360.0)
+    # push: with t_end, its time is drawn from [t, t_end] by `seed`; wind and shake: their end
+    t_end: float | None = spec(None, ge=0.0, le=MAX_SECONDS)
+    seed: int | None = spec(None, ge=0, lt=2**63)  # push's draws; wind's gusts
+    # wind: the mean acceleration of every moving body (m/s², N per kg) along `direction`
+    acceleration: float | None = spec(None, ge=0.0, le=100.0)
+    direction: tuple[float, ...] | None = spec(None, ge=-MAX_EXTENT, le=MAX_EXTENT, length=3)
+    gust: float | None = spec(None, ge=0.0, le=10.0)  # wind: gusts' spread, × the mean
+    gust_seconds: float | None = spec(None, ge=0.01, le=MAX_SECONDS)  # wind: between gusts
+    amplitude: float | None = spec(None, gt=0.0, le=1.0)  # shake: metres
+    frequency: float | None = spec(None, gt=0.0, le=50.0)  # shake: Hz
+    axis: tuple[float, ...] | None = spec(None, ge=-MAX_EXTENT, le=MAX_EXTENT, length=3)  # shake
+
+
+@dataclass(frozen=True, kw_only=True)
 class Video:
     width: int = spec(640, ge=16, le=1920)  # the offscreen buffer is 1920 x 1080
     height: int = spec(480, ge=16, le=1080)
@@ -303,6 +336,7 @@ class SceneConfig:
     goal: Goal | None = spec(None)
     creatures: tuple[CreatureEntry, ...] | None = spec(None, min_length=1, max_length=MAX_CREATURES)
     video: Video = spec(Video())
+    disturbances: tuple[Disturbance, ...] = spec([], max_length=MAX_DISTURBANCES)
 
     @property
     def dump_omit(self) -> tuple[str, ...]:
