@@ -204,7 +204,10 @@ def _shaken_base(name: str, pos: list[float], chain: str) -> tuple[str, str, lis
     hand each step would teleport, and its boards would never feel the shaking). The far
     end's pin is the caller's, to the same anchor. Returns the base and anchor bodies, the
     base's pin and its joints."""
-    slides = [(f"{name}_shake_{a}", axis) for a, axis in zip("xyz", ("1 0 0", "0 1 0", "0 0 1"))]
+    slides = [
+        (f"{name}_shake_{a}", axis)
+        for a, axis in zip("xyz", ("1 0 0", "0 1 0", "0 0 1"), strict=True)
+    ]
     body = (
         f'<body name="{name}_base" pos="{_f(pos)}">'
         '<inertial pos="0 0 0" mass="0.005" diaginertia="1e-7 1e-7 1e-7"/>'
@@ -383,7 +386,8 @@ def _rod_xml(r: Rod, dt: float, shaken: bool = False) -> tuple[str, str, list[st
             + chain.replace(first, f'pos="0 0 0" quat="{_quat_y(slope[0])}"', 1)
             + "</body>"
         )
-    eq, end, base_joints = "", "world", []
+    eq, end = "", "world"
+    base_joints: list[str] = []
     if shaken:
         chain, eq, base_joints = _shaken_base(r.name, list(r.base), chain)
         end = f"{r.name}_anchor"

@@ -59,9 +59,7 @@ def _check_one(d: Disturbance, s: SceneConfig, source: str, where: str) -> None:
         if key not in given:
             raise ConfigError(source, f"{where}.{key}", f"a {d.kind} needs it")
     if d.t_end is not None and d.t_end <= d.t:
-        raise ConfigError(
-            source, f"{where}.t_end", f"{d.t_end:g} s must be after t ({d.t:g} s)"
-        )
+        raise ConfigError(source, f"{where}.t_end", f"{d.t_end:g} s must be after t ({d.t:g} s)")
     for key in ("direction", "axis"):
         value = getattr(d, key)
         if value is not None and float(np.linalg.norm(value)) < 1e-9:
