@@ -10,7 +10,6 @@ import time
 import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import replace
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -88,6 +87,20 @@ def _parser() -> argparse.ArgumentParser:
     view.add_argument("--log", type=Path, help="write the viewer's log (JSON) here on exit")
     view.add_argument("--screenshot", type=Path, help="write the last frame (PNG) here")
     view.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    sweep = sub.add_parser("sweep", help="run a sweep spec's runs; results table, plots")
+    sweep.add_argument("spec", type=Path, help="a sweep spec (.toml)")
+    sweep.add_argument("--out", type=Path, help="the sweep folder (default: out/sweep-SPEC)")
+    sweep.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    sweep.add_argument(
+        "--ray",
+        nargs="?",
+        const="",
+        metavar="ADDRESS",
+        help="run on Ray: the cluster at ADDRESS, or without one a local Ray started for it",
+    )
+    sweep.add_argument(
+        "--run-timeout", type=float, metavar="S", help="a run over S wall seconds is `timeout`"
+    )
     sub.add_parser("list", help="list the packaged scenes and creatures")
     return p
 
@@ -125,131 +138,33 @@ def run_scene(
     watch: Callable[[], None] | None = None,
     export: str | None = None,
 ) -> dict[str, Any]:
-    """Run one scene and publish its outputs; returns the metrics. Raises ConfigError.
+    """Run one scene and publish its outputs (at `out`, default out/<scene name>); returns
+    the metrics. Raises ConfigError. `skitter run` over the API (`skitter.api`).
 
     `watch` is called before every control tick; what it raises ends the run (the staged
     outputs are removed)."""
-    from skitter.config.load import load_run
+    from skitter.api import load, simulate
     from skitter.config.scene import MAX_SECONDS
-    from skitter.metrics import compute_metrics, crowd_metrics
-    from skitter.outputs import check_target, staged_output, write_metrics, write_trajectory
-    from skitter.simulation import Simulation
 
+    # Checked before the files are read, as the command line's own argument.
     if seconds is not None and not 0 < seconds <= MAX_SECONDS:
         raise ConfigError(
             "command line", "--seconds", f"must be in (0, {MAX_SECONDS:g}], got {seconds}"
         )
-    run = load_run(scene, creature, overrides)
-    duration = seconds if seconds is not None else run.scene.seconds
+    run = load(scene, creature, overrides or {})
     target = out if out is not None else Path("out") / run.scene.name
-    check_target(target)
-    sim = Simulation(run, overlays=overlays)
-    if watch is not None:
-        sim.hooks.before_tick.append(lambda _sim: watch())
-    given = seconds is not None
-    sim.check_budget(
-        duration, *(("command line", "--seconds") if given else (run.scene_source, "seconds"))
+    result = simulate(
+        run,
+        seconds,
+        video,
+        target,
+        overlays=overlays,
+        progress=progress,
+        watch=watch,
+        export=export,
+        seconds_field=("command line", "--seconds"),
     )
-    with staged_output(target) as stage, warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        writer = None
-        if video:
-            from skitter.video import VideoWriter
-
-            v = run.scene.video
-            writer = VideoWriter(stage / "video.mp4", v.width, v.height, v.fps)
-        try:
-            result = sim.execute(duration, writer.add if writer else None, progress)
-        finally:
-            if writer is not None:
-                writer.close()
-        wall = result.info["wall_seconds"]
-        kinds = dict.fromkeys(m.run.creature.name for m in run.members) or [run.creature.name]
-        metrics: dict[str, Any] = {
-            "status": result.status,
-            "reason": result.reason,
-            "scene": run.scene.name,
-            "creature": ", ".join(kinds),
-            "engine": result.info["engine"],
-        }
-        if run.members:
-            body = crowd_metrics(result.arrays, result.info)
-        else:
-            body = compute_metrics(result.arrays, result.info)
-        metrics["sim_seconds"] = body.pop("sim_seconds")
-        metrics["wall_seconds"] = wall
-        metrics["render_seconds"] = result.info["render_seconds"]
-        metrics["realtime_factor"] = metrics["sim_seconds"] / wall if wall > 0 else 0.0
-        metrics.update(body)
-        # Numeric warnings during the run (an overflow, say) are kept here, not printed.
-        metrics["events"] = result.info["events"]
-        metrics["warnings"] = sorted({f"{w.category.__name__}: {w.message}" for w in caught})[:20]
-        metrics["settings"] = {
-            # the rates run, after the creature's scale (similarity.rate_factor)
-            "physics_hz": sim.physics_hz,
-            "control_hz": sim.control_hz,
-            "follow_vertical": run.scene.control.follow_vertical,
-            "foot_constraints": run.scene.control.foot_constraints,
-            "scale": run.creature.scale,
-            "mass_scale": run.creature.mass_scale,
-            "video": bool(video),
-        }
-        write_metrics(stage, metrics)
-        write_trajectory(stage, result.arrays)
-        if run.members:
-            _write_resolved_crowd(stage, run, duration)
-        else:
-            _write_resolved(stage, replace(run.scene, seconds=duration), run.creature)
-        if export is not None:  # into the staged folder: published with the rest
-            from skitter.export import export_run
-
-            export_run(stage, export)
-    sim.backend.close()
-    return metrics
-
-
-def _write_resolved(stage: Path, scene: Any, creature: Any) -> None:
-    """scene.resolved.toml and creature.resolved.toml: the run's scene (its `seconds` the
-    duration run) and creature as loaded, overrides applied and every default written, so
-    that running them again reproduces the run."""
-    from skitter.config.dump import dump_toml
-
-    rerun = "Re-run: skitter run scene.resolved.toml --creature creature.resolved.toml"
-    for kind, config in (("scene", scene), ("creature", creature)):
-        header = f"The {kind} of a skitter run as loaded, overrides applied, defaults written.\n"
-        text = dump_toml(config, header + rerun)
-        (stage / f"{kind}.resolved.toml").write_text(text, encoding="utf-8")
-
-
-def _write_resolved_crowd(stage: Path, run: Any, duration: float) -> None:
-    """A scene with several creatures: scene.resolved.toml, whose entries name the resolved
-    creature files beside it, and one creature.<name>.resolved.toml per creature file (a
-    second file of the same creature name gets -2, ...), overrides applied, every default
-    written: run from inside the folder, `skitter run scene.resolved.toml` runs it again."""
-    from skitter.config.dump import dump_toml
-
-    files: dict[str, str] = {}  # creature source -> resolved file name
-    for m in run.members:
-        source = m.run.creature_source
-        if source in files:
-            continue
-        name, k = f"creature.{m.run.creature.name}.resolved.toml", 2
-        while name in files.values():
-            name, k = f"creature.{m.run.creature.name}-{k}.resolved.toml", k + 1
-        files[source] = name
-        header = "The creature of a skitter run as loaded, overrides applied, defaults written."
-        (stage / name).write_text(dump_toml(m.run.creature, header), encoding="utf-8")
-    entries = tuple(
-        replace(entry, creature=files[m.run.creature_source])
-        for entry, m in zip(run.scene.creatures, run.members, strict=True)
-    )
-    scene = replace(run.scene, seconds=duration, creatures=entries)
-    header = (
-        "The scene of a skitter run as loaded, overrides applied, defaults written.\n"
-        "Re-run from this folder: skitter run scene.resolved.toml"
-    )
-    text = dump_toml(scene, header)
-    (stage / "scene.resolved.toml").write_text(text, encoding="utf-8")
+    return result.metrics
 
 
 def _view(args: argparse.Namespace) -> int:
@@ -278,6 +193,20 @@ def _view(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     print(f"viewer closed: {result['status']}")
     return EXIT_OK
+
+
+def _sweep(args: argparse.Namespace, watch: Callable[[], None]) -> int:
+    """`skitter sweep`: exit 0 when every run ended (ok or not: a fall is a result), 1 when
+    some crashed or timed out."""
+    from skitter.sweep.runner import run_sweep
+    from skitter.sweep.summary import summary_lines
+
+    out = args.out if args.out is not None else Path("out") / f"sweep-{args.spec.stem}"
+    outcome = run_sweep(args.spec, out, args.workers, args.ray, args.run_timeout, watch)
+    for line in summary_lines(outcome):
+        print(line)
+    failed = outcome.counts["crashed"] + outcome.counts["timeout"]
+    return EXIT_FAILED_RUN if failed else EXIT_OK
 
 
 class _Terminated(BaseException):
@@ -378,6 +307,8 @@ def _main(argv: list[str] | None, watch: Callable[[], None]) -> int:
 
         if args.command == "view":
             return _view(args)
+        if args.command == "sweep":
+            return _sweep(args, watch)
         if args.command == "export":
             from skitter.export import export_run
 
