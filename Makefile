@@ -11,7 +11,7 @@ BLENDER_STAMP := $(BLENDER_VENV)/.installed
 PYTHON313 ?= $(shell for p in python3.13 $(wildcard $(HOME)/.pyenv/versions/3.13*/bin/python3.13) \
 	/usr/local/bin/python3.13 /usr/bin/python3.13; do $$p -c '' >/dev/null 2>&1 && { echo $$p; break; }; done)
 
-.PHONY: setup blender demo test lint bench clean
+.PHONY: setup blender demo test lint bench soak clean
 
 setup: $(STAMP)
 
@@ -49,6 +49,12 @@ test: lint $(BLENDER_STAMP)
 
 bench: setup
 	taskset -c 0 $(BIN)/python bench/run.py
+
+# The long robustness checks (README "Robustness"): 600 simulated seconds of walking, and
+# push survival against impulse (100 pushes at each of five impulses, on 2 workers).
+soak: setup
+	$(BIN)/python scripts/soak.py --seconds 600 --out out/soak
+	$(BIN)/python scripts/push_survival.py --runs 100 --workers 2 --out out/push_survival
 
 clean:
 	rm -rf $(VENV) $(BLENDER_VENV) out bench/results.json node_modules build

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 import re
 import tomllib
@@ -176,7 +177,10 @@ _INDEX = re.compile(r"[0-9]{1,9}")
 
 
 def _apply_overrides(data: dict[str, Any], overrides: dict[str, Any], source: str) -> None:
-    for dotted, value in overrides.items():
+    for dotted, given in overrides.items():
+        # A copy: a later key reaching into this value ("disturbances.0.seed" after
+        # "disturbances") must not change the caller's (a sweep's [set], shared by its runs).
+        value = copy.deepcopy(given)
         parts = dotted.split(".")
         node: Any = data
         for i, part in enumerate(parts):
