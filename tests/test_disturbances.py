@@ -8,9 +8,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,8 +16,7 @@ import pytest
 from skitter.config.load import load_run, parse_overrides
 from skitter.errors import ConfigError
 from skitter.simulation import Simulation
-
-ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+from test_cli import skitter
 
 
 def _run(scene: str, *overrides: str, seconds: float) -> dict[str, np.ndarray]:
@@ -200,23 +196,13 @@ def test_the_issues_push_runs_and_bad_targets_exit_2(tmp_path: Path) -> None:
     push = '{t = 1.0, kind = "push", impulse = [0.0, 0.02, 0.0]}'
     out = tmp_path / "pushed"
     args = ["run", "bridge", "--seconds", "1.2", "--no-video", "--out", str(out)]
-    proc = _skitter(*args, "--set", _disturb(push))
+    proc = skitter(*args, "--set", _disturb(push))
     assert proc.returncode == 0, proc.stderr
     (event,) = json.loads((out / "metrics.json").read_text())["events"]
     assert event["kind"] == "push" and event["impulse"] == [0.0, 0.02, 0.0]
     bad = '{t = 1.0, kind = "push", target = "board9", impulse = [0.0, 0.0, -0.01]}'
-    proc = _skitter(*args, "--set", _disturb(bad))
+    proc = skitter(*args, "--set", _disturb(bad))
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in proc.stderr
     assert "disturbances[0].target" in lines[0] and "board6" in lines[0], lines[0]
-
-
-def _skitter(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "skitter", *args],
-        capture_output=True,
-        text=True,
-        env=ENV,
-        timeout=300,
-    )

@@ -6,29 +6,19 @@ circle. (README "Robustness" tables the rate against impulse, `make soak` measur
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+from repo_scripts import load_script
+
 MULTIPLE = 1.0  # the impulse, × m·v
 
 
-def _survival() -> Any:
-    path = ROOT / "scripts" / "push_survival.py"
-    spec = importlib.util.spec_from_file_location("push_survival", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_the_spider_survives_95_of_100_random_pushes(tmp_path: Path) -> None:
-    survival = _survival()
+    survival = load_script("push_survival")
     mass, speed, momentum = survival.walking_momentum()
     assert abs(mass - 0.298) < 1e-9 and abs(speed - 0.2) < 1e-9  # the spider's nominal speed
     impulse = MULTIPLE * momentum

@@ -5,24 +5,11 @@ first 15 s, and it stays near its start (every leg of the schedule is walked bac
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-from typing import Any
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _soak() -> Any:
-    path = ROOT / "scripts" / "soak.py"
-    spec = importlib.util.spec_from_file_location("soak", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from repo_scripts import load_script
 
 
 def test_a_minute_of_turning_and_reversing_does_not_drift() -> None:
-    soak = _soak()
+    soak = load_script("soak")
     table = soak.schedule(60.0, 0.5)
     assert {s["forward"] for s in table} == {0.1, 0.0, -0.1}
     assert {s["yaw_rate"] for s in table} == {0.5, 0.0, -0.5}
