@@ -8,7 +8,7 @@ pushes its trunk once, horizontally, at a heading and a time drawn from the run'
 that). The impulse is given in multiples of the spider's momentum at walking speed, m·v
 with v the commanded forward speed (the bridge's: the nominal speed).
 
-    python scripts/push_survival.py [--multiples 0.5 1 2 4 8] [--runs 100] [--workers 2]
+    python scripts/push_survival.py [--multiples 0.5 1 ... 128] [--runs 100] [--workers 2]
                                     [--out out/push_survival]
 
 prints a table of the success rate against impulse and writes it to OUT/survival.json.
@@ -76,7 +76,8 @@ def run_sweep(spec: str, out: Path, workers: int) -> list[dict[str, Any]]:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--multiples", type=float, nargs="+", default=[0.5, 1, 2, 4, 8])
+    levels = [0.5, 1, 2, 4, 8, 16, 32, 64, 128]  # × m·v; the rate drops between 64 and 128
+    parser.add_argument("--multiples", type=float, nargs="+", default=levels)
     parser.add_argument("--runs", type=int, default=100)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("out/push_survival"))
