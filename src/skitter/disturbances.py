@@ -53,6 +53,7 @@ class Push:
     body: int  # engine id
     impulse: np.ndarray  # (3,) N·s, world frame
     target: str  # as the event names it
+    heading_deg: float | None  # drawn or given with a magnitude; None for a vector impulse
 
 
 @dataclass(frozen=True)
@@ -122,7 +123,6 @@ class Disturbances:
         self.pushes: list[Push] = []
         self.winds: list[Wind] = []
         self.shakes: list[Shake] = []
-        self._headings: dict[int, float | None] = {}
         world, source = sim.backend, sim.run.scene_source
         trunks = _trunks(sim)
         walk_dir, up = sim.walk_dir, sim.world_up
@@ -134,8 +134,7 @@ class Disturbances:
                 if target not in trunks and target not in world.scenery_names:
                     raise ConfigError(source, f"{where}.target", _unknown(target, trunks, world))
                 impulse, time, heading = push_impulse(d, walk_dir, up)
-                self._headings[len(self.pushes)] = heading
-                self.pushes.append(Push(time, body, impulse, target or "trunk"))
+                self.pushes.append(Push(time, body, impulse, target or "trunk", heading))
             elif d.kind == "wind":
                 assert d.t_end is not None and d.direction is not None  # checked on load
                 assert d.acceleration is not None
@@ -194,8 +193,8 @@ class Disturbances:
                 "target": p.target,
                 "impulse": p.impulse.tolist(),
             }
-            if self._headings[k] is not None:
-                event["heading_deg"] = self._headings[k]
+            if p.heading_deg is not None:
+                event["heading_deg"] = p.heading_deg
             sim.events.append(event)
 
     def before_physics(self, sim: Simulation, tick: Tick) -> None:
