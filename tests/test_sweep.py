@@ -1,0 +1,464 @@
+"""`skitter sweep`: the issue's minimal spec, draws reproducible from their seed, two sweeps
+of one spec giving the same rows, resume after a SIGKILL and after a SIGINT (no duplicate
+row, no run done twice, no worker left), a run that raises, a worker killed or crashing, a
+run over its time limit, Ray against the local pool, and bad specs in one line.
+
+Every sweep runs as the command does (`python -m skitter sweep`), on 2 workers, with short
+runs of `flat` (1 s: 0.5 s standing, 0.5 s walking) or the minimal spec's 2 s bridge."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import psutil
+import pytest
+
+from skitter.cli import main
+from skitter.sweep.plan import plan_runs
+from skitter.sweep.spec import load_spec
+
+SKITTER = [sys.executable, "-m", "skitter"]
+# Differ from run to run (machine load), and only these: left out when rows are compared.
+WALL = {"wall_s"}
+WALL_METRICS = {"wall_seconds", "realtime_factor", "render_seconds"}
+
+MINIMAL_SPEC = """\
+scene = "bridge"
+seconds = 2.0
+metrics = ["support_sag_m.loaded_max", "weight_support_ratio", "foot_slip_m.median"]
+[[axes]]
+key = "creature.mass_scale"
+values = [1.0, 2.0]
+[[axes]]
+key = "bridge.hinge_stiffness"
+values = [0.04, 0.16]
+"""
+
+# Four runs: two random speeds drawn from seed 11, at two masses.
+FOUR_FLAT = """\
+scene = "flat"
+seconds = 1.0
+metrics = ["distance_m", "foot_slip_m.median"]
+samples = 2
+seed = 11
+[[axes]]
+key = "command.forward"
+uniform = [0.03, 0.12]
+[[axes]]
+key = "creature.mass_scale"
+values = [1.0, 1.5]
+"""
+
+EIGHT_FLAT = """\
+scene = "flat"
+seconds = 1.0
+metrics = ["distance_m"]
+[[axes]]
+key = "command.forward"
+values = [0.02, 0.04, 0.06, 0.08, 0.10, 0.12, 0.14, 0.15]
+"""
+
+
+def spec_file(folder: Path, text: str, name: str = "spec.toml") -> Path:
+    path = folder / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def sweep(
+    spec: Path, out: Path, *args: str, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess[str]:
+    command = [*SKITTER, "sweep", str(spec), "--out", str(out), "--workers", "2", *args]
+    return subprocess.run(
+        command, capture_output=True, text=True, env={**os.environ, **(env or {})}, timeout=600
+    )
+
+
+def start_sweep(spec: Path, out: Path, *args: str) -> subprocess.Popen[str]:
+    """A sweep in a session of its own (its process group is its and its workers')."""
+    command = [*SKITTER, "sweep", str(spec), "--out", str(out), "--workers", "2", *args]
+    return subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+
+
+def journal(out: Path) -> list[dict[str, Any]]:
+    path = out / "results.jsonl"
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.endswith("}")]
+
+
+def comparable(row: dict[str, Any]) -> dict[str, Any]:
+    """A row without its wall times."""
+    kept = {k: v for k, v in row.items() if k not in WALL}
+    kept["metrics"] = {k: v for k, v in row["metrics"].items() if k not in WALL_METRICS}
+    return kept
+
+
+def wait_for_rows(out: Path, process: subprocess.Popen[str], count: int) -> None:
+    deadline = time.monotonic() + 300
+    while len(journal(out)) < count:
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline, "the sweep wrote too few rows"
+        time.sleep(0.05)
+
+
+def workers_of(out: Path) -> list[psutil.Process]:
+    """Live worker processes of the sweep into `out` (their command line names its runs/)."""
+    runs = str(out / "runs")
+    alive = []
+    for p in psutil.process_iter(["cmdline", "status"]):
+        cmdline = p.info["cmdline"] or []
+        if runs in cmdline and p.info["status"] != psutil.STATUS_ZOMBIE:
+            alive.append(p)
+    return alive
+
+
+def run_files(out: Path) -> dict[str, int]:
+    """Run folder -> its metrics.json's modification time (ns)."""
+    return {p.parent.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*/metrics.json")}
+
+
+def assert_no_partials(out: Path) -> None:
+    assert not list((out / "runs").glob(".*")), list((out / "runs").glob(".*"))
+
+
+def assert_unique_rows(out: Path, planned: int) -> list[dict[str, Any]]:
+    rows = journal(out)
+    keys = [r["run"] for r in rows]
+    assert len(keys) == len(set(keys)) == planned, keys
+    lines = (out / "results.csv").read_text().splitlines()
+    assert len(lines) == planned + 1
+    return rows
+
+
+def test_minimal_spec_runs_and_tabulates(tmp_path: Path) -> None:
+    import skitter
+
+    spec = spec_file(tmp_path, MINIMAL_SPEC)
+    out = tmp_path / "sweep"
+    done = sweep(spec, out)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == "", done.stderr  # no progress bar off a terminal, nothing else
+    rows = assert_unique_rows(out, 4)
+    assert [r["status"] for r in rows] == ["ok"] * 4
+    assert [(r["overrides"]["creature.mass_scale"], r["overrides"]["bridge.hinge_stiffness"])
+            for r in rows] == [(1.0, 0.04), (1.0, 0.16), (2.0, 0.04), (2.0, 0.16)]  # fmt: skip
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    for column in ("creature.mass_scale", "bridge.hinge_stiffness", "status", "wall_s",
+                   "folder", "support_sag_m.loaded_max", "weight_support_ratio",
+                   "foot_slip_m.median", "distance_m", "stance_fraction.L1"):  # fmt: skip
+        assert column in header, column
+    for r in rows:
+        folder = out / r["folder"]
+        metrics = json.loads((folder / "metrics.json").read_text())
+        assert r["metrics"]["support_sag_m.loaded_max"] == metrics["support_sag_m"]["loaded_max"]
+        assert r["metrics"]["foot_slip_m.median"] == metrics["foot_slip_m"]["median"]
+        resolved = (folder / "creature.resolved.toml").read_text()
+        assert f"mass_scale = {r['overrides']['creature.mass_scale']}" in resolved
+        assert 0.9 < r["metrics"]["weight_support_ratio"] < 1.1
+        assert r["wall_s"] > 0
+    sag = {(r["overrides"]["creature.mass_scale"], r["overrides"]["bridge.hinge_stiffness"]):
+           r["metrics"]["support_sag_m.loaded_max"] for r in rows}  # fmt: skip
+    for stiffness in (0.04, 0.16):  # twice the spider sags the bridge more (measured: 5-7 mm)
+        assert sag[2.0, stiffness] > sag[1.0, stiffness] + 0.002
+    for axis in ("creature.mass_scale", "bridge.hinge_stiffness"):
+        png = (out / f"plot_{axis}.png").read_bytes()
+        assert png.startswith(b"\x89PNG") and len(png) > 10_000
+    assert "creature.mass_scale:" in done.stdout and "4 ok" in done.stdout
+    # The sweep's run is the API's run: same numbers, to the last bit.
+    run = skitter.load("bridge", overrides={"creature.mass_scale": 2.0,
+                                            "bridge.hinge_stiffness": 0.16})  # fmt: skip
+    alone = skitter.simulate(run, seconds=2.0)
+    assert (
+        rows[3]["metrics"]["support_sag_m.loaded_max"]
+        == alone.metrics["support_sag_m"]["loaded_max"]
+    )
+    assert rows[3]["metrics"]["distance_m"] == alone.metrics["distance_m"]
+
+
+def test_draws_are_reproducible_from_their_seed(tmp_path: Path) -> None:
+    text = """\
+scene = "flat"
+seconds = 1.0
+samples = 5
+seed = 3
+[[axes]]
+key = "command.forward"
+uniform = [0.02, 0.1]
+[[axes]]
+key = "creature.friction"
+choice = [0.8, 1.0, 1.2]
+[[axes]]
+key = "creature.mass_scale"
+values = [1.0, 2.0]
+"""
+    first = plan_runs(load_spec(spec_file(tmp_path, text)))
+    again = plan_runs(load_spec(spec_file(tmp_path, text, "again.toml")))
+    other = plan_runs(
+        load_spec(spec_file(tmp_path, text.replace("seed = 3", "seed = 4"), "o.toml"))
+    )
+    assert len(first) == 2 * 5  # grid × samples
+    assert [r.key for r in first] == [r.key for r in again]
+    assert [r.overrides for r in first] == [r.overrides for r in again]
+    speeds = [r.overrides["command.forward"] for r in first]
+    assert all(0.02 <= s <= 0.1 for s in speeds)
+    assert {r.overrides["creature.friction"] for r in first} <= {0.8, 1.0, 1.2}
+    assert len(set(speeds)) == 5  # one draw per sample, the same at every grid point
+    for mass in (1.0, 2.0):
+        at = [
+            r.overrides["command.forward"]
+            for r in first
+            if r.overrides["creature.mass_scale"] == mass
+        ]
+        assert at == speeds[:5]
+    assert [r.overrides["command.forward"] for r in other] != speeds
+    # Seeds: each run once per seed, the seed written into its keys (here the grass's jitter).
+    seeded = 'scene = "grass"\nseeds = [1, 2]\nseed_keys = ["grass.seed"]\nrepeats = 2\n'
+    runs = plan_runs(load_spec(spec_file(tmp_path, seeded, "seeded.toml")))
+    assert [(r.seed, r.repeat, r.overrides) for r in runs] == [
+        (1, 0, {"grass.seed": 1}), (1, 1, {"grass.seed": 1}),
+        (2, 0, {"grass.seed": 2}), (2, 1, {"grass.seed": 2}),
+    ]  # fmt: skip
+    assert len({r.key for r in runs}) == 4
+
+
+@pytest.fixture(scope="module")
+def four_flat(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[dict[str, Any]]]:
+    """The four-run flat spec, swept once on the local pool: (spec, rows)."""
+    folder = tmp_path_factory.mktemp("four")
+    spec = spec_file(folder, FOUR_FLAT)
+    done = sweep(spec, folder / "sweep")
+    assert done.returncode == 0, done.stderr
+    return spec, assert_unique_rows(folder / "sweep", 4)
+
+
+def test_two_sweeps_of_one_spec_give_the_same_rows(
+    four_flat: tuple[Path, list[dict[str, Any]]], tmp_path: Path
+) -> None:
+    spec, rows = four_flat
+    done = sweep(spec, tmp_path / "again")
+    assert done.returncode == 0, done.stderr
+    again = assert_unique_rows(tmp_path / "again", 4)
+    assert [comparable(r) for r in again] == [comparable(r) for r in rows]
+    # Not identical by accident: the runs differ, and walked.
+    distances = [r["metrics"]["distance_m"] for r in rows]
+    assert len(set(distances)) >= 2 and min(distances) > 0.002, distances
+    assert {r["status"] for r in rows} == {"ok"}
+
+
+def test_resume_after_sigkill_redoes_nothing(tmp_path: Path) -> None:
+    spec = spec_file(tmp_path, EIGHT_FLAT)
+    out = tmp_path / "sweep"
+    process = start_sweep(spec, out)
+    wait_for_rows(out, process, 3)
+    process.kill()  # the sweep alone: its workers die with it
+    process.communicate()
+    before = {r["run"]: r for r in journal(out)}
+    published = run_files(out)
+    assert 3 <= len(before) < 8 and set(before) <= set(published)
+    deadline = time.monotonic() + 10
+    while workers_of(out) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert workers_of(out) == []
+    done = sweep(spec, out)
+    assert done.returncode == 0, done.stderr
+    rows = assert_unique_rows(out, 8)
+    assert {r["status"] for r in rows} == {"ok"}
+    # No finished run ran again: its folder is the one written before the kill.
+    now = run_files(out)
+    for key, mtime in published.items():
+        assert now[key] == mtime, key
+    ran = 8 - len(published)
+    assert f"; {ran} run now, {len(published)} finished before" in done.stdout, done.stdout
+    for r in rows:
+        if r["run"] in before:
+            assert comparable(r) == comparable(before[r["run"]])
+    assert_no_partials(out)
+    # A third time: nothing left to do.
+    third = sweep(spec, out)
+    assert "; 0 run now, 8 finished before" in third.stdout and run_files(out) == now
+
+
+def test_sigint_stops_cleanly_and_a_rerun_resumes(tmp_path: Path) -> None:
+    spec = spec_file(tmp_path, EIGHT_FLAT)
+    out = tmp_path / "sweep"
+    process = start_sweep(spec, out)
+    wait_for_rows(out, process, 2)
+    assert len(workers_of(out)) == 2
+    os.killpg(process.pid, signal.SIGINT)  # as Ctrl-C: the whole foreground group
+    _, err = process.communicate(timeout=30)
+    assert process.returncode == 130, err
+    assert err.strip().splitlines()[-1].startswith("skitter: interrupted"), err
+    assert workers_of(out) == []
+    left = [p.pid for p in psutil.process_iter() if _session(p) == process.pid]
+    assert left == [], left
+    assert_no_partials(out)
+    before = journal(out)
+    assert 2 <= len(before) < 8 and len({r["run"] for r in before}) == len(before)
+    published = run_files(out)
+    done = sweep(spec, out)
+    assert done.returncode == 0, done.stderr
+    rows = assert_unique_rows(out, 8)
+    now = run_files(out)
+    assert all(now[k] == t for k, t in published.items())
+    assert f"{len(published)} finished before" in done.stdout
+    assert {r["status"] for r in rows} == {"ok"}
+
+
+def _session(p: psutil.Process) -> int | None:
+    try:
+        return os.getsid(p.pid)
+    except OSError:
+        return None
+
+
+def test_faults_are_rows_and_the_other_runs_go_on(tmp_path: Path) -> None:
+    spec = spec_file(tmp_path, EIGHT_FLAT)
+    out = tmp_path / "sweep"
+    faults = {"0": "raise", "1": "sigkill-once", "2": "segfault", "3": "hang", "4": "raise-once"}
+    done = sweep(spec, out, "--run-timeout", "4", env={"SKITTER_SWEEP_FAULTS": json.dumps(faults)})
+    assert done.returncode == 1, done.stderr  # some runs crashed or timed out
+    rows = assert_unique_rows(out, 8)
+    by_index = {r["index"]: r for r in rows}
+    raised = by_index[0]
+    assert raised["status"] == "crashed" and raised["attempts"] == 2
+    assert raised["error"].count("RuntimeError: injected fault") == 2
+    assert raised["folder"] == "" and not (out / "runs" / raised["run"]).exists()
+    killed = by_index[1]  # died once, then ran
+    assert killed["status"] == "ok" and killed["attempts"] == 2
+    assert "SIGKILL" in killed["error"] and (out / killed["folder"] / "metrics.json").is_file()
+    segfault = by_index[2]
+    assert segfault["status"] == "crashed" and segfault["attempts"] == 2
+    assert segfault["error"].count("SIGSEGV") == 2
+    hung = by_index[3]
+    assert hung["status"] == "timeout" and hung["attempts"] == 1 and hung["wall_s"] >= 4
+    assert "--run-timeout 4" in hung["error"]
+    assert by_index[4]["status"] == "ok" and by_index[4]["attempts"] == 2
+    for i in (5, 6, 7):
+        assert by_index[i]["status"] == "ok" and by_index[i]["attempts"] == 1
+        assert by_index[i]["error"] == ""
+    assert "Segmentation fault" in (out / "workers.log").read_text()
+    assert_no_partials(out)
+    assert workers_of(out) == []
+    assert "2 crashed" in done.stdout and "1 timeout" in done.stdout
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture
+def ray_head(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """A local Ray head of 2 CPUs on a free port, started here, in a session of its own;
+    stopped (the processes of that session, by id) at the end."""
+    temp = tmp_path_factory.mktemp("ray")
+    port = _free_port()
+    ray = Path(sys.executable).with_name("ray")
+    head = subprocess.Popen(
+        [
+            str(ray),
+            "start",
+            "--head",
+            f"--port={port}",
+            "--num-cpus=2",
+            "--include-dashboard=false",
+            f"--temp-dir={temp}",
+            "--object-store-memory=100000000",
+            "--block",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not list(temp.glob("session_*/logs/raylet.out")):
+            assert head.poll() is None, "ray start exited"
+            assert time.monotonic() < deadline, "the Ray head did not start"
+            time.sleep(0.5)
+        yield f"127.0.0.1:{port}"
+    finally:
+        head.terminate()
+        try:
+            head.wait(30)
+        except subprocess.TimeoutExpired:
+            head.kill()
+        for p in psutil.process_iter():
+            if _session(p) == head.pid:
+                p.kill()
+
+
+def test_ray_gives_the_rows_of_the_process_pool(
+    four_flat: tuple[Path, list[dict[str, Any]]], ray_head: str, tmp_path: Path
+) -> None:
+    spec, rows = four_flat
+    out = tmp_path / "ray"
+    done = sweep(spec, out, "--ray", ray_head)
+    assert done.returncode == 0, done.stderr
+    on_ray = assert_unique_rows(out, 4)
+    assert [comparable(r) for r in on_ray] == [comparable(r) for r in rows]
+    for r in on_ray:  # the folders came back from the cluster whole
+        folder = out / r["folder"]
+        assert {"metrics.json", "trajectory.npz", "scene.resolved.toml", ".skitter-run"} <= {
+            p.name for p in folder.iterdir()
+        }
+
+
+MASS_AXIS = 'scene = "flat"\n[[axes]]\nkey = "creature.mass_scale"\n'
+RANDOM_MASS_AXIS = 'scene = "flat"\nsamples = 3\n[[axes]]\nkey = "creature.mass_scale"\n'
+
+
+@pytest.mark.parametrize(
+    ("text", "field", "needle"),
+    [
+        ('scene = "flat"\nscens = 1\n', "scens", "unknown key"),
+        ("seconds = 1.0\n", "scene", "missing"),
+        (MASS_AXIS + "values = [1.0]\nuniform = [0, 1]\n", "axes[0]", "exactly one of"),
+        (RANDOM_MASS_AXIS + "uniform = [2.0, 1.0]\n", "axes[0].uniform", "low must be below high"),
+        (RANDOM_MASS_AXIS + "values = [1.0, 2.0]\n", "samples", "no axis is drawn at random"),
+        (MASS_AXIS + "values = [1.0, 500.0]\n", "runs[1]", "creature.mass_scale = 500.0"),
+        ('scene = "flat"\n[[axes]]\nkey = "bridge.nope"\nvalues = [1, 2]\n', "runs[0]", "nope"),
+        ('scene = "flat"\nseeds = [1, 2]\n', "seeds", "seed_keys"),
+        ('scene = "flat"\n[[axes]\n', "", "malformed TOML"),
+    ],
+)  # fmt: skip
+def test_a_bad_spec_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, field: str, needle: str
+) -> None:
+    spec = spec_file(tmp_path, text)
+    out = tmp_path / "sweep"
+    code = main(["sweep", str(spec), "--out", str(out)])
+    err = capsys.readouterr().err.splitlines()
+    assert code == 2, err
+    assert len(err) == 1, err
+    where = f"{spec}: {field}: " if field else f"{spec}: "
+    assert err[0].startswith(f"skitter: error: {where}"), err[0]
+    assert needle in err[0], err[0]
+    assert not out.exists()  # nothing written
+
+
+def test_a_folder_of_other_files_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec = spec_file(tmp_path, MINIMAL_SPEC)
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("keep me")
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "mine")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "--out" in err[0] and "not a sweep folder" in err[0], err
+    assert [p.name for p in (tmp_path / "mine").iterdir()] == ["notes.txt"]
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "s"), "--workers", "0"]) == 2
+    assert "--workers" in capsys.readouterr().err
