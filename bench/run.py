@@ -26,6 +26,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
+from sweep_case import SWEEP_SCALING_TARGET, sweep_scaling  # bench/, beside this script
 
 from skitter.backend import EngineInputs
 from skitter.config.load import load_run, parse_overrides
@@ -258,7 +259,13 @@ def main(argv: list[str]) -> int:
         r["controller_time_vs_straight"] = r["controller_us_per_tick"] / ref
     startup = None if argv else startup_seconds()
     export = None if argv else export_seconds()
+    sweep = None if argv else sweep_scaling()
     targets = judged(results, startup, export)
+    if sweep is not None:  # issue 13: a 16-run sweep, 2 workers against 1
+        ratio = sweep["throughput_ratio"]
+        targets.append({"case": "sweep (16 runs)", "figure": "throughput 2 workers / 1",
+                        "target": f">= {SWEEP_SCALING_TARGET:g}", "measured": ratio,
+                        "met": ratio >= SWEEP_SCALING_TARGET})  # fmt: skip
     payload = {
         "machine": {
             "python": sys.version.split()[0],
@@ -268,6 +275,7 @@ def main(argv: list[str]) -> int:
         "targets": targets,
         "startup": startup,
         "export": export,
+        "sweep": sweep,
         "columns": {
             "raw": "engine alone, creature standing, no controller",
             "replay": "engine alone, fed the walk's recorded inputs, no controller",

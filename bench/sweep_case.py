@@ -1,0 +1,73 @@
+"""Bench case: `skitter sweep` of 16 bridge runs at 1 worker and at 2 (issue 13: 2 workers
+must reach at least 1.8 times the throughput of 1).
+
+Throughput is runs over the whole command's wall time (planning, the workers' start and
+warm-up, the runs, the table), so that what a user waits for is what is measured. The
+runs are 5 s of the bridge (about 2 s of wall each) so that the sweep's fixed cost, about
+3 s, is small beside the work. `make bench` pins itself to one core; the sweep is given
+every core this machine has (it is the one case about using more than one)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+__all__ = ["SWEEP_SCALING_TARGET", "sweep_scaling"]
+
+SWEEP_SCALING_TARGET = 1.8  # 2 workers' throughput over 1 worker's
+SPEC = """\
+scene = "bridge"
+seconds = 5.0
+[[axes]]
+key = "creature.mass_scale"
+values = [1.0, 1.5, 2.0, 2.5]
+[[axes]]
+key = "bridge.hinge_stiffness"
+values = [0.04, 0.08, 0.12, 0.16]
+"""
+
+
+def _every_core() -> None:
+    os.sched_setaffinity(0, range(os.cpu_count() or 1))
+
+
+def _sweep_seconds(spec: Path, out: Path, workers: int) -> float:
+    command = [sys.executable, "-m", "skitter", "sweep", str(spec), "--out", str(out)]
+    start = time.perf_counter()
+    subprocess.run(
+        [*command, "--workers", str(workers)],
+        check=True,
+        capture_output=True,
+        preexec_fn=_every_core if hasattr(os, "sched_setaffinity") else None,
+    )
+    return time.perf_counter() - start
+
+
+def sweep_scaling() -> dict:
+    """Wall seconds and runs per second of the 16-run sweep at 1 and at 2 workers, each into
+    a fresh folder (nothing resumed), and their throughput ratio."""
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = Path(tmp) / "bench.toml"
+        spec.write_text(SPEC, encoding="utf-8")
+        seconds = {n: _sweep_seconds(spec, Path(tmp) / f"w{n}", n) for n in (1, 2)}
+    runs = 16
+    return {
+        "runs": runs,
+        "run_sim_seconds": 5.0,
+        "cpus": os.cpu_count(),
+        "wall_s_1_worker": seconds[1],
+        "wall_s_2_workers": seconds[2],
+        "runs_per_s_1_worker": runs / seconds[1],
+        "runs_per_s_2_workers": runs / seconds[2],
+        "throughput_ratio": seconds[1] / seconds[2],
+    }
+
+
+if __name__ == "__main__":
+    import json
+
+    print(json.dumps(sweep_scaling(), indent=2))
