@@ -8,12 +8,15 @@ runs of `flat` (1 s: 0.5 s standing, 0.5 s walking) or the minimal spec's 2 s br
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -361,10 +364,11 @@ def _free_port() -> int:
 
 
 @pytest.fixture
-def ray_head(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+def ray_head() -> Iterator[str]:
     """A local Ray head of 2 CPUs on a free port, started here, in a session of its own;
-    stopped (the processes of that session, by id) at the end."""
-    temp = tmp_path_factory.mktemp("ray")
+    stopped (the processes of that session, by id) at the end. Its folder is short: Ray's
+    sockets live in it, and a socket's path has at most 107 bytes."""
+    temp = Path(tempfile.mkdtemp(prefix="skray-", dir="/tmp"))
     port = _free_port()
     ray = Path(sys.executable).with_name("ray")
     head = subprocess.Popen(
@@ -398,7 +402,9 @@ def ray_head(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
             head.kill()
         for p in psutil.process_iter():
             if _session(p) == head.pid:
-                p.kill()
+                with contextlib.suppress(psutil.Error):
+                    p.kill()
+        shutil.rmtree(temp, ignore_errors=True)
 
 
 def test_ray_gives_the_rows_of_the_process_pool(

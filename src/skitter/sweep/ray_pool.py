@@ -53,7 +53,8 @@ class RayPool:
             ray.init(address=address, **options)
             self.capacity = max(1, int(ray.cluster_resources().get("CPU", 1)))
         else:
-            ray.init(num_cpus=workers, include_dashboard=False, **options)
+            # "local": a new Ray of its own, never one found running on this machine.
+            ray.init(address="local", num_cpus=workers, include_dashboard=False, **options)
             self.capacity = workers
         self.task = ray.remote(num_cpus=1, max_retries=0)(run_on_node)
         self.refs: dict[str, tuple[Any, float]] = {}  # key -> (object ref, submitted at)

@@ -1,6 +1,7 @@
 """What `skitter sweep` prints at its end: per axis, each metric asked for at each of the
 axis's values (mean ± standard deviation over the runs that ended ok or arrived, and how
-many), then one line of counts by status."""
+many), a warning for a metric asked for that no run has, then one line of counts by
+status."""
 
 from __future__ import annotations
 
@@ -39,6 +40,9 @@ def summary_lines(outcome: SweepOutcome) -> list[str]:
                 numbers = [float(y) for y in ys if isinstance(y, (int, float))]
                 cells.append(f"{metric} {_mean_sd(numbers) if numbers else '-'}")
             lines.append(f"  {value:>10s} (n={len(members)}): " + ", ".join(cells))
+    for metric in spec.metrics:
+        if good and all(metric not in r["metrics"] for r in good):
+            lines.append(f"warning: metric {metric!r} is in no run's metrics.json (misspelt?)")
     counts = ", ".join(f"{n} {s}" for s, n in sorted(outcome.counts.items()))
     before = outcome.planned - outcome.ran
     lines.append(
