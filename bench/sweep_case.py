@@ -10,6 +10,7 @@ every core this machine has (it is the one case about using more than one)."""
 from __future__ import annotations
 
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -35,8 +36,16 @@ def _every_core() -> None:
     os.sched_setaffinity(0, range(os.cpu_count() or 1))
 
 
-def _sweep_seconds(spec: Path, out: Path, workers: int) -> float:
+def _children_cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _sweep_seconds(spec: Path, out: Path, workers: int) -> tuple[float, float]:
+    """(wall, CPU) seconds of the sweep; its CPU is every process of it (the workers
+    included: they are waited for)."""
     command = [sys.executable, "-m", "skitter", "sweep", str(spec), "--out", str(out)]
+    cpu = _children_cpu_s()
     start = time.perf_counter()
     subprocess.run(
         [*command, "--workers", str(workers)],
@@ -44,18 +53,25 @@ def _sweep_seconds(spec: Path, out: Path, workers: int) -> float:
         capture_output=True,
         preexec_fn=_every_core if hasattr(os, "sched_setaffinity") else None,
     )
-    return time.perf_counter() - start
+    return time.perf_counter() - start, _children_cpu_s() - cpu
 
 
 def sweep_scaling() -> dict:
     """Wall seconds and runs per second of the 16-run sweep at 1 and at 2 workers, each into
-    a fresh folder (nothing resumed), and their throughput ratio."""
+    a fresh folder (nothing resumed), and their throughput ratio. `cores_used_*` (CPU
+    seconds over wall seconds) tell a busy machine from a pool that does not scale: on a
+    machine whose cores others keep busy, 2 workers get no more CPU than 1 (Linux shares
+    the CPU between sessions first, then between a session's processes: sched_autogroup),
+    and the ratio says nothing of the pool."""
     with tempfile.TemporaryDirectory() as tmp:
         spec = Path(tmp) / "bench.toml"
         spec.write_text(SPEC, encoding="utf-8")
-        seconds = {n: _sweep_seconds(spec, Path(tmp) / f"w{n}", n) for n in (1, 2)}
+        timed = {n: _sweep_seconds(spec, Path(tmp) / f"w{n}", n) for n in (1, 2)}
+    seconds = {n: wall for n, (wall, _) in timed.items()}
     runs = 16
     return {
+        "cores_used_1_worker": timed[1][1] / timed[1][0],
+        "cores_used_2_workers": timed[2][1] / timed[2][0],
         "runs": runs,
         "run_sim_seconds": 5.0,
         "cpus": os.cpu_count(),

@@ -68,7 +68,9 @@ def main(argv: list[str]) -> int:
 
     signal.signal(signal.SIGTERM, stop)
     faulthandler.enable()  # a segfault's stack goes to the worker log
-    out = sys.stdout
+    # The messages keep stdout to themselves: anything else printed goes to the log.
+    out = os.fdopen(os.dup(sys.stdout.fileno()), "w")
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
     _warm_up()
     from skitter.sweep.job import execute_job
 
