@@ -9,6 +9,7 @@ runs of `flat` (1 s: 0.5 s standing, 0.5 s walking) or the minimal spec's 2 s br
 from __future__ import annotations
 
 import contextlib
+import io
 import json
 import os
 import shutil
@@ -18,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -27,6 +29,7 @@ import pytest
 
 from skitter.cli import main
 from skitter.sweep.plan import plan_runs
+from skitter.sweep.progress import SweepProgress
 from skitter.sweep.spec import load_spec
 
 SKITTER = [sys.executable, "-m", "skitter"]
@@ -468,3 +471,21 @@ def test_a_folder_of_other_files_is_refused(
     assert [p.name for p in (tmp_path / "mine").iterdir()] == ["notes.txt"]
     assert main(["sweep", str(spec), "--out", str(tmp_path / "s"), "--workers", "0"]) == 2
     assert "--workers" in capsys.readouterr().err
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_the_progress_bar_counts_by_status_on_a_terminal_only() -> None:
+    screen = _Terminal()
+    bar = SweepProgress(total=10, skipped=2, stream=screen)
+    bar.start -= 6.0  # six seconds in, four runs done by this sweep
+    bar.update(Counter({"ok": 4, "crashed": 1, "timeout": 1}), running=2, final=True)
+    line = screen.getvalue()
+    assert line.startswith("\rsweep [") and line.endswith("\n")
+    assert "6/10 crashed 1 ok 4 timeout 1 | 2 running | ETA 0m06s" in line  # 1.5 s a run
+    quiet = io.StringIO()  # not a terminal: nothing
+    SweepProgress(total=10, skipped=0, stream=quiet).update(Counter({"ok": 1}), 1, final=True)
+    assert quiet.getvalue() == ""
