@@ -473,6 +473,19 @@ def test_a_folder_of_other_files_is_refused(
     assert "--workers" in capsys.readouterr().err
 
 
+def test_an_unreachable_ray_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    spec = spec_file(tmp_path, MINIMAL_SPEC)
+    port = _free_port()  # closed again: nothing listens there
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(spec), "--out", str(out), "--ray", f"127.0.0.1:{port}"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == [
+        f"skitter: error: command line: --ray: no Ray cluster answers at 127.0.0.1:{port}: "
+        "Connection refused"
+    ]
+    assert not out.exists()
+
+
 class _Terminal(io.StringIO):
     def isatty(self) -> bool:
         return True

@@ -10,14 +10,19 @@ outcome, `crashed`."""
 
 from __future__ import annotations
 
+import os
+import socket
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
+from skitter.errors import ConfigError
 from skitter.sweep.executor import Finished, crashed
 
-__all__ = ["RayPool", "run_on_node"]
+__all__ = ["RayPool", "check_ray", "run_on_node"]
+
+REACH_TIMEOUT_S = 5.0  # for the cluster's address to answer at all
 
 
 def run_on_node(job: dict[str, Any]) -> dict[str, Any]:
@@ -42,8 +47,33 @@ def _publish(target: Path, files: dict[str, bytes]) -> None:
                 (stage / name).write_bytes(data)
 
 
+def check_ray(address: str | None) -> None:
+    """Refuse, in one line and before anything is written, a machine without Ray, or an
+    address where nothing listens: Ray itself would retry for minutes, printing as it
+    goes."""
+    import importlib.util
+
+    if importlib.util.find_spec("ray") is None:
+        raise ConfigError(
+            "command line", "--ray", "Ray is not installed: pip install 'skitter[ray]'"
+        )
+    if not address or address == "auto":  # "auto": the cluster this machine is part of
+        return
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit() or not host:
+        raise ConfigError("command line", "--ray", f"expected HOST:PORT, got {address!r}")
+    try:
+        socket.create_connection((host, int(port)), timeout=REACH_TIMEOUT_S).close()
+    except OSError as exc:
+        raise ConfigError(
+            "command line", "--ray", f"no Ray cluster answers at {address}: {exc.strerror or exc}"
+        ) from None
+
+
 class RayPool:
     def __init__(self, runs_dir: Path, workers: int, address: str | None) -> None:
+        # Ray's own C++ warnings would otherwise be printed on the sweep's stderr.
+        os.environ.setdefault("RAY_BACKEND_LOG_LEVEL", "error")
         import ray
 
         self.ray = ray

@@ -147,6 +147,10 @@ def run_sweep(
     spec = load_spec(spec_path)
     runs = plan_runs(spec)
     faults = _faults(runs)
+    if ray is not None:
+        from skitter.sweep.ray_pool import check_ray
+
+        check_ray(ray)
     out = Path(out)
     _check_folder(out)
     with _locked(out):
