@@ -12,7 +12,7 @@ import numpy as np
 from skitter.config.scene import Disturbance, SceneConfig
 from skitter.errors import ConfigError
 
-__all__ = ["KEYS", "REQUIRED", "check_disturbances"]
+__all__ = ["KEYS", "REQUIRED", "check_disturbances", "shakeable"]
 
 # The keys each kind takes, and those it needs.
 KEYS = {
