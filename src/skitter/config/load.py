@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 import re
 import tomllib
@@ -13,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from skitter.config.creature import CreatureConfig
+from skitter.config.disturbance_checks import check_disturbances
 from skitter.config.names import check_model_names
 from skitter.config.scene import (
     MAX_CLOTH_NODES,
@@ -175,7 +177,10 @@ _INDEX = re.compile(r"[0-9]{1,9}")
 
 
 def _apply_overrides(data: dict[str, Any], overrides: dict[str, Any], source: str) -> None:
-    for dotted, value in overrides.items():
+    for dotted, given in overrides.items():
+        # A copy: a later key reaching into this value ("disturbances.0.seed" after
+        # "disturbances") must not change the caller's (a sweep's [set], shared by its runs).
+        value = copy.deepcopy(given)
         parts = dotted.split(".")
         node: Any = data
         for i, part in enumerate(parts):
@@ -548,6 +553,7 @@ def _check_scene(s: SceneConfig, source: str) -> None:
         need = 3 if t.shape == "box" else 2
         if len(t.size) != need:
             raise ConfigError(source, f"terrain[{i}].size", f"a {t.shape} needs {need} values")
+    check_disturbances(s, source)
 
 
 def _check_start(start: Start, gravity: Any, source: str, where: str) -> None:
