@@ -131,8 +131,10 @@ def workers_of(out: Path) -> list[psutil.Process]:
 
 
 def run_files(out: Path) -> dict[str, int]:
-    """Run folder -> its metrics.json's modification time (ns)."""
-    return {p.parent.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*/metrics.json")}
+    """Run folder -> its metrics.json's modification time (ns). Staging folders (hidden:
+    `.<key>.*.partial`, left by a worker killed while writing) are not run folders."""
+    found = (out / "runs").glob("*/metrics.json")
+    return {p.parent.name: p.stat().st_mtime_ns for p in found if not p.parent.name.startswith(".")}
 
 
 def assert_no_partials(out: Path) -> None:
