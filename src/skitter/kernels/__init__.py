@@ -32,6 +32,8 @@ MODULES = (
     "tick",
     "landing",
     "display",
+    "status",
+    "trunk",
 )
 
 
