@@ -56,11 +56,6 @@ def rss_bytes() -> int:
     return pages * resource.getpagesize()
 
 
-def peak_rss_bytes() -> int:
-    """This process's peak resident memory so far (ru_maxrss is in kB on Linux)."""
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-
-
 def soak(seconds: float, window: float = 60.0) -> dict[str, Any]:
     """Walk `flat` for `seconds`; the figures, comparing the first and last `window`
     seconds of the walk."""
@@ -78,6 +73,10 @@ def soak(seconds: float, window: float = 60.0) -> dict[str, Any]:
     height = np.zeros(ticks)  # the dynamic root above the ground
     ground = sim.scene.ground.height
     rss_after_window = 0
+    # The peak while it walks, sampled each simulated second: not the process's lifetime
+    # peak (ru_maxrss), which whatever ran before it in the process (a test worker) sets.
+    peak = 0
+    every = max(round(sim.control_hz), 1)
     status, reason, done = "ok", "", 0
     for i in range(ticks):
         state, tick, _ = sim.control_tick()
@@ -86,9 +85,11 @@ def soak(seconds: float, window: float = 60.0) -> dict[str, Any]:
         done = i + 1
         if not rss_after_window and state.time >= stand + window:
             rss_after_window = rss_bytes()
+        if rss_after_window and i % every == 0:
+            peak = max(peak, rss_bytes())
         if status != "ok":
             break
-    peak = max(peak_rss_bytes(), rss_bytes())  # the two count pages a little apart
+    peak = max(peak, rss_bytes())
     time, height = time[:done], height[:done]
     first = (time >= stand) & (time < stand + window)
     last = time >= time[-1] - window
