@@ -56,6 +56,7 @@ def test_overrides_reach_scene_and_creature() -> None:
         ("creature.gait.pattern=gallop", "gait.pattern", "not one of"),
         ("creature.gait.duty_factor=0.3", "gait.phase_offsets", "feet down"),
         ("creature.gait.wave_lag=0.2", "gait.wave_lag", "metachronal"),
+        ('control.at_edge="jump"', "control.at_edge", "not one of"),
     ],
 )
 def test_bad_values_name_file_field_and_reason(override: str, field: str, reason: str) -> None:

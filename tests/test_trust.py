@@ -303,6 +303,7 @@ def test_the_recorder_grows_past_its_first_chunk() -> None:
             kin_root_pos=np.zeros(3),
             kin_feet=np.zeros((2, 3)),
             planted=np.array([True, False]),
+            surface=np.array([0, -1]),
             anchors=np.zeros((2, 3)),
             root_force=np.zeros(3),
             grip_torque=np.zeros(3),

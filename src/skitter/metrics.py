@@ -24,6 +24,8 @@ __all__ = [
     "smoothed_velocity",
     "steering_metrics",
     "support_sag",
+    "surfaces_visited",
+    "up_turn_deg",
     "walking_plane",
 ]
 
@@ -56,6 +58,36 @@ def foot_slip(arrays: dict[str, np.ndarray]) -> np.ndarray:
     planted = arrays["foot_attached"]
     gap = arrays["foot_pos"][planted] - arrays["anchor_pos"][planted]
     return np.sqrt((gap * gap).sum(axis=-1))
+
+
+def surfaces_visited(arrays: dict[str, np.ndarray]) -> list[str]:
+    """The supports' surfaces (`surface_names`: a geom, a box's face `wall:+x`, a cloth) in
+    the order the feet first touched them, from each planted foot's surface every tick
+    (`foot_surface`); feet touching new ones in the same tick in leg order."""
+    touched = arrays["foot_surface"].reshape(-1)
+    touched = touched[touched >= 0]
+    _, first = np.unique(touched, return_index=True)
+    names = arrays["surface_names"]
+    return [str(names[k]) for k in touched[np.sort(first)]]
+
+
+def up_turn_deg(arrays: dict[str, np.ndarray]) -> float:
+    """The total turn of the dynamic body's up over the run, degrees: the length of its path
+    on the sphere, followed one gait period at a time (the mean up of each period), so the
+    sway of every step does not add up into a turn. A walk on one face turns it by a few
+    degrees; from the floor up a wall, 90."""
+    q = arrays["body_quat"]
+    n = len(q)
+    dt = float(arrays["control_dt"])
+    per = max(round(float(arrays["gait_period"]) / dt), 1)
+    if n < 2 * per:
+        return 0.0
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    up = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=1)
+    means = up[: n // per * per].reshape(-1, per, 3).mean(axis=1)
+    means /= np.linalg.norm(means, axis=1, keepdims=True)
+    cos = np.clip((means[1:] * means[:-1]).sum(axis=1), -1.0, 1.0)
+    return float(np.degrees(np.arccos(cos)).sum())
 
 
 def walking_plane(arrays: dict[str, np.ndarray]) -> np.ndarray:
@@ -250,6 +282,8 @@ def compute_metrics(arrays: dict[str, np.ndarray], info: dict[str, Any]) -> dict
         },
         "gait": gait_metrics(arrays),
         "footholds_missed": info["footholds_missed"],
+        "surfaces_visited": surfaces_visited(arrays),
+        "up_turn_deg": up_turn_deg(arrays),
         **steering_metrics(arrays, info.get("status", "ok")),
     }
 
@@ -261,6 +295,7 @@ SHARED_ARRAYS = (
     "support_pos",
     "support_rest_pos",
     "support_names",
+    "surface_names",
     "support_anchor_height",
     "world_up",
     "control_dt",

@@ -37,6 +37,8 @@ def _fields(
         "foot_pos": ((legs, 3), float),
         "kin_foot_pos": ((legs, 3), float),
         "foot_attached": ((legs,), bool),
+        # The surface under each planted foot (an index into `surface_names`), -1 elsewhere.
+        "foot_surface": ((legs,), np.int16),
         "anchor_pos": ((legs, 3), float),
         "support_pos": ((supports, 3), float),
         "momentum": ((3,), float),
@@ -161,6 +163,7 @@ class Recorder:
         r["foot_pos"][i] = state.foot_pos
         r["kin_foot_pos"][i] = tick.kin_feet
         r["foot_attached"][i] = tick.planted
+        r["foot_surface"][i] = tick.surface
         r["anchor_pos"][i] = tick.anchors
         r["support_pos"][i] = state.support_pos
         r["momentum"][i] = momentum
@@ -196,6 +199,7 @@ class Recorder:
             "foot_pos",
             "kin_foot_pos",
             "foot_attached",
+            "foot_surface",
             "anchor_pos",
             "support_pos",
             "root_force",

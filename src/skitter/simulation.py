@@ -424,6 +424,9 @@ class Simulation:
         finally:
             self.hooks.after_tick.remove(record)
         wall = time.perf_counter() - wall_start
+        for w in self.walkers:  # what each controller met (an edge: control/edge.py)
+            named = {"creature": w.name} if self.run.members else {}
+            self.events.extend({**e, **named} for e in w.controller.events)
         each = [self._arrays(w, recorders[id(w)]) for w in self.walkers]
         info = {
             "status": status,
@@ -480,6 +483,7 @@ class Simulation:
             part_names=np.array(w.backend.part_names),
             scenery_names=np.array(self.backend.scenery_names),
             support_names=np.array(self.backend.support_names),
+            surface_names=np.array(self.backend.surface_names),
             support_rest_pos=self.rest_state.support_pos,
             walk_dir=w.walk_dir,
             support_anchor_height=np.array(self.anchor_height),

@@ -159,6 +159,16 @@ class Backend(Protocol):
         self, points: np.ndarray, max_distance: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
 
+    @property
+    def surface_names(self) -> tuple[str, ...]:
+        """The supports' surfaces: each geom, a box's every face (`wall:+x`), a cloth."""
+        ...
+
+    def surfaces(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """(N,) the surface (index into `surface_names`) each world point of `points` on its
+        body of `bodies` lies on; -1 on a body that is no support."""
+        ...
+
     def to_world(self, bodies: np.ndarray, local_points: np.ndarray) -> np.ndarray: ...
 
     def body_poses(self) -> tuple[np.ndarray, np.ndarray]:

@@ -36,6 +36,7 @@ from skitter.backend.mjcf import (
 )
 from skitter.backend.mujoco_shapes import describe
 from skitter.backend.shapes import SceneShapes
+from skitter.backend.surfaces import SurfaceTable
 from skitter.config.creature import CreatureConfig
 from skitter.config.scene import SceneConfig
 from skitter.errors import EngineError
@@ -334,6 +335,13 @@ class MujocoCreature:
         # The parts with a copy, and their copies' mocap rows (resolved once, not per tick).
         self._with_copy = np.flatnonzero(self._part_mocap >= 0)
         self._copy_rows = self._part_mocap[self._with_copy]
+
+    @property
+    def surface_names(self) -> tuple[str, ...]:
+        return self.world.surface_names
+
+    def surfaces(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
+        return self.world.surfaces(bodies, points)
 
     def part_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """World poses of every body of the creature (`part_names`), (P, 3) and (P, 4)
@@ -684,6 +692,21 @@ class MujocoBackend:
             seen, kinds, m.geom_bodyid[seen].astype(np.int64), m.geom_size[seen].copy(),
             np.where(plane, np.inf, m.geom_rbound[seen]), self._geom_xpos, self._geom_xmat,
         )  # fmt: skip
+        # The supports' surfaces (a geom, a box's face), named for the foot-contact record.
+        labels = [
+            "" if in_any[b] else mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"
+            for b in range(m.nbody)
+        ]
+        for f in range(m.nflex):  # a cloth's nodes are its one surface
+            flex = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_FLEX, f) or f"flex{f}"
+            for b in self._flex_vert_body[f]:
+                labels[int(b)] = flex
+        self._surfaces = SurfaceTable(
+            seen, kinds, m.geom_bodyid[seen].astype(np.int64), m.geom_size[seen].copy(),
+            m.geom_rbound[seen].copy(),
+            [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g)) or "" for g in seen],
+            labels, self._geom_xpos, self._geom_xmat,
+        )  # fmt: skip
         self._renderer: mujoco.Renderer | None = None
         self._subtree_fresh = False  # data.subtree_linvel holds the state now
         # For recording whole poses (exporters): the support bodies, and every moving body
@@ -919,6 +942,13 @@ class MujocoBackend:
     def cloth_nodes(self) -> np.ndarray:
         """(N, 3): every cloth node's position, the flexes' vertices in order."""
         return self.data.flexvert_xpos
+
+    @property
+    def surface_names(self) -> tuple[str, ...]:
+        return self._surfaces.names
+
+    def surfaces(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
+        return self._surfaces.of(bodies, points)
 
     def shapes(self) -> SceneShapes:
         """The model's shapes as plain data (`backend.shapes`)."""

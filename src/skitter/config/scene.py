@@ -76,6 +76,9 @@ class Control:
     # False leaves the command as given.
     hold_heading: bool = spec(False)
     heading_gain: float = spec(2.0, gt=0.0, le=100.0)
+    # Where no foothold lies within reach ahead and no surface continues past it (a drop):
+    # "stop" with the feet planted, or "turn" back (control/edge.py). Either is an event.
+    at_edge: str = spec("stop", choices=("stop", "turn"))
 
 
 @dataclass(frozen=True, kw_only=True)

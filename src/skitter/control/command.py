@@ -43,6 +43,12 @@ class WalkCommand:
         body = walking_to_body(np.asarray(target, float), self.heading)
         self.target = clip_to_limit(body, self.params.own_footholds, self.params.max_speed)
 
+    def halt(self) -> None:
+        """Stop moving at once, past the rate limit (a drop ahead: control/edge.py); a
+        turn being walked goes on. The next `follow` lays the ellipses anew."""
+        self.limiter.value = self.limiter.value * np.array([0.0, 0.0, 1.0])
+        self._steady = False
+
     def follow(self, legs: LegState) -> None:
         """Lay each leg's ellipse along its foot's stance velocity, stride from its speed."""
         if self._steady:

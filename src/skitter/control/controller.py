@@ -23,6 +23,7 @@ scene asks for the numpy references (`sim.kernels`); the engine is reached only 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -34,6 +35,7 @@ from skitter.control.clearance import Clearance
 from skitter.control.command import WalkCommand
 from skitter.control.display import KinematicDisplay
 from skitter.control.drive import BodyFollow, Grip, JointDrive
+from skitter.control.edge import EdgeWatch
 from skitter.control.landing import Landing
 from skitter.control.legs import LegMode, LegState
 from skitter.control.params import StepParams
@@ -69,6 +71,7 @@ class Tick:
     command: np.ndarray  # (3,) forward, lateral, yaw rate being walked
     kin_q: np.ndarray  # (L, J) the kinematic joint angles (0 in a shorter leg's padding)
     appendage_q: np.ndarray  # (A,) every appendage joint's angle, flat
+    surface: np.ndarray  # (L,) int: the surface under each planted foot, -1 elsewhere
 
 
 class HybridController:
@@ -105,6 +108,10 @@ class HybridController:
         self.landing = Landing(backend, chains, params)
         self.swings = Swings(backend, params, self.landing)
         self.stepper = Stepper(backend, control, params, self.clock, self.swings, self.landing)
+        leg_length = float(chains.lengths.sum(axis=1).mean())
+        self.edge = EdgeWatch(
+            control.at_edge, backend, params, leg_length, self.landing, morphology.walk_heading
+        )
         self.segment_legs = SegmentLegs(
             chains, morphology.segment_origins, params.footholds, params.own_footholds
         )
@@ -182,6 +189,9 @@ class HybridController:
             self.trunk.update(body.posture)
         else:
             kin_feet, force = self.step_by_step(body, state, walking, planted)
+        # A search that found nothing ahead this tick: a drop? Then stop at once (edge.py).
+        if walking and self.edge.look(state.time, self.walk.value, legs.direction, body.posture):
+            self.walk.halt()
         return self._finish(body, state, kin_feet, planted, force)
 
     def step_by_step(
@@ -278,6 +288,7 @@ class HybridController:
             self.walk.value.copy(),
             body.q,
             self.appendages.q,
+            np.where(planted, legs.surface, -1),
         )
 
     def _stand_on(self, feet: np.ndarray, forward: np.ndarray, up: np.ndarray) -> Posture:
@@ -316,7 +327,12 @@ class HybridController:
     # -- steering ------------------------------------------------------------------------
     def set_command(self, target: np.ndarray) -> None:
         """Steer toward (forward m/s, lateral m/s, yaw rad/s), scaled into the feet's limit."""
-        self.walk.set(target)
+        self.walk.set(self.edge.steer(target, self.posture))
+
+    @property
+    def events(self) -> list[dict[str, Any]]:
+        """What the controller met during the run (an edge), each {"t": s, "kind": ...}."""
+        return self.edge.events
 
     @property
     def command(self) -> np.ndarray:

@@ -37,6 +37,9 @@ class Landing:
         self.compiled_aim = kernel("landing", "aim") if backend.compiled else None
         self.side = np.ascontiguousarray(chains.side, np.float64)
         self.reach = np.ascontiguousarray(params.reach, np.float64)
+        # Legs whose last search found no foothold ahead along their stride, not even
+        # across a gap: a drop may lie ahead (edge.py reads and clears it).
+        self.none_ahead = np.zeros(chains.n_legs, dtype=bool)
 
     def _inward(
         self, which: np.ndarray, nominal: np.ndarray, toward: np.ndarray, p: Posture
@@ -111,6 +114,9 @@ class Landing:
         if len(rows):
             found, point = found.copy(), point.copy()
             there, where, body = self._across_gap(legs, target, which[rows], ends[rows])
+            along = legs.direction[which[rows]] @ target.rotation.T
+            ahead = there & (((where - ends[rows]) * along).sum(axis=1) > 0.0)
+            self.none_ahead[which[rows[~ahead]]] = True
             found[rows] |= there
             point[rows] = np.where(there[:, None], where, point[rows])
             moved = which[rows[there]]  # the touch-down plants on the foothold found instead

@@ -56,6 +56,8 @@ class LegState:
     held_by_distance: np.ndarray  # (L,) bool
     search_left: np.ndarray  # (L,) how much further a SEARCH foot may reach down
     missed: np.ndarray  # (L,) int: searches that ended HANGING
+    # The surface a foot last touched down on (an index into `Backend.surface_names`).
+    surface: np.ndarray  # (L,) int, -1 before it has
     n_legs: int = field(init=False)
 
     def __post_init__(self) -> None:
@@ -83,6 +85,7 @@ class LegState:
             held_by_distance=np.zeros(L, dtype=bool),
             search_left=np.zeros(L),
             missed=np.zeros(L, dtype=int),
+            surface=np.full(L, -1, dtype=int),
         )
 
     @property

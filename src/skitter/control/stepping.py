@@ -40,6 +40,7 @@ def plant(
     legs.anchor_local[which] = backend.to_local(bodies, points)
     legs.feet[which] = points
     legs.free_feet[which] = points
+    legs.surface[which] = backend.surfaces(bodies, points)
 
 
 def lift_off(

@@ -1,0 +1,148 @@
+"""Edge awareness: a drop ahead stops the walk, or turns it back (`control.at_edge`).
+
+The foothold search is the first to know: a swing whose search finds nothing ahead along
+its stride, not even across a gap (landing.py `none_ahead`), may be at an edge. Only then
+is the way ahead probed, along the walking direction from the front of the footprint out
+to half a leg's length beyond it: a broad face within a foot's search depth below the
+footprint's plane, or a narrow support (a thread, a rod) within that depth of the probes,
+means the support goes on and the walk is left alone. Where nothing does, the creature is
+at an edge: with "stop" the command's motion toward the drop is taken out (it stands, its
+feet planted, and may still turn or walk away); with "turn" it turns in place until it
+faces away from the drop, then walks its command again. Either is recorded as an event.
+
+Nothing here runs on a tick where no search came up empty ahead, so a walk that never
+meets a drop is the walk it was.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from skitter.backend.interface import Backend
+from skitter.control.landing import Landing
+from skitter.control.params import StepParams
+from skitter.geometry import normalize
+from skitter.posture import Posture
+from skitter.steering import walking_to_body
+
+__all__ = ["EdgeWatch"]
+
+# Probes beyond the front of the footprint, in units of the mean leg length: where the
+# foothold search looked past a swing's end (landing.py, up to half a leg's length).
+_PROBES = np.array([0.25, 0.375, 0.5])
+# Turning back ends once the walking direction is this far from the drop's (cos 170°).
+_TURNED_COS = -0.985
+
+
+class EdgeWatch:
+    """Watches for a drop ahead and steers away from it, as `action` says."""
+
+    def __init__(
+        self,
+        action: str,
+        backend: Backend,
+        params: StepParams,
+        leg_length: float,
+        landing: Landing,
+        heading: float,
+    ) -> None:
+        self.action = action
+        self.backend = backend
+        self.params = params
+        self.landing = landing
+        self.heading = heading  # the walking heading (rad from forward toward the left)
+        self.probes = _PROBES * leg_length
+        self.leave = leg_length  # it is past the edge once this far from where it stopped
+        self.events: list[dict[str, Any]] = []
+        self.drop: np.ndarray | None = None  # world: the way to the drop, in the tangent plane
+        self.where: np.ndarray | None = None  # where the body stood when it found the drop
+        self.turning = False
+        self._steered = np.zeros(3)
+
+    def look(
+        self, time: float, walked: np.ndarray, direction: np.ndarray, posture: Posture
+    ) -> bool:
+        """After a tick's stepping: whether a search that found nothing ahead means a drop
+        (True: a new one, to stop at at once). `walked` is the command walked and
+        `direction` (L, 3) each leg's stride direction (body frame), `posture` the body's."""
+        flagged = self.landing.none_ahead
+        if not flagged.any():
+            return False
+        # A leg in the front of the footprint, along its own stride: a rear leg's search
+        # ends among the others' footholds, where a miss says nothing of the way ahead.
+        front = (self.params.footholds * direction).sum(axis=1) > 0.0
+        ahead = bool((flagged & front).any())
+        flagged[:] = False
+        if not ahead:
+            return False
+        if self.drop is not None and self.where is not None:
+            if float(np.linalg.norm(posture.position - self.where)) < self.leave:
+                return False  # the drop it already knows
+            self.drop = self.where = None
+            self.turning = False
+        R = posture.rotation
+        way = R[:, 0] * walked[0] + R[:, 1] * walked[1]
+        way -= (way @ posture.up) * posture.up
+        if float(np.linalg.norm(way)) < 1e-6:
+            return False  # turning in place: no way ahead to probe
+        way = normalize(way)
+        if not self._drop_ahead(way, posture):
+            return False
+        self.drop, self.where = way, posture.position.copy()
+        self.turning = self.action == "turn"
+        self.events.append({"t": round(float(time), 6), "kind": "edge", "action": self.action})
+        return True
+
+    def _drop_ahead(self, way: np.ndarray, p: Posture) -> bool:
+        """No support within a foot's search depth along `way` beyond the footprint."""
+        params = self.params
+        front = float(((params.footholds @ p.rotation.T) @ way).max())
+        plane = p.position - params.body_height * p.up  # the footprint's plane
+        depth = params.step_height + params.search_depth
+        points = plane + np.outer(front + self.probes, way)
+        # A face rising ahead (the foot of a slope, a wall): the support turns up, on.
+        lifted = plane + params.step_height * p.up
+        far = front + float(self.probes[-1])
+        rising = self.backend.cast_rays(lifted[None], way[None], far)
+        if np.isfinite(rising.distance).any():
+            return False
+        down = np.broadcast_to(-p.up, points.shape)
+        hits = self.backend.cast_rays(points + params.step_height * p.up, down, depth + depth)
+        broad = np.isfinite(hits.distance) & (hits.distance <= params.step_height + depth)
+        broad &= hits.normal @ p.up >= 0.5
+        narrow, _, _ = self.backend.nearest_support_points(points, depth)
+        return not (broad.any() or narrow.any())
+
+    def steer(self, asked: np.ndarray, posture: Posture | None) -> np.ndarray:
+        """The command to walk (walking frame), given the one `asked`: unchanged (the same
+        array) away from a known drop."""
+        if self.drop is None or posture is None:
+            return asked
+        R = posture.rotation
+        if self.turning:
+            facing = R[:, 0] * np.cos(self.heading) + R[:, 1] * np.sin(self.heading)
+            if float(facing @ self.drop) <= _TURNED_COS:
+                self.turning = False  # it faces away: its command walks it back
+            else:
+                return self._hold(np.array([0.0, 0.0, self.params.max_yaw_rate * 0.8]))
+        if self.action == "turn":
+            return asked
+        # Stop: no motion toward the drop; the rest of the command (a turn, a step away) stands.
+        body = walking_to_body(np.asarray(asked, float), self.heading)
+        toward = R[:, :2].T @ self.drop  # the drop's direction in the body's plane
+        norm = float(np.linalg.norm(toward))
+        if norm > 1e-9:
+            toward = toward / norm
+            along = float(body[:2] @ toward)
+            if along > 0.0:
+                body = body.copy()
+                body[:2] -= along * toward
+        return self._hold(walking_to_body(body, -self.heading))
+
+    def _hold(self, command: np.ndarray) -> np.ndarray:
+        """The same array while the command stands, so the walk is not laid anew each tick."""
+        if not np.array_equal(command, self._steered):
+            self._steered = command
+        return self._steered
