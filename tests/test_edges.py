@@ -73,3 +73,21 @@ def test_turning_back_walks_it_toward_the_start(turned: tuple[dict, Any]) -> Non
     late = t >= t[-1] - 2.0
     back = -(pos[late][-1] - pos[late][0]) @ walk_dir / (t[late][-1] - t[late][0])
     assert back > 0.1
+
+
+def test_the_wall_climb_run_on_stops_below_the_top(tmp_path: Path) -> None:
+    """The `wall` scene run past its 8 s reaches the wall's top edge, where it used to
+    flail and fall (1.47 m at 11.9 s): now it stops there, every foot planted on the face
+    below the top (1.8 m), and stands."""
+    run_scene("wall", seconds=13.0, out=tmp_path / "wall", video=False)
+    metrics = json.loads((tmp_path / "wall" / "metrics.json").read_text())
+    a = np.load(tmp_path / "wall" / "trajectory.npz")
+    assert metrics["status"] == "ok"
+    assert [e["action"] for e in metrics["events"] if e["kind"] == "edge"] == ["stop"]
+    assert metrics["surfaces_visited"] == ["wall:-x"]
+    feet = a["foot_pos"][-1]
+    assert a["foot_attached"][-1].all() and feet[:, 2].max() < 1.8
+    assert np.abs(feet[:, 0] - 0.5).max() < 0.002  # on the face (x = 0.5), not off it
+    late = a["t"] >= a["t"][-1] - 2.0
+    assert np.ptp(a["body_pos"][late], axis=0).max() < 0.002
+    assert a["body_pos"][-1, 2] > 1.5  # it climbed to the top first
