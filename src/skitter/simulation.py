@@ -426,7 +426,7 @@ class Simulation:
         wall = time.perf_counter() - wall_start
         for w in self.walkers:  # what each controller met (an edge: control/edge.py)
             named = {"creature": w.name} if self.run.members else {}
-            self.events.extend({**e, **named} for e in w.controller.events)
+            self.events.extend({**e, **named} for e in w.controller.take_events())
         each = [self._arrays(w, recorders[id(w)]) for w in self.walkers]
         info = {
             "status": status,

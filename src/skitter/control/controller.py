@@ -329,10 +329,10 @@ class HybridController:
         """Steer toward (forward m/s, lateral m/s, yaw rad/s), scaled into the feet's limit."""
         self.walk.set(self.edge.steer(target, self.posture))
 
-    @property
-    def events(self) -> list[dict[str, Any]]:
-        """What the controller met during the run (an edge), each {"t": s, "kind": ...}."""
-        return self.edge.events
+    def take_events(self) -> list[dict[str, Any]]:
+        """What the controller met since last asked (an edge), each {"t": s, "kind": ...}."""
+        events, self.edge.events = self.edge.events, []
+        return events
 
     @property
     def command(self) -> np.ndarray:

@@ -2,8 +2,8 @@
 
 The foothold search is the first to know: a swing whose search finds nothing ahead along
 its stride, not even across a gap (landing.py `none_ahead`), may be at an edge. Only then
-is the way ahead probed, along the walking direction from the front of the footprint out
-to half a leg's length beyond it: a broad face within a foot's search depth below the
+is the way ahead probed, along the walking direction from a quarter of a leg's length to a
+leg's length beyond the front of the footprint: a broad face within a foot's search depth below the
 footprint's plane, or a narrow support (a thread, a rod) within that depth of the probes,
 means the support goes on and the walk is left alone. Where nothing does, the creature is
 at an edge: with "stop" the command's motion toward the drop is taken out (it stands, its
@@ -29,9 +29,11 @@ from skitter.steering import walking_to_body
 
 __all__ = ["EdgeWatch"]
 
-# Probes beyond the front of the footprint, in units of the mean leg length: where the
-# foothold search looked past a swing's end (landing.py, up to half a leg's length).
-_PROBES = np.array([0.25, 0.375, 0.5])
+# Probes beyond the front of the footprint, in units of the mean leg length: from where the
+# foothold search looked past a swing's end (landing.py, up to half a leg's length) out to
+# a leg's length, an eighth apart, so a gap a step can cross (a seam between boards for an
+# ant-sized creature) is no drop.
+_PROBES = np.linspace(0.25, 1.0, 7)
 # Turning back ends once the walking direction is this far from the drop's (cos 170°).
 _TURNED_COS = -0.985
 
