@@ -190,7 +190,8 @@ class HybridController:
         else:
             kin_feet, force = self.step_by_step(body, state, walking, planted)
         # A search that found nothing ahead this tick: a drop? Then stop at once (edge.py).
-        if walking and self.edge.look(state.time, self.walk.value, legs.direction, body.posture):
+        looks = walking and self.landing.any_none_ahead  # one attribute read on most ticks
+        if looks and self.edge.look(state.time, self.walk.value, legs.direction, body.posture):
             self.walk.halt()
         return self._finish(body, state, kin_feet, planted, force)
 

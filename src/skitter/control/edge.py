@@ -69,9 +69,10 @@ class EdgeWatch:
         """After a tick's stepping: whether a search that found nothing ahead means a drop
         (True: a new one, to stop at at once). `walked` is the command walked and
         `direction` (L, 3) each leg's stride direction (body frame), `posture` the body's."""
-        flagged = self.landing.none_ahead
-        if not flagged.any():
+        if not self.landing.any_none_ahead:
             return False
+        flagged = self.landing.none_ahead
+        self.landing.any_none_ahead = False
         # A leg in the front of the footprint, along its own stride: a rear leg's search
         # ends among the others' footholds, where a miss says nothing of the way ahead.
         front = (self.params.footholds * direction).sum(axis=1) > 0.0

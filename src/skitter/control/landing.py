@@ -40,6 +40,7 @@ class Landing:
         # Legs whose last search found no foothold ahead along their stride, not even
         # across a gap: a drop may lie ahead (edge.py reads and clears it).
         self.none_ahead = np.zeros(chains.n_legs, dtype=bool)
+        self.any_none_ahead = False  # any of them: one attribute read for the tick to ask
 
     def _inward(
         self, which: np.ndarray, nominal: np.ndarray, toward: np.ndarray, p: Posture
@@ -116,7 +117,9 @@ class Landing:
             there, where, body = self._across_gap(legs, target, which[rows], ends[rows])
             along = legs.direction[which[rows]] @ target.rotation.T
             ahead = there & (((where - ends[rows]) * along).sum(axis=1) > 0.0)
-            self.none_ahead[which[rows[~ahead]]] = True
+            if not ahead.all():
+                self.none_ahead[which[rows[~ahead]]] = True
+                self.any_none_ahead = True
             found[rows] |= there
             point[rows] = np.where(there[:, None], where, point[rows])
             moved = which[rows[there]]  # the touch-down plants on the foothold found instead
