@@ -64,6 +64,11 @@ def test_all_ten_cross_the_bridge(colony: Run) -> None:
         assert distance >= 0.8 * gap, name
         assert body[0, 0] < x0 and body[-1, 0] > x0 + gap, name
         assert np.abs(body[:, 1]).max() < 0.1, name
+    # The bridge goes on: an ant that took a fold of the sagging boards for a drop walked on
+    # once it looked again (control/edge.py `recheck`); none ends standing mid-bridge.
+    for name in ANTS:
+        actions = [e["action"] for e in metrics["events"] if e.get("creature") == name]
+        assert actions.count("stop") == actions.count("resume"), (name, actions)
 
 
 def test_the_supports_carry_the_whole_column(colony: Run) -> None:

@@ -195,6 +195,8 @@ class HybridController:
         looks = walking and self.landing.any_none_ahead  # one attribute read on most ticks
         if looks and self.edge.look(state.time, self.walk.value, legs.direction, body.posture):
             self.walk.halt()
+        elif self.edge.drop is not None:  # standing at one: does the support go on now?
+            self.edge.recheck(state.time, body.posture)
         return self._finish(body, state, kin_feet, planted, force)
 
     def step_by_step(

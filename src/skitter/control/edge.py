@@ -3,12 +3,16 @@
 The foothold search is the first to know: a swing whose search finds nothing ahead along
 its stride, not even across a gap (landing.py `none_ahead`), may be at an edge. Only then
 is the way ahead probed, along the walking direction from a quarter of a leg's length to a
-leg's length beyond the front of the footprint: a broad face within a foot's search depth below the
-footprint's plane, or a narrow support (a thread, a rod) within that depth of the probes,
-means the support goes on and the walk is left alone. Where nothing does, the creature is
+leg's length beyond the front of the footprint: a face turned toward it from a foot's
+search depth above the footprint's plane to a leg's length below it, or a narrow support
+(a thread, a rod) within that depth of the probes, means the support goes on and the walk
+is left alone. Where nothing does, the creature is
 at an edge: with "stop" the command's motion toward the drop is taken out (it stands, its
 feet planted, and may still turn or walk away); with "turn" it turns in place until it
 faces away from the drop, then walks its command again. Either is recorded as an event.
+A support moves, so a creature stopped at a drop looks again now and then, and walks on
+(`resume`, an event too) once every probe finds support: a board sagging out of reach
+under a column of creatures comes back; a real edge stays one.
 
 Nothing here runs on a tick where no search came up empty ahead, so a walk that never
 meets a drop is the walk it was.
@@ -36,6 +40,7 @@ __all__ = ["EdgeWatch"]
 _PROBES = np.linspace(0.25, 1.0, 7)
 # Turning back ends once the walking direction is this far from the drop's (cos 170°).
 _TURNED_COS = -0.985
+RECHECK_S = 0.2  # how often a creature stopped at a drop looks again (`EdgeWatch.recheck`)
 
 
 class EdgeWatch:
@@ -62,6 +67,7 @@ class EdgeWatch:
         self.where: np.ndarray | None = None  # where the body stood when it found the drop
         self.turning = False
         self._steered = np.zeros(3)
+        self._checked = -np.inf  # when `recheck` last looked
 
     def look(
         self, time: float, walked: np.ndarray, direction: np.ndarray, posture: Posture
@@ -94,29 +100,51 @@ class EdgeWatch:
         if not self._drop_ahead(way, posture):
             return False
         self.drop, self.where = way, posture.position.copy()
+        self._checked = float(time)
         self.turning = self.action == "turn"
         self.events.append({"t": round(float(time), 6), "kind": "edge", "action": self.action})
         return True
 
     def _drop_ahead(self, way: np.ndarray, p: Posture) -> bool:
         """No support within a foot's search depth along `way` beyond the footprint."""
+        held = self._held_ahead(way, p)
+        return held is not None and not held.any()
+
+    def _held_ahead(self, way: np.ndarray, p: Posture) -> np.ndarray | None:
+        """Which probes along `way` beyond the footprint find a support within a foot's
+        search depth (a broad face below, or a narrow support near); None where a face
+        rises ahead (the foot of a slope, a wall): the support turns up, on."""
         params = self.params
         front = float(((params.footholds @ p.rotation.T) @ way).max())
         plane = p.position - params.body_height * p.up  # the footprint's plane
         depth = params.step_height + params.search_depth
         points = plane + np.outer(front + self.probes, way)
-        # A face rising ahead (the foot of a slope, a wall): the support turns up, on.
         lifted = plane + params.step_height * p.up
         far = front + float(self.probes[-1])
         rising = self.backend.cast_rays(lifted[None], way[None], far)
         if np.isfinite(rising.distance).any():
-            return False
+            return None
+        # Down onto a face, from a search depth above the plane to a leg's length below it:
+        # the support may rise ahead as well as fall, and a body pitched in a fold of the
+        # support (a sagging bridge's boards under a column of creatures) probes above it.
         down = np.broadcast_to(-p.up, points.shape)
-        hits = self.backend.cast_rays(points + params.step_height * p.up, down, depth + depth)
-        broad = np.isfinite(hits.distance) & (hits.distance <= params.step_height + depth)
-        broad &= hits.normal @ p.up >= 0.5
+        hits = self.backend.cast_rays(points + depth * p.up, down, depth + self.leave)
+        broad = np.isfinite(hits.distance) & (hits.normal @ p.up > 0.0)
         narrow, _, _ = self.backend.nearest_support_points(points, depth)
-        return not (broad.any() or narrow.any())
+        return np.asarray(broad | narrow, dtype=bool)
+
+    def recheck(self, time: float, posture: Posture) -> None:
+        """Standing at a known drop ("stop"): look again every `RECHECK_S`. A support
+        moves: a sagging board ahead, a swaying branch, may have been out of reach when it
+        was first probed. Where every probe finds support now, the walk goes on (an
+        event, `resume`); one that still finds none keeps it standing."""
+        if self.drop is None or self.action != "stop" or time - self._checked < RECHECK_S:
+            return
+        self._checked = time
+        held = self._held_ahead(self.drop, posture)
+        if held is None or held.all():
+            self.drop = self.where = None
+            self.events.append({"t": round(float(time), 6), "kind": "edge", "action": "resume"})
 
     def steer(self, asked: np.ndarray, posture: Posture | None) -> np.ndarray:
         """The command to walk (walking frame), given the one `asked`: unchanged (the same
