@@ -428,6 +428,35 @@ def test_ray_gives_the_rows_of_the_process_pool(
         }
 
 
+def _ray_processes(since: float) -> list[psutil.Process]:
+    """Ray's own processes (its raylet, GCS server, workers) started after `since`."""
+    found = []
+    for p in psutil.process_iter(["name", "cmdline", "create_time"]):
+        with contextlib.suppress(psutil.Error):
+            text = " ".join([p.info["name"] or "", *(p.info["cmdline"] or [])]).lower()
+            if p.info["create_time"] >= since and ("raylet" in text or "gcs_server" in text):
+                found.append(p)
+    return found
+
+
+def test_a_local_ray_started_for_the_sweep_gives_the_pools_rows_and_goes(
+    four_flat: tuple[Path, list[dict[str, Any]]], tmp_path: Path
+) -> None:
+    """`--ray` with no address: the sweep starts a Ray of its own, gets the process pool's
+    rows, and stops that Ray when it ends: none of Ray's processes outlive it."""
+    spec, rows = four_flat
+    out = tmp_path / "local_ray"
+    since = time.time() - 1.0
+    done = sweep(spec, out, "--ray")
+    assert done.returncode == 0, done.stderr
+    on_ray = assert_unique_rows(out, 4)
+    assert [comparable(r) for r in on_ray] == [comparable(r) for r in rows]
+    deadline = time.monotonic() + 30.0
+    while _ray_processes(since) and time.monotonic() < deadline:
+        time.sleep(0.5)
+    assert not _ray_processes(since), [p.info["cmdline"] for p in _ray_processes(since)]
+
+
 MASS_AXIS = 'scene = "flat"\n[[axes]]\nkey = "creature.mass_scale"\n'
 RANDOM_MASS_AXIS = 'scene = "flat"\nsamples = 3\n[[axes]]\nkey = "creature.mass_scale"\n'
 
