@@ -40,6 +40,7 @@ __all__ = [
     "load_scene",
     "packaged_names",
     "parse_overrides",
+    "read_toml",
 ]
 
 
@@ -112,7 +113,7 @@ _BOMS = (
 MAX_FILE_BYTES = 16 * 2**20  # a scene or creature file; the packaged ones are a few kB
 
 
-def _read_toml(path: Path) -> dict[str, Any]:
+def read_toml(path: Path) -> dict[str, Any]:
     """Parse a TOML file, read as bytes and decoded as UTF-8 so a bad byte is named."""
     try:
         size = path.stat().st_size
@@ -211,7 +212,7 @@ def _load(
     Returns the config, the source naming it in errors and the parsed table."""
     path = find_file(name_or_path, kind)
     source = str(path) if "/" in name_or_path or name_or_path.endswith(".toml") else name_or_path
-    data = _read_toml(path)
+    data = read_toml(path)
     if overrides:
         _apply_overrides(data, overrides, f"{source} ({override_label})")
     return from_dict(cls, data, source), source, data

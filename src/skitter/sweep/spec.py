@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from skitter.config.load import _read_toml  # the scene files' reader: UTF-8, sizes, BOMs
+from skitter.config.load import read_toml  # the scene files' reader: UTF-8, sizes, BOMs
 from skitter.errors import ConfigError
 
 __all__ = ["AXIS_KINDS", "MAX_RUNS", "Axis", "SweepSpec", "load_spec"]
@@ -74,7 +74,7 @@ def load_spec(path: Path) -> SweepSpec:
         raise ConfigError(source, "", "is a folder, not a file")
     if not Path(path).is_file():
         raise ConfigError(source, "", "file not found")
-    data = _read_toml(Path(path))
+    data = read_toml(Path(path))
     unknown = sorted(set(data) - _TOP_KEYS)
     if unknown:
         known = ", ".join(sorted(_TOP_KEYS))
