@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable, Iterator, Mapping
-from contextlib import contextmanager, nullcontext
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -138,8 +138,7 @@ def simulate(
 def _published(target: Path | None) -> Iterator[Path | None]:
     """The staged run folder of `target` (outputs.staged_output), or None without one."""
     if target is None:
-        with nullcontext(None) as nothing:
-            yield nothing
+        yield None
         return
     from skitter.outputs import staged_output
 

@@ -106,6 +106,13 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     return -out if out[0] < 0 else out
 
 
+def quat_up(q: np.ndarray) -> np.ndarray:
+    """The local z axis in the world (..., 3) of unit w-first quaternions (..., 4): the up
+    of a free joint's body read from its quaternion (unnormalised, as the engine keeps it)."""
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=-1)
+
+
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrices (..., 3, 3) of w-first quaternions (..., 4)."""
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from skitter.gaits import relative_phases
-from skitter.geometry import plane_axes
+from skitter.geometry import plane_axes, quat_up
 
 __all__ = [
     "SHARED_ARRAYS",
@@ -82,9 +82,7 @@ def up_turn_deg(arrays: dict[str, np.ndarray]) -> float:
     per = max(round(float(arrays["gait_period"]) / dt), 1)
     if n < 2 * per:
         return 0.0
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    up = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=1)
-    means = up[: n // per * per].reshape(-1, per, 3).mean(axis=1)
+    means = quat_up(q)[: n // per * per].reshape(-1, per, 3).mean(axis=1)
     means /= np.linalg.norm(means, axis=1, keepdims=True)
     cos = np.clip((means[1:] * means[:-1]).sum(axis=1), -1.0, 1.0)
     return float(np.degrees(np.arccos(cos)).sum())

@@ -20,6 +20,7 @@ import numpy as np
 
 from skitter.backend import Backend, World
 from skitter.footholds import first_entry
+from skitter.geometry import quat_up
 from skitter.kernels import kernel
 from skitter.kernels.status import CROSSED, DROPPED, LEFT, OK, ROLLED
 from skitter.units import length
@@ -43,9 +44,7 @@ def check_reference(
         far = float(np.abs(pose[:3]).max())
         off = pose[:3] - kin_roots[i]
         gap = math.sqrt(float(off @ off))
-        w, x, y, z = pose[3:7]
-        up = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
-        tilt = float(up @ kin_ups[i])
+        tilt = float(quat_up(pose[3:7]) @ kin_ups[i])
         if far > extent:
             code[i], value[i] = LEFT, far
         elif crossed[i]:
