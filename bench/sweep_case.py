@@ -3,9 +3,11 @@ must reach at least 1.8 times the throughput of 1).
 
 Throughput is runs over the whole command's wall time (planning, the workers' start and
 warm-up, the runs, the table), so that what a user waits for is what is measured. The
-runs are 5 s of the bridge (about 2 s of wall each) so that the sweep's fixed cost, about
-3 s, is small beside the work. `make bench` pins itself to one core; the sweep is given
-every core this machine has (it is the one case about using more than one)."""
+runs are 5 s of the bridge (about 0.75 s of wall each); the sweep's fixed cost is about
+3 s. The pair (1 worker, then 2) is timed ROUNDS times and the round with the median ratio
+reported: on this shared machine one pair's ratio moves by 0.2. `make bench` pins itself
+to one core; the sweep is given every core this machine has (it is the one case about
+using more than one)."""
 
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ from pathlib import Path
 __all__ = ["SWEEP_SCALING_TARGET", "sweep_scaling"]
 
 SWEEP_SCALING_TARGET = 1.8  # 2 workers' throughput over 1 worker's
+ROUNDS = 3
 SPEC = """\
 scene = "bridge"
 seconds = 5.0
@@ -58,7 +61,8 @@ def _sweep_seconds(spec: Path, out: Path, workers: int) -> tuple[float, float]:
 
 def sweep_scaling() -> dict:
     """Wall seconds and runs per second of the 16-run sweep at 1 and at 2 workers, each into
-    a fresh folder (nothing resumed), and their throughput ratio. `cores_used_*` (CPU
+    a fresh folder (nothing resumed), and their throughput ratio: of the median of ROUNDS
+    rounds. `cores_used_*` (CPU
     seconds over wall seconds) tell a busy machine from a pool that does not scale: on a
     machine whose cores others keep busy, 2 workers get no more CPU than 1 (Linux shares
     the CPU between sessions first, then between a session's processes: sched_autogroup),
@@ -66,10 +70,17 @@ def sweep_scaling() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         spec = Path(tmp) / "bench.toml"
         spec.write_text(SPEC, encoding="utf-8")
-        timed = {n: _sweep_seconds(spec, Path(tmp) / f"w{n}", n) for n in (1, 2)}
+        rounds = [
+            {n: _sweep_seconds(spec, Path(tmp) / f"r{r}w{n}", n) for n in (1, 2)}
+            for r in range(ROUNDS)
+        ]
+    ratios = [r[1][0] / r[2][0] for r in rounds]
+    timed = rounds[ratios.index(sorted(ratios)[len(ratios) // 2])]
     seconds = {n: wall for n, (wall, _) in timed.items()}
     runs = 16
     return {
+        "rounds": ROUNDS,
+        "round_ratios": ratios,
         "cores_used_1_worker": timed[1][1] / timed[1][0],
         "cores_used_2_workers": timed[2][1] / timed[2][0],
         "runs": runs,

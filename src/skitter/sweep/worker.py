@@ -92,4 +92,10 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main(sys.argv[1:]))
+    code = main(sys.argv[1:])
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # Skip the interpreter's teardown (the engine's and the compiled kernels' finalisers):
+    # it costs a third of a second a worker, paid by the sweep at its end, and a worker
+    # has nothing left to clean up once its last run is published.
+    os._exit(code)
