@@ -74,12 +74,61 @@ def test_square_is_followed_and_arrives() -> None:
     path = metrics["path"]
     assert path["arrived"] and path["time_to_arrive_s"] < 40.0
     assert path["cross_track_mean_m"] < 0.5 * metrics["body_length_m"]
-    # The reported error agrees with the trajectory.
+    # The reported error agrees with the trajectory: the distance to the path in the
+    # plane of the body's up, here within a millimetre of the horizontal distance.
     a = result.arrays
+    from skitter.geometry import quat_up
     from skitter.steering import polyline_distance
 
-    errors = [polyline_distance(p, a["path"])[0] for p in a["body_pos"]]
+    ups = quat_up(a["body_quat"])
+    pairs = zip(a["body_pos"], ups, strict=True)
+    errors = [polyline_distance(p, a["path"], up=u)[0] for p, u in pairs]
     assert abs(np.mean(errors) - path["cross_track_mean_m"]) < 1e-12
+    flat = [polyline_distance(p, a["path"])[0] for p in a["body_pos"]]
+    assert abs(np.mean(flat) - path["cross_track_mean_m"]) < 1e-3
+
+
+def test_a_path_up_a_wall_is_followed_in_the_walls_plane() -> None:
+    """Waypoints on the wall's face (x = 0.5): up it, then across it. Pursuit steers in the
+    plane of the face (the horizontal x-y of a level walk says nothing on a wall), so the
+    spider arrives, close to its path, at the last waypoint; the horizontal pursuit it
+    replaced walked on up past it."""
+    goal = "goal={waypoints=[[0.5, 0.0, 0.6], [0.5, 0.3, 0.8]], lookahead=0.15}"
+    result, metrics, sim = _run("wall", 20.0, goal)
+    assert result.status == "arrived", result.reason
+    path = metrics["path"]
+    assert path["time_to_arrive_s"] < 10.0
+    assert path["cross_track_mean_m"] < 0.02 and path["cross_track_max_m"] < 0.05
+    a = result.arrays
+    end = a["body_pos"][-1]
+    # On the wall still (up along -x, the body off the face by about its height), within
+    # the arrival radius of the last waypoint in the face's plane.
+    from skitter.geometry import quat_up
+
+    assert quat_up(a["body_quat"][-1]) @ np.array([-1.0, 0.0, 0.0]) > 0.95
+    assert np.hypot(end[1] - 0.3, end[2] - 0.8) < sim.run.scene.goal.arrive_radius + 0.005
+    # It turned across the face: its forward ends toward +y, from +z at the start.
+    assert a["kin_forward"][0] @ np.array([0.0, 0.0, 1.0]) > 0.95
+    assert a["kin_forward"][-1] @ np.array([0.0, 1.0, 0.0]) > 0.5
+
+
+def test_pursuit_steers_in_the_plane_of_its_up() -> None:
+    """On a wall (up -x, facing +z) a goal at +y is on the left: a positive (counter-
+    clockwise about up) yaw; reached when near in the face's plane, not from a face a
+    plate's thickness behind it."""
+    from skitter.config.scene import Goal
+
+    goal = Goal(waypoints=((0.5, 0.0, 1.0), (0.5, 0.5, 1.0)), lookahead=0.2)
+    up = np.array([-1.0, 0.0, 0.0])
+    pp = PurePursuit(goal, np.array([0.45, 0.0, 0.0]), 0.2, 1.0, stand_off=0.05)
+    ahead = pp.update(np.array([0.45, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]), up)
+    assert ahead[0] > 0.1 and abs(ahead[2]) < 1e-9
+    left = pp.update(np.array([0.45, 0.0, 0.95]), np.array([0.0, 0.0, 1.0]), up)
+    assert left[2] > 0.0
+    behind = pp.update(np.array([0.7, 0.5, 1.0]), np.array([0.0, 1.0, 0.0]), -up)
+    assert not pp.state.arrived and behind[0] >= 0.0  # 0.2 m behind the face: not there
+    pp.update(np.array([0.45, 0.49, 1.0]), np.array([0.0, 1.0, 0.0]), up)
+    assert pp.state.arrived
 
 
 def test_start_and_stop_keep_the_feet_planted() -> None:

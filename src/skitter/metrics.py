@@ -158,7 +158,11 @@ def steering_metrics(arrays: dict[str, np.ndarray], status: str) -> dict[str, An
     if len(path) >= 2:
         from skitter.steering import polyline_distance
 
-        errors = np.array([polyline_distance(p, path)[0] for p in arrays["body_pos"]])
+        # Off the path in the plane of the surface walked (the body's up): on level ground
+        # the horizontal distance; its height off the face does not count.
+        ups = quat_up(arrays["body_quat"])
+        pairs = zip(arrays["body_pos"], ups, strict=True)
+        errors = np.array([polyline_distance(p, path, up=u)[0] for p, u in pairs])
         arrived = status == "arrived"
         out["path"] = {
             "cross_track_mean_m": float(errors.mean()),

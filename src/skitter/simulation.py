@@ -312,7 +312,11 @@ class Simulation:
             )
         if scene.goal is not None:
             walker.pursuit = PurePursuit(
-                scene.goal, c.posture.position, c.max_speed, 0.8 * c.max_yaw_rate
+                scene.goal,
+                c.posture.position,
+                c.max_speed,
+                0.8 * c.max_yaw_rate,
+                c.params.body_height,
             )
         return walker
 
@@ -577,7 +581,7 @@ class Simulation:
         elif w.pursuit is not None:
             forward = c.walk_forward
             assert c.posture is not None and forward is not None
-            c.set_command(w.pursuit.update(c.posture.position, forward))
+            c.set_command(w.pursuit.update(c.posture.position, forward, c.posture.up))
         elif w.heading_hold is not None:
             forward = c.walk_forward
             assert forward is not None

@@ -147,20 +147,27 @@ class HeadingHold:
 
 
 def polyline_distance(
-    point: np.ndarray, vertices: np.ndarray, segments: slice = slice(None)
+    point: np.ndarray,
+    vertices: np.ndarray,
+    segments: slice = slice(None),
+    up: np.ndarray | None = None,
 ) -> tuple[float, float]:
-    """Distance from `point` to a polyline (horizontal, x-y), and the arc length there.
+    """Distance from `point` to a polyline, in the plane normal to the unit `up` (default
+    +z: the horizontal x-y), and the arc length (in space) there.
 
     `segments` limits the search (a path that crosses itself needs to know where it is)."""
-    p = point[:2]
-    a, b = vertices[:-1, :2], vertices[1:, :2]
+    n = np.array([0.0, 0.0, 1.0]) if up is None else np.asarray(up, float)
+
+    def flat(v: np.ndarray) -> np.ndarray:
+        return v - np.multiply.outer(v @ n, n)
+
+    a, b = vertices[:-1, :3], vertices[1:, :3]
     offset = np.concatenate([[0.0], np.cumsum(np.sqrt(((b - a) ** 2).sum(axis=1)))])
     a, b, offset = a[segments], b[segments], offset[:-1][segments]
-    ab = b - a
-    length = np.sqrt((ab * ab).sum(axis=1))
-    t = np.clip(((p - a) * ab).sum(axis=1) / np.maximum(length**2, 1e-18), 0.0, 1.0)
-    closest = a + t[:, None] * ab
-    d = np.sqrt(((closest - p) ** 2).sum(axis=1))
+    length = np.sqrt(((b - a) ** 2).sum(axis=1))
+    ab, ap = flat(b - a), flat(point[:3] - a)
+    t = np.clip((ap * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-18), 0.0, 1.0)
+    d = np.sqrt(((ap - t[:, None] * ab) ** 2).sum(axis=1))
     i = int(np.argmin(d))
     return float(d[i]), float(offset[i] + t[i] * length[i])
 
@@ -171,66 +178,113 @@ class PursuitState:
     arc: float = 0.0  # progress along the path, metres
 
 
+Point = tuple[float, float, float]
+
+
+def _sub(a: Point, b: Point) -> Point:
+    return a[0] - b[0], a[1] - b[1], a[2] - b[2]
+
+
+def _dot(a: Point, b: Point) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _in_plane(d: Point, up: Point) -> Point:
+    """`d` with its component along the unit `up` taken out."""
+    k = _dot(d, up)
+    return d[0] - k * up[0], d[1] - k * up[1], d[2] - k * up[2]
+
+
 class PurePursuit:
-    """Pure pursuit over waypoints: steer at a point `lookahead` ahead along the path.
+    """Pure pursuit over waypoints, in the tangent plane of the surface walked on: steer at
+    a point `lookahead` ahead along the path.
+
+    The path is a polyline in space, from the start through the waypoints, so waypoints
+    may lie on any face (a wall, a ramp, a table's top): the creature is steered in the
+    plane normal to its body's up, toward the aim point as seen in that plane, and a
+    waypoint counts as reached when it is within `arrive_radius` in that plane and no
+    farther along up than the body stands off its surface (`stand_off`) plus that radius,
+    so a goal on a floor below or a face above is not taken as reached. On level ground
+    this is the horizontal pursuit it always was.
 
     Forward speed falls with the heading error (cos), so a sharp corner becomes a turn
     nearly in place; the yaw rate is v·2 sin(α)/lookahead, or a proportional turn when the
     creature is nearly stopped, clipped to what the feet can do.
     """
 
-    def __init__(self, goal: Goal, start: np.ndarray, nominal_speed: float, max_yaw_rate: float):
+    def __init__(
+        self,
+        goal: Goal,
+        start: np.ndarray,
+        nominal_speed: float,
+        max_yaw_rate: float,
+        stand_off: float = 0.0,
+    ) -> None:
         self.goal = goal
         self.path = np.vstack([start[None, :3], np.asarray(goal.waypoints, float)])
         # Plain floats: the per-tick work is a few segments, cheaper without numpy.
-        self._xy = [(float(x), float(y)) for x, y in self.path[:, :2]]
-        self._len = [math.dist(a, b) for a, b in zip(self._xy[:-1], self._xy[1:], strict=True)]
+        self._points: list[Point] = [(float(x), float(y), float(z)) for x, y, z in self.path]
+        pairs = zip(self._points[:-1], self._points[1:], strict=True)
+        self._len = [math.dist(a, b) for a, b in pairs]
         self._ends = list(np.cumsum(self._len))
         self.total = float(self._ends[-1])
         self.speed = goal.speed if goal.speed is not None else 0.8 * nominal_speed
         self.max_yaw_rate = max_yaw_rate
+        self.stand_off = stand_off
         self.state = PursuitState()
         self._segment = 0
 
-    def _point_at(self, arc: float) -> tuple[float, float]:
+    def _point_at(self, arc: float) -> Point:
         arc = min(max(arc, 0.0), self.total)
         i = min(bisect.bisect_left(self._ends, arc), len(self._len) - 1)
         t = (arc - (self._ends[i] - self._len[i])) / max(self._len[i], 1e-12)
-        (ax, ay), (bx, by) = self._xy[i], self._xy[i + 1]
-        return ax + t * (bx - ax), ay + t * (by - ay)
+        a, b = self._points[i], self._points[i + 1]
+        return a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])
 
-    def _progress(self, x: float, y: float) -> float:
-        """Arc length of the nearest point on the current segment or the next: a path that
-        comes back to its start is not taken as done when it begins."""
+    def _progress(self, p: Point, up: Point) -> float:
+        """Arc length of the nearest point, in the tangent plane, on the current segment or
+        the next: a path that comes back to its start is not taken as done when it begins."""
         best, arc = math.inf, 0.0
         for i in range(self._segment, min(self._segment + 2, len(self._len))):
-            (ax, ay), (bx, by) = self._xy[i], self._xy[i + 1]
-            dx, dy = bx - ax, by - ay
-            t = ((x - ax) * dx + (y - ay) * dy) / max(dx * dx + dy * dy, 1e-18)
-            t = min(max(t, 0.0), 1.0)
-            d = math.hypot(x - ax - t * dx, y - ay - t * dy)
+            a, b = self._points[i], self._points[i + 1]
+            ab, ap = _in_plane(_sub(b, a), up), _in_plane(_sub(p, a), up)
+            t = min(max(_dot(ap, ab) / max(_dot(ab, ab), 1e-18), 0.0), 1.0)
+            off = (ap[0] - t * ab[0], ap[1] - t * ab[1], ap[2] - t * ab[2])
+            d = math.sqrt(_dot(off, off))
             if d < best:
                 best, arc = d, self._ends[i] - self._len[i] + t * self._len[i]
         return arc
 
-    def update(self, position: np.ndarray, forward: np.ndarray) -> np.ndarray:
-        """The command (forward, lateral, yaw rate) for a body at `position` facing `forward`."""
+    def _reached(self, p: Point, up: Point) -> bool:
+        off = _sub(self._points[-1], p)
+        along = _in_plane(off, up)
+        near = math.sqrt(_dot(along, along)) < self.goal.arrive_radius
+        return near and abs(_dot(off, up)) < self.stand_off + self.goal.arrive_radius
+
+    def update(
+        self, position: np.ndarray, forward: np.ndarray, up: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The command (forward, lateral, yaw rate) for a body at `position` facing
+        `forward` (world) with its up `up` (unit; default +z)."""
         st = self.state
-        x, y = float(position[0]), float(position[1])
-        final = self._xy[-1]
-        st.arc = max(st.arc, self._progress(x, y))
+        p: Point = (float(position[0]), float(position[1]), float(position[2]))
+        u: Point = (0.0, 0.0, 1.0) if up is None else (float(up[0]), float(up[1]), float(up[2]))
+        st.arc = max(st.arc, self._progress(p, u))
         self._segment = min(bisect.bisect_left(self._ends, st.arc), len(self._len) - 1)
         near_end = self.total - st.arc < self.goal.lookahead
-        if near_end and math.dist((x, y), final) < self.goal.arrive_radius:
+        if near_end and self._reached(p, u):
             st.arrived = True
         if st.arrived:
             return np.zeros(3)
         aim = self._point_at(st.arc + self.goal.lookahead)
         if st.arc + self.goal.lookahead >= self.total:
-            aim = final
-        heading = math.atan2(float(forward[1]), float(forward[0]))
-        alpha = math.atan2(aim[1] - y, aim[0] - x) - heading
-        alpha = (alpha + math.pi) % (2 * math.pi) - math.pi
+            aim = self._points[-1]
+        # The heading error in the tangent plane: the aim seen from the body's forward
+        # (projected onto the plane) toward its left (up × forward).
+        f = _in_plane((float(forward[0]), float(forward[1]), float(forward[2])), u)
+        left = (u[1] * f[2] - u[2] * f[1], u[2] * f[0] - u[0] * f[2], u[0] * f[1] - u[1] * f[0])
+        d = _sub(aim, p)
+        alpha = math.atan2(_dot(d, left), _dot(d, f))
         remaining = self.total - st.arc
         speed = self.speed * max(0.0, math.cos(alpha)) ** 2
         speed = min(speed, max(remaining, 0.0) * 2.0 + 0.2 * self.speed)
