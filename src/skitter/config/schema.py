@@ -8,6 +8,7 @@ types and out-of-range values raise `ConfigError` naming the dotted field path.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import re
 import types
 import typing
@@ -173,10 +174,17 @@ def _check_number(v: float, meta: Any, path: str, source: str) -> None:
         raise ConfigError(source, path, f"must be at most {meta['le']}, got {v}")
 
 
+@functools.cache
+def _fields_and_hints(cls: Any) -> tuple[dict[str, dataclasses.Field[Any]], dict[str, Any]]:
+    """A config class's fields and resolved type hints: fixed for the class, and resolving
+    the hints (typing.get_type_hints) is most of the cost of reading a small table."""
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    return fields, typing.get_type_hints(cls)
+
+
 def from_dict(cls: type[T], data: dict[str, Any], source: str, prefix: str = "") -> T:
     """Build config class `cls` from a parsed table; `source` names the file in errors."""
-    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    hints = typing.get_type_hints(cls)
+    fields, hints = _fields_and_hints(typing.cast(type, cls))
     for key in data:
         if key not in fields:
             known = ", ".join(sorted(fields))

@@ -1,7 +1,13 @@
 """The local process pool: one worker process per slot (`python -m skitter.sweep.worker`),
 each running one job at a time and kept warm between jobs. A worker that dies (SIGKILL, a
 segfault) ends only its own job, as `crashed`; a fresh worker takes its slot. Each worker
-dies with the sweep (worker.py), so none is left behind."""
+dies with the sweep (worker.py), so none is left behind.
+
+The workers are started first (`LocalPool.start`), before the sweep plans its runs: each
+takes over a second to load the engine and the compiled kernels, and the planning is done
+meanwhile. Until the sweep folder is made (`keep_log`) what they print is held in a
+temporary file of their own, then appended to `workers.log`, so that bad input found by
+the planning still leaves nothing written."""
 
 from __future__ import annotations
 
@@ -13,6 +19,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,7 +42,9 @@ def remove_partials(runs_dir: Path, key: str = "") -> None:
 @dataclass
 class _Worker:
     process: subprocess.Popen[bytes]
+    log: IO[bytes]  # its stderr: a temporary file, copied into the pool's log
     pending: bytes = b""
+    logged: int = 0  # bytes of `log` copied so far
     job: dict[str, Any] | None = None
     sent_at: float = 0.0
     started_at: float | None = None
@@ -47,25 +56,54 @@ class _Worker:
 
 
 class LocalPool:
-    def __init__(self, runs_dir: Path, workers: int, log: Path) -> None:
+    def __init__(self, runs_dir: Path, workers: int) -> None:
         self.capacity = workers
         self.runs_dir = runs_dir
-        self.log = log
+        self.log: Path | None = None  # set by keep_log, once the sweep folder is made
         self.workers: list[_Worker] = []
+
+    def start(self) -> None:
+        """Start a worker for every slot now (they warm up while the sweep plans)."""
+        while len(self.workers) < self.capacity:
+            self._spawn()
+
+    def keep_log(self, log: Path, jobs: int) -> None:
+        """From now on what the workers print goes to `log` (appended); and with only
+        `jobs` to run, the workers beyond them are stopped (idle: they hold nothing)."""
+        self.log = log
+        self.capacity = min(self.capacity, jobs)
+        for worker in self.workers[self.capacity :]:
+            worker.process.kill()
+            worker.process.wait()
+            self._close_pipes(worker)
+        del self.workers[self.capacity :]
+        for worker in self.workers:
+            self._copy_log(worker)
 
     def _spawn(self) -> _Worker:
         env = {**os.environ, "SKITTER_SWEEP_PARENT": str(os.getpid())}
-        with open(self.log, "ab") as log:
-            process = subprocess.Popen(
-                [sys.executable, "-m", "skitter.sweep.worker", str(self.runs_dir)],
-                stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE,
-                stderr=log,
-                env=env,
-            )
-        worker = _Worker(process)
+        log = tempfile.TemporaryFile()  # noqa: SIM115 (closed with the worker's pipes)
+        process = subprocess.Popen(
+            [sys.executable, "-m", "skitter.sweep.worker", str(self.runs_dir)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=log,
+            env=env,
+        )
+        worker = _Worker(process, log)
         self.workers.append(worker)
         return worker
+
+    def _copy_log(self, worker: _Worker) -> None:
+        """Append what `worker` printed since the last copy to the pool's log."""
+        if self.log is None:
+            return
+        worker.log.seek(worker.logged)
+        printed = worker.log.read()
+        worker.logged += len(printed)
+        if printed:
+            with open(self.log, "ab") as log:
+                log.write(printed)
 
     def submit(self, job: dict[str, Any]) -> None:
         idle = [w for w in self.workers if w.job is None]
@@ -158,9 +196,11 @@ class LocalPool:
         self.workers.clear()
         remove_partials(self.runs_dir)
 
-    @staticmethod
-    def _close_pipes(worker: _Worker) -> None:
+    def _close_pipes(self, worker: _Worker) -> None:
+        """Close the worker's pipes and its log, what it printed copied first."""
         for pipe in (worker.process.stdin, worker.process.stdout):
             if pipe is not None:
                 with contextlib.suppress(BrokenPipeError):
                     pipe.close()
+        self._copy_log(worker)
+        worker.log.close()

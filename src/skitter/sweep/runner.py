@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from skitter.errors import ConfigError
 from skitter.sweep.executor import Executor
@@ -29,6 +29,9 @@ from skitter.sweep.plan import PlannedRun, plan_runs
 from skitter.sweep.progress import SweepProgress
 from skitter.sweep.spec import SweepSpec, load_spec
 from skitter.sweep.table import make_row, write_csv
+
+if TYPE_CHECKING:
+    from skitter.sweep.local_pool import LocalPool
 
 __all__ = ["SWEEP_MARKER", "SweepOutcome", "default_workers", "run_sweep"]
 
@@ -138,21 +141,40 @@ def run_sweep(
     one per core), or on Ray with `ray` (an address, or "" to start a local Ray). `watch`
     is called every POLL_S: what it raises (a signal's KeyboardInterrupt) stops the sweep,
     its workers ended, the rows so far kept. Raises ConfigError on bad input."""
-    from skitter.sweep.local_pool import remove_partials
-
     if workers is not None and workers < 1:
         raise ConfigError("command line", "--workers", f"must be at least 1, got {workers}")
     if run_timeout is not None and not run_timeout > 0:
         raise ConfigError("command line", "--run-timeout", f"must be positive, got {run_timeout}")
     spec = load_spec(spec_path)
-    runs = plan_runs(spec)
-    faults = _faults(runs)
     if ray is not None:
         from skitter.sweep.ray_pool import check_ray
 
         check_ray(ray)
     out = Path(out)
     _check_folder(out)
+    pool = _local_pool(out, workers or default_workers()) if ray is None else None
+    try:
+        return _sweep(spec, out, pool, workers, ray, run_timeout, watch, stream)
+    finally:
+        if pool is not None:
+            pool.close()  # again, if need be: bad input or a signal while it planned
+
+
+def _sweep(
+    spec: SweepSpec,
+    out: Path,
+    pool: LocalPool | None,
+    workers: int | None,
+    ray: str | None,
+    run_timeout: float | None,
+    watch: Callable[[], None] | None,
+    stream: TextIO | None,
+) -> SweepOutcome:
+    """run_sweep's work, the local pool (if any) started."""
+    from skitter.sweep.local_pool import remove_partials
+
+    runs = plan_runs(spec)
+    faults = _faults(runs)
     with _locked(out):
         journal = Journal(out / "results.jsonl")
         rows = journal.read()
@@ -163,11 +185,19 @@ def run_sweep(
         remove_partials(out / "runs")
         todo = [run for run in runs if run.key not in rows]
         before = len(runs) - len(todo)
-        executor = _executor(out, workers or default_workers(), ray, len(todo))
+        executor: Executor | None = None
+        if pool is not None:
+            pool.keep_log(out / "workers.log", len(todo))
+            executor = pool
+        elif todo:
+            from skitter.sweep.ray_pool import RayPool
+
+            executor = RayPool(out / "runs", workers or default_workers(), ray or None)
         progress = SweepProgress(len(runs), before, stream)
         finished = False
         try:
-            _drive(executor, todo, faults, run_timeout, journal, rows, progress, watch)
+            _drive(executor if todo else None, todo, faults, run_timeout, journal, rows,
+                   progress, watch)  # fmt: skip
             finished = True
         finally:
             if executor is not None:
@@ -184,16 +214,13 @@ def run_sweep(
     return SweepOutcome(spec, out, ordered, len(runs), len(todo), plots)
 
 
-def _executor(out: Path, workers: int, ray: str | None, jobs: int) -> Executor | None:
-    if jobs == 0:
-        return None
-    if ray is not None:
-        from skitter.sweep.ray_pool import RayPool
-
-        return RayPool(out / "runs", workers, ray or None)
+def _local_pool(out: Path, workers: int) -> LocalPool:
+    """The local pool, its workers started: they warm up while the runs are planned."""
     from skitter.sweep.local_pool import LocalPool
 
-    return LocalPool(out / "runs", min(workers, jobs), out / "workers.log")
+    pool = LocalPool(out / "runs", workers)
+    pool.start()
+    return pool
 
 
 def _drive(
