@@ -131,16 +131,16 @@ class Recorder:
 
     def observe(self, sim: Simulation, state: DynamicState, tick: Tick, walking: bool) -> None:
         """Record a control tick of the creature ticking (`Simulation.ticking`): a
-        `Simulation.hooks.after_tick` hook. The creature's kinematic copy is posed first
-        (it is only seen, so this moves nothing) and every body's pose recorded with it.
+        `Simulation.hooks.after_tick` hook. Every body's pose is recorded, and its
+        kinematic copy's as the kinematic model stands (the engine's copy is not posed for
+        it: it is only seen).
 
         The poses go in the row `add` fills next."""
         w = sim.ticking
-        w.controller.pose_display()
         r, i = self._rows, self.n
         if r["part_pos"].size:
-            r["part_pos"][i], r["part_quat"][i], r["kin_part_pos"][i], r["kin_part_quat"][i] = (
-                w.backend.part_poses()
+            w.controller.record_poses(
+                r["part_pos"][i], r["part_quat"][i], r["kin_part_pos"][i], r["kin_part_quat"][i]
             )
         world = sim.backend
         if r["support_quat"].size:

@@ -18,6 +18,7 @@ from skitter.units import length
 __all__ = [
     "Backend",
     "Camera",
+    "CopyRows",
     "DynamicState",
     "EngineInputs",
     "Penetration",
@@ -92,6 +93,19 @@ class EngineInputs:
     feet_local: np.ndarray  # (L, 3) its anchor in that body's frame
     appendage_targets: np.ndarray  # (N,) every appendage joint's target, flat
     trunk_targets: np.ndarray  # (B-1, 2) each trunk segment's yaw and pitch targets
+
+
+@dataclass(frozen=True)
+class CopyRows:
+    """Where each body of the kinematic copy goes among the creature's parts
+    (`Backend.part_names`): the part row of the root's copy, of each leg segment's (L, J),
+    of each appendage segment's and each trunk segment's (in the orders the copy is posed
+    in), -1 where a part has none (a shorter leg's padding)."""
+
+    root: int
+    segments: np.ndarray  # (L, J) int
+    appendages: np.ndarray  # (A,) int
+    trunk: np.ndarray  # (B-1,) int
 
 
 @dataclass(frozen=True)
@@ -249,6 +263,17 @@ class Backend(Protocol):
     def part_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """World poses of the creature's bodies (P, 3), (P, 4) w-first, then of their
         kinematic copies as last posed (NaN where a body has none)."""
+        ...
+
+    @property
+    def copy_rows(self) -> CopyRows:
+        """The part rows of the kinematic copy's bodies, for recording the copy's poses
+        as computed, without posing it in the engine."""
+        ...
+
+    def part_pose_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every body's world position (nbody, 3) and w-first quaternion (nbody, 4), views
+        the engine keeps current, and the creature's parts' rows in them (P,)."""
         ...
 
     def creature_momentum(self) -> np.ndarray: ...

@@ -21,6 +21,7 @@ import numpy as np
 
 from skitter.backend.interface import (
     Camera,
+    CopyRows,
     DynamicState,
     EngineInputs,
     Penetration,
@@ -336,6 +337,20 @@ class MujocoCreature:
         # The parts with a copy, and their copies' mocap rows (resolved once, not per tick).
         self._with_copy = np.flatnonzero(self._part_mocap >= 0)
         self._copy_rows = self._part_mocap[self._with_copy]
+        row_of = np.full(m.nmocap, -1, dtype=np.int64)  # mocap id -> its part's row
+        row_of[self._copy_rows] = self._with_copy
+        if handle.joint_mask is None:
+            segments = row_of[handle.kin_segments]
+        else:
+            segments = np.full(handle.joint_mask.shape, -1, dtype=np.int64)
+            segments[handle.joint_mask] = row_of[handle.kin_segments]
+        self._copy_part_rows = CopyRows(
+            root=int(row_of[handle.kin_root]),
+            segments=np.ascontiguousarray(segments, dtype=np.int64),
+            appendages=row_of[handle.kin_appendages],
+            trunk=row_of[handle.kin_trunk],
+        )
+        self._part_ids = np.ascontiguousarray(self._parts, dtype=np.int64)
 
     @property
     def surface_names(self) -> tuple[str, ...]:
@@ -354,6 +369,13 @@ class MujocoCreature:
         kin_pos[self._with_copy] = d.mocap_pos[self._copy_rows]
         kin_quat[self._with_copy] = d.mocap_quat[self._copy_rows]
         return d.xpos[self._parts], d.xquat[self._parts], kin_pos, kin_quat
+
+    @property
+    def copy_rows(self) -> CopyRows:
+        return self._copy_part_rows
+
+    def part_pose_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._xpos, self.data.xquat, self._part_ids
 
     @property
     def compiled(self) -> bool:
@@ -1012,6 +1034,13 @@ class MujocoBackend:
 
     def part_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         return self.creatures[0].part_poses()
+
+    @property
+    def copy_rows(self) -> CopyRows:
+        return self.creatures[0].copy_rows
+
+    def part_pose_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.creatures[0].part_pose_tables()
 
     # -- the first creature's, for a scene with one (`creatures` for each) ---------------
     def read_state(self) -> DynamicState:

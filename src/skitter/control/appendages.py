@@ -50,13 +50,16 @@ class Appendages:
             self.q = self.angles(time)
             self.backend.set_appendage_targets(self.q)
 
-    def pose(self, posture: Posture) -> None:
-        """Pose the kinematic copy's appendages on the kinematic body at the last angles."""
-        if not self.count:
-            return
+    def copy_poses(self, posture: Posture) -> tuple[np.ndarray, np.ndarray]:
+        """The kinematic copy's appendage segments on the kinematic body at the last
+        angles: world starts (A, 3) and w-first turns (A, 4), in the backend's order."""
         self._padded[self._real] = self.q
         base_pos, base_rot = self.chains.bases(posture.position, posture.rotation)
         points, frames = self.chains.forward(base_pos, base_rot, self._padded)
         segment_pos = points[:, :-1][self._real]
-        quats = np.array([matrix_to_quat(R) for R in frames[self._real]])
-        self.backend.set_kinematic_appendages(segment_pos, quats)
+        return segment_pos, np.array([matrix_to_quat(R) for R in frames[self._real]])
+
+    def pose(self, posture: Posture) -> None:
+        """Pose the kinematic copy's appendages on the kinematic body at the last angles."""
+        if self.count:
+            self.backend.set_kinematic_appendages(*self.copy_poses(posture))

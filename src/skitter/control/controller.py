@@ -329,6 +329,14 @@ class HybridController:
         if self.body is not None:
             self.display.pose(self.body)
 
+    def record_poses(
+        self, part_pos: np.ndarray, part_quat: np.ndarray, kin_pos: np.ndarray,
+        kin_quat: np.ndarray,
+    ) -> None:  # fmt: skip
+        """Write the creature's part poses and its kinematic copy's into these recorded
+        rows (display.py `record`)."""
+        self.display.record(self._placed(), part_pos, part_quat, kin_pos, kin_quat)
+
     # -- steering ------------------------------------------------------------------------
     def set_command(self, target: np.ndarray) -> None:
         """Steer toward (forward m/s, lateral m/s, yaw rad/s), scaled into the feet's limit."""

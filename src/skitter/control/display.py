@@ -1,8 +1,10 @@
 """The engine's kinematic copy (mocap bodies), posed as the kinematic model stands.
 
 The copy is only seen: it never collides and rays ignore it. It is written when someone
-looks (a video frame, a viewer) and for the recording export reads (recorder.py), its leg
-segments by a compiled kernel (kernels/display.py) unless the kernels are off.
+looks (a video frame, a viewer). The recording export reads (recorder.py) takes its poses
+as computed, every tick, without posing the engine's copy (`record`), together with the
+dynamic parts' poses: by one compiled call (kernels/display.py) unless the kernels are
+off; appendage and trunk copies, where a creature has them, in numpy.
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ class KinematicDisplay:
         self._segment_quats = np.zeros((chains.n_legs, chains.n_joints, 4))
         self._unit = np.tile([1.0, 0.0, 0.0], (chains.n_legs, chains.n_joints, 1))
         self.compiled = kernel("display", "leg_segments") if chains.compiled else None
+        self.compiled_record = kernel("display", "record_poses") if chains.compiled else None
+        self.rows = backend.copy_rows
 
     def pose(self, body: KinematicBody) -> None:
         """Pose the copy as `body` stands, if it moved since the last time."""
@@ -51,6 +55,67 @@ class KinematicDisplay:
         )
         self.appendages.pose(body.posture)
         self.trunk.pose()
+
+    def record(
+        self,
+        body: KinematicBody,
+        part_pos: np.ndarray,
+        part_quat: np.ndarray,
+        kin_pos: np.ndarray,
+        kin_quat: np.ndarray,
+    ) -> None:
+        """Write the creature's part poses (P, 3), (P, 4) and its kinematic copy's as
+        `pose` would leave them (NaN for parts without one) into these rows."""
+        xpos, xquat, parts = self.backend.part_pose_tables()
+        rows = self.rows
+        if self.compiled_record is not None:  # kernels/display.py
+            self.compiled_record(
+                xpos, xquat, parts, body.base_pos, body.base_rot, body.chain[0],
+                self.chains.lengths, body.posture.position, body.posture.rotation, rows.root,
+                rows.segments, part_pos, part_quat, kin_pos, kin_quat,
+            )  # fmt: skip
+        else:
+            self._record(body, xpos, xquat, parts, part_pos, part_quat, kin_pos, kin_quat)
+        if self.appendages.count:
+            self._put(rows.appendages, *self.appendages.copy_poses(body.posture), kin_pos, kin_quat)
+        if self.trunk.count:
+            self._put(rows.trunk, *self.trunk.copy_poses(), kin_pos, kin_quat)
+
+    def _record(
+        self,
+        body: KinematicBody,
+        xpos: np.ndarray,
+        xquat: np.ndarray,
+        parts: np.ndarray,
+        part_pos: np.ndarray,
+        part_quat: np.ndarray,
+        kin_pos: np.ndarray,
+        kin_quat: np.ndarray,
+    ) -> None:
+        """`record`'s root and legs in numpy: kernels/display.py `record_poses`'s reference."""
+        part_pos[:] = xpos[parts]
+        part_quat[:] = xquat[parts]
+        kin_pos[:] = np.nan
+        kin_quat[:] = np.nan
+        rows = self.rows
+        root = np.array([rows.root])
+        self._put(
+            root, body.posture.position[None], matrix_to_quat(body.posture.rotation)[None],
+            kin_pos, kin_quat,
+        )  # fmt: skip
+        starts, quats = self._segments(body)
+        self._put(rows.segments, starts, quats, kin_pos, kin_quat)
+
+    @staticmethod
+    def _put(
+        rows: np.ndarray, pos: np.ndarray, quat: np.ndarray, kin_pos: np.ndarray,
+        kin_quat: np.ndarray,
+    ) -> None:  # fmt: skip
+        """Poses (..., 3), (..., 4) into the rows `rows` (shaped as their leading axes; -1:
+        not recorded) of `kin_pos`, `kin_quat`."""
+        kept = rows >= 0
+        kin_pos[rows[kept]] = pos[kept]
+        kin_quat[rows[kept]] = quat[kept]
 
     def _segments(self, body: KinematicBody) -> tuple[np.ndarray, np.ndarray]:
         """Each leg segment's world start and turn (kernels/display.py's reference)."""

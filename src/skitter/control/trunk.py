@@ -253,8 +253,12 @@ class TrunkTrain:
         force = self.mass[:, None] * (kp * error + ki * self.integral + kd * rate)
         self.backend.apply_segment_forces(force)
 
+    def copy_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """The kinematic copy's segments behind the root: positions (B-1, 3) and w-first
+        turns (B-1, 4)."""
+        return self.pos, np.array([matrix_to_quat(R) for R in self.rot]).reshape(-1, 4)
+
     def pose(self) -> None:
         """Pose the kinematic copy's segments."""
         if self.count:
-            quats = np.array([matrix_to_quat(R) for R in self.rot])
-            self.backend.set_kinematic_trunk(self.pos, quats)
+            self.backend.set_kinematic_trunk(*self.copy_poses())

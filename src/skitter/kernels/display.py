@@ -1,10 +1,12 @@
 """The kinematic copy's leg segments, compiled: where each segment starts and how it turns
-(`KinematicDisplay._pose`), posed every tick for the recording that export reads.
+(`KinematicDisplay._pose`, when the copy is drawn), and every tick's recorded poses of
+the creature's parts and of their kinematic copies (`record_poses`), for export.
 
-The numpy reference is `KinematicDisplay._pose` with the kernels off, which this mirrors:
-the chain's points taken into the world by each leg's base, and each capsule's shortest
-turn from +x onto its segment. Only rounding differs (numpy's product with the base frame
-is BLAS's); the copy is only seen, so nothing physical depends on it.
+The numpy references are `KinematicDisplay._segments` and `KinematicDisplay._record`,
+which these mirror: the chain's points taken into the world by each leg's base, each
+capsule's shortest turn from +x onto its segment, the root's turn as
+`geometry.matrix_to_quat`. Only rounding differs (numpy's product with the base frame is
+BLAS's); the copy is only seen, so nothing physical depends on it.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["leg_segments", "warm_up"]
+__all__ = ["leg_segments", "record_poses", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -58,6 +60,87 @@ def leg_segments(
     return starts, quats
 
 
+@njit(cache=True, nogil=True)
+def _matrix_quat(R: np.ndarray, out: np.ndarray) -> None:
+    """`geometry.matrix_to_quat` of `R` (3, 3) into `out` (4,), w-first and w >= 0."""
+    m00, m01, m02 = R[0, 0], R[0, 1], R[0, 2]
+    m10, m11, m12 = R[1, 0], R[1, 1], R[1, 2]
+    m20, m21, m22 = R[2, 0], R[2, 1], R[2, 2]
+    tr = m00 + m11 + m22
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q0, q1, q2, q3 = 0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s
+    elif m00 > m11 and m00 > m22:
+        s = 2.0 * math.sqrt(1.0 + m00 - m11 - m22)
+        q0, q1, q2, q3 = (m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s
+    elif m11 > m22:
+        s = 2.0 * math.sqrt(1.0 + m11 - m00 - m22)
+        q0, q1, q2, q3 = (m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + m22 - m00 - m11)
+        q0, q1, q2, q3 = (m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s
+    norm = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+    sign = -1.0 if q0 / norm < 0.0 else 1.0
+    out[0], out[1] = sign * (q0 / norm), sign * (q1 / norm)
+    out[2], out[3] = sign * (q2 / norm), sign * (q3 / norm)
+
+
+@njit(cache=True, nogil=True)
+def record_poses(
+    xpos: np.ndarray,
+    xquat: np.ndarray,
+    parts: np.ndarray,
+    base_pos: np.ndarray,
+    base_rot: np.ndarray,
+    chain: np.ndarray,
+    lengths: np.ndarray,
+    root_pos: np.ndarray,
+    root_rot: np.ndarray,
+    root_row: int,
+    segment_rows: np.ndarray,
+    part_pos: np.ndarray,
+    part_quat: np.ndarray,
+    kin_pos: np.ndarray,
+    kin_quat: np.ndarray,
+) -> None:
+    """One tick's recorded poses, written into its rows (single precision): each part's
+    (`parts`, engine body ids) from the engine's frames `xpos`, `xquat`; the kinematic
+    copy's, NaN where a part has none, from the kinematic root (`root_row`: its part row)
+    and each leg segment (`segment_rows`, (L, J): part rows, -1 for padding). Appendage
+    and trunk copies are the caller's to write."""
+    for i in range(parts.shape[0]):
+        b = parts[i]
+        for c in range(3):
+            part_pos[i, c] = xpos[b, c]
+        for c in range(4):
+            part_quat[i, c] = xquat[b, c]
+    kin_pos[:] = np.nan
+    kin_quat[:] = np.nan
+    quat = np.empty(4)
+    if root_row >= 0:
+        _matrix_quat(root_rot, quat)
+        for c in range(3):
+            kin_pos[root_row, c] = root_pos[c]
+        for c in range(4):
+            kin_quat[root_row, c] = quat[c]
+    starts, quats = leg_segments(base_pos, base_rot, chain, lengths)
+    L, J = segment_rows.shape
+    for leg in range(L):
+        for k in range(J):
+            r = segment_rows[leg, k]
+            if r >= 0:
+                for c in range(3):
+                    kin_pos[r, c] = starts[leg, k, c]
+                for c in range(4):
+                    kin_quat[r, c] = quats[leg, k, c]
+
+
 def warm_up() -> None:
-    """Build it for the argument types every call passes: one one-link leg."""
+    """Build them for the argument types every call passes: one one-link leg."""
     leg_segments(np.zeros((1, 3)), np.eye(3)[None], np.zeros((1, 2, 3)), np.ones((1, 1)))
+    rows = np.zeros((2, 3), np.float32), np.zeros((2, 4), np.float32)
+    record_poses(
+        np.zeros((3, 3)), np.zeros((3, 4)), np.array([1, 2]), np.zeros((1, 3)),
+        np.eye(3)[None], np.zeros((1, 2, 3)), np.ones((1, 1)), np.zeros(3), np.eye(3), 0,
+        np.array([[1]]), *rows, *(np.zeros_like(r) for r in rows),
+    )  # fmt: skip
