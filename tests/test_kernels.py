@@ -724,9 +724,9 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
 
 @pytest.mark.parametrize(("scene", "creature"), [("bridge", None), ("bridge", "stick_insect")])
 def test_compiled_display_segments_equal_numpy_on_every_tick(scene: str, creature: str) -> None:
-    """kernels/display.py against `KinematicDisplay._segments` (numpy), on every tick the
-    recorder poses the kinematic copy in a 2 s run: each leg segment's start and turn
-    within 1e-12, on the spider and on the six-legged stick insect."""
+    """kernels/display.py against `KinematicDisplay._segments` (numpy), the kinematic copy
+    posed on every tick of a 2 s run (as for a video frame): each leg segment's start and
+    turn within 1e-12, on the spider and on the six-legged stick insect."""
     from skitter.control.display import KinematicDisplay
 
     sim = Simulation(load_run(scene, creature))
@@ -745,6 +745,7 @@ def test_compiled_display_segments_equal_numpy_on_every_tick(scene: str, creatur
         return starts, quats
 
     display.compiled = both
+    sim.hooks.after_tick.append(lambda sim, *_: sim.ticking.controller.pose_display())
     sim.execute(2.0)
     assert len(compared) >= 190 and max(compared) > 0.1
 

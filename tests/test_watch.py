@@ -74,6 +74,55 @@ def test_compiled_checks_equal_numpy_on_states_around_a_run(scene: str) -> None:
     assert all(seen.values()), seen
 
 
+@pytest.mark.parametrize("scene", ["bridge", "colony", "hammock"])
+def test_compiled_engine_checks_equal_the_engines_reference_every_tick(scene: str) -> None:
+    """kernels/status.py `engine_checks` against the backend's numpy (`_deepest`,
+    `instability`), on every tick of 1.5 s: each creature's contact sunk deepest relative
+    to what its part may sink (part, other geom, flex, depth, allowed), among all its
+    contacts, on the bridge, among ten creatures touching each other, and in a cloth
+    (whose radius may sink too); then a warning count that grows, and a NaN in the state,
+    each seen as the reference sees it."""
+    sim = Simulation(load_run(scene, overrides={"sim.settle_seconds": 0.2}))
+    engine = sim.backend.engine_checks()
+    run = kernel("status", "engine_checks")
+    compared = 0
+
+    def args() -> tuple:
+        e = engine
+        dist, geom, flex = sim.backend.contacts()
+        return (
+            e.qpos, e.qvel, e.warnings, e.bad, e.seen, dist, geom, flex, e.creature_of,
+            e.allowed_depth, e.flex_radius, len(sim.walkers),
+        )  # fmt: skip
+
+    for _ in range(150):
+        sim.control_tick()
+        sim.physics_steps(sim.walkers[0].tick)
+        grew, finite, worst = run(*args())
+        assert grew == -1 and finite
+        for i, w in enumerate(sim.walkers):
+            want = w.backend._deepest(-np.inf)  # every contact, the worst relative depth
+            if want is None:
+                assert worst[i, 0] == -np.inf
+                continue
+            part, other, flex, depth, allowed = want
+            assert (int(worst[i, 1]), int(worst[i, 2]), int(worst[i, 3])) == (part, other, flex)
+            assert worst[i, 4] == depth and worst[i, 5] == allowed
+            assert worst[i, 0] == depth / allowed
+            compared += 1
+    assert compared >= 150
+    # An instability: a warning that ends a run counted once more, then a NaN.
+    bad = int(engine.bad[2])
+    engine.warnings[bad] += 1
+    grew, finite, _ = run(*args())
+    assert grew == 2 and finite
+    assert sim.backend.instability() is not None  # the reference sees it too, and marks it
+    assert run(*args())[0] == -1
+    engine.qvel[0] = np.nan
+    assert not run(*args())[1]
+    assert sim.backend.instability() == "non-finite state"
+
+
 @pytest.mark.parametrize("compiled", [True, False])
 def test_a_root_dragged_clean_through_a_support_is_caught(compiled: bool) -> None:
     """The contact check sees only what is inside a support now; a body pulled through a

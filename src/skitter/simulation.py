@@ -547,18 +547,17 @@ class Simulation:
         """The run's status after a control period's steps: the engine's instability, else
         the first creature's that failed (the reason names it, where the scene names its
         creatures), else `arrived` once every creature has, else ok."""
-        problem = self.backend.instability()
-        if problem:
-            for w in self.walkers:
-                w.status, w.reason = "diverged", problem
-            return "diverged", problem
         ticks = [w.tick for w in self.walkers if w.tick is not None]
         assert len(ticks) == len(self.walkers)  # every creature ticked before the steps
         kin_roots = np.array([t.kin_root_pos for t in ticks])
         kin_ups = np.array([t.kin_root_rot[:, 2] for t in ticks])
-        verdicts = self.watch.check(
-            self.backend.root_poses(), kin_roots, kin_ups, self.backend.time, self.control_dt
+        problem, verdicts = self.watch.after_period(
+            kin_roots, kin_ups, self.backend.time, self.control_dt
         )
+        if problem:
+            for w in self.walkers:
+                w.status, w.reason = "diverged", problem
+            return "diverged", problem
         arrived = True
         for w, (status, reason) in zip(self.walkers, verdicts, strict=True):
             # An arrived creature stands, and is watched as before.

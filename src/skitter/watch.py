@@ -7,9 +7,11 @@ dragged clean through a thin one within one period is caught by the path), its b
 more than a body length from the kinematic body, or it rolls over, its up more than 90 deg
 from the kinematic up (`fell`).
 
-The checks run as one compiled call for all the creatures (kernels/status.py); with the
-kernels off, or where a cloth is to be seen (only the engine's rays see it), the paths go
-to `footholds.first_entry` and the rest to `check_reference`, which the kernel mirrors.
+The checks, the engine's instability first, run as one compiled call for all the
+creatures (`RunWatch.after_period`, kernels/status.py); with the kernels off, or where a
+cloth is to be seen (only the engine's rays see it), the instability is the world's, the
+contacts each creature's, the paths go to `footholds.first_entry` and the rest to
+`check_reference`, which the kernel mirrors.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import math
 import numpy as np
 
 from skitter.backend import Backend, World
+from skitter.backend.interface import Penetration
 from skitter.footholds import first_entry
 from skitter.geometry import quat_up
 from skitter.kernels import kernel
@@ -68,6 +71,49 @@ class RunWatch:
         n = len(self.views)
         self.last = np.zeros((n, 3))
         self.has_last = np.zeros(n, dtype=bool)
+        self.engine = world.engine_checks()
+        self._run_kernel = kernel("status", "check_run") if world.compiled else None
+        self._all_ok = [("ok", "")] * n
+
+    def after_period(
+        self, kin_roots: np.ndarray, kin_ups: np.ndarray, time_s: float, dt: float
+    ) -> tuple[str | None, list[tuple[str, str]]]:
+        """The engine's instability (a sentence; None while it holds), else each creature's
+        status and reason now ("ok", "" while it holds), from the engine's state and the
+        kinematic roots and ups (W, 3), at time `time_s`, `dt` after the last check: in
+        one compiled call where the kernels see every support."""
+        tables = self.world.ray_tables()
+        if tables is None or self._run_kernel is None:
+            problem = self.world.instability()
+            if problem:
+                return problem, []
+            return None, self.check(self.world.root_poses(), kin_roots, kin_ups, time_s, dt)
+        e = self.engine
+        dist, geom, flex = self.world.contacts()
+        holds, grew, finite, worst, code, value, point = self._run_kernel(
+            e.qpos, e.qvel, e.warnings, e.bad, e.seen, dist, geom, flex, e.creature_of,
+            e.allowed_depth, e.flex_radius, e.root_columns, self.last,
+            self.has_last, kin_roots, kin_ups, self.body_lengths, self.extent, tables,
+        )  # fmt: skip
+        if holds:
+            return None, list(self._all_ok)
+        if grew >= 0 or not finite:
+            problem = self.world.instability()  # its sentence (the reference's own check)
+            if problem:
+                return problem, []
+        sunk = [
+            None
+            if worst[i, 0] <= 1.0
+            else view.penetration_at(
+                int(worst[i, 1]),
+                int(worst[i, 2]),
+                int(worst[i, 3]),
+                float(worst[i, 4]),
+                float(worst[i, 5]),
+            )
+            for i, view in enumerate(self.views)
+        ]
+        return None, self._verdicts(code, value, point, None, sunk, time_s, dt)
 
     def check(
         self,
@@ -79,7 +125,7 @@ class RunWatch:
     ) -> list[tuple[str, str]]:
         """Each creature's status and reason ("ok", "" while it holds) now, from its root's
         pose (W, 7: `World.root_poses`) and its kinematic root and up (W, 3), at time
-        `time_s`, `dt` after the last check."""
+        `time_s`, `dt` after the last check; its contacts as the engine has them now."""
         tables = self.world.ray_tables()
         if tables is not None:
             code, value, point = kernel("status", "check")(
@@ -88,15 +134,33 @@ class RunWatch:
             )  # fmt: skip
         else:
             code, value, point = self._check_by_engine(poses, kin_roots, kin_ups)
+        pairs = zip(code, self.views, strict=True)
+        sunk = [None if c == LEFT else view.penetration() for c, view in pairs]
+        return self._verdicts(code, value, point, poses, sunk, time_s, dt)
+
+    def _verdicts(
+        self,
+        code: np.ndarray,
+        value: np.ndarray,
+        point: np.ndarray,
+        poses: np.ndarray | None,
+        sunk: list[Penetration | None],
+        time_s: float,
+        dt: float,
+    ) -> list[tuple[str, str]]:
+        """Each creature's status and reason from the checks' codes and figures, and the
+        part of it sunk too deep (`sunk`), which comes after leaving the scene."""
         verdicts = []
-        for i, view in enumerate(self.views):
+        for i in range(len(self.views)):
             if code[i] == LEFT:
+                if poses is None:
+                    poses = self.world.root_poses()
                 root = np.round(poses[i, :3], 2).tolist()
                 verdicts.append(("diverged", f"the creature left the scene (root at {root})"))
                 continue
-            sunk = view.penetration()
-            if sunk is not None:
-                verdicts.append(("penetrated", sunk.reason))
+            deepest = sunk[i]
+            if deepest is not None:
+                verdicts.append(("penetrated", deepest.reason))
             elif code[i] == CROSSED:
                 verdicts.append(
                     (

@@ -20,6 +20,7 @@ __all__ = [
     "Camera",
     "CopyRows",
     "DynamicState",
+    "EngineChecks",
     "EngineInputs",
     "Penetration",
     "RayHits",
@@ -93,6 +94,23 @@ class EngineInputs:
     feet_local: np.ndarray  # (L, 3) its anchor in that body's frame
     appendage_targets: np.ndarray  # (N,) every appendage joint's target, flat
     trunk_targets: np.ndarray  # (B-1, 2) each trunk segment's yaw and pitch targets
+
+
+@dataclass(frozen=True)
+class EngineChecks:
+    """What the run's checks read of the engine after each period (`World.engine_checks`):
+    views the engine keeps current, and the tables to read them with. kernels/status.py
+    reads them; `World.instability` and `Backend.penetration` are its reference."""
+
+    qpos: np.ndarray  # (nq,)
+    qvel: np.ndarray  # (nv,)
+    warnings: np.ndarray  # (number of engine warnings,) the engine's counts
+    bad: np.ndarray  # the warnings that end a run
+    seen: np.ndarray  # (len(bad),) their counts at the last check (World.instability)
+    creature_of: np.ndarray  # (ngeom,) the creature each geom is part of, -1 for none
+    allowed_depth: np.ndarray  # (ngeom,) how deep a creature's geom may sink
+    flex_radius: np.ndarray  # (nflex,) a cloth's thickness, added to what may sink in it
+    root_columns: np.ndarray  # (7 W,) each creature's free joint in qpos (World.root_poses)
 
 
 @dataclass(frozen=True)
@@ -280,9 +298,24 @@ class Backend(Protocol):
 
     def instability(self) -> str | None: ...
 
+    def engine_checks(self) -> EngineChecks:
+        """The engine views and tables of the run's checks, resolved once."""
+        ...
+
+    def contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """This step's contacts: their distances (nc,), geoms (nc, 2) and flexes (nc, 2)."""
+        ...
+
     def penetration(self) -> Penetration | None:
         """The creature part sunk deepest into a support, relative to what its size
         allows, if any is sunk deeper than that (from the current contacts); else None."""
+        ...
+
+    def penetration_at(
+        self, part: int, support: int, flex: int, depth: float, allowed: float
+    ) -> Penetration:
+        """The penetration of this creature's geom `part` `depth` into the support geom
+        `support` (or a cloth, `flex`), `allowed` being what it may sink, named."""
         ...
 
     def support_state(self) -> SupportState: ...

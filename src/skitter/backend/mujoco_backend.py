@@ -23,6 +23,7 @@ from skitter.backend.interface import (
     Camera,
     CopyRows,
     DynamicState,
+    EngineChecks,
     EngineInputs,
     Penetration,
     RayHits,
@@ -312,6 +313,8 @@ class MujocoCreature:
         self.body_poses = world.body_poses
         self.to_local = world.to_local
         self.instability = world.instability
+        self.engine_checks = world.engine_checks
+        self.contacts = world.contacts
         self.support_state = world.support_state
         self.load_support_state = world.load_support_state
         self.render = world.render
@@ -567,14 +570,14 @@ class MujocoCreature:
         worst = self._deepest(None)
         if worst is None or worst[3] <= worst[4]:
             return None
-        return self._penetration(*worst)
+        return self.penetration_at(*worst)
 
     def deepest_contact(self, floor: float | None = None) -> Penetration | None:
         """The contact between a creature part and a support sunk deepest relative to its
         part's allowed depth, among those deeper than `floor` (default: the least allowed
         depth of any part); None if there is none."""
         worst = self._deepest(floor)
-        return None if worst is None else self._penetration(*worst)
+        return None if worst is None else self.penetration_at(*worst)
 
     def _deepest(self, floor: float | None) -> tuple[int, int, int, float, float] | None:
         """`deepest_contact` as ids: the part's geom, the support's geom and flex, the depth
@@ -606,7 +609,7 @@ class MujocoCreature:
         other = 1 - int(side[k])
         return int(part[k]), int(geom[k, other]), int(flex[k]), float(depth[k]), float(allowed[k])
 
-    def _penetration(
+    def penetration_at(
         self, part: int, support: int, flex: int, depth: float, allowed: float
     ) -> Penetration:
         label = self.world.support_label(support, flex)
@@ -685,7 +688,7 @@ class MujocoBackend:
                 first = int(np.nonzero(m.jnt_bodyid == body)[0][0])
                 name = f"{mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, body)}#{j - first}"
             self._support_joints[name] = j
-        self._warnings_seen = np.zeros(len(_BAD_WARNINGS), dtype=int)
+        self._warnings_seen = np.zeros(len(_BAD_WARNINGS), dtype=np.int64)
         self._gripped = np.zeros(0, dtype=int)  # support bodies holding a grip's reaction
         # Each creature's grip reaction: the support bodies holding it and its share each.
         self._reactions = [(self._gripped, np.zeros(3)) for _ in self.creatures]
@@ -1122,6 +1125,11 @@ class MujocoBackend:
     def deepest_contact(self, floor: float | None = None) -> Penetration | None:
         return self.creatures[0].deepest_contact(floor) if self.creatures else None
 
+    def penetration_at(
+        self, part: int, support: int, flex: int, depth: float, allowed: float
+    ) -> Penetration:
+        return self.creatures[0].penetration_at(part, support, flex, depth, allowed)
+
     # -- grips shared by the creatures -----------------------------------------------------
     def grip(
         self, root: int, torque: np.ndarray, index: int, held: np.ndarray, reaction: np.ndarray
@@ -1152,15 +1160,40 @@ class MujocoBackend:
         counts = self._warning_counts[_BAD_WARNING_IDS]  # a copy (fancy indexing)
         if (counts > self._warnings_seen).any():
             grew = np.nonzero(counts > self._warnings_seen)[0]
-            self._warnings_seen = counts
+            self._warnings_seen[:] = counts  # in place: engine_checks reads this array
             w = _BAD_WARNINGS[int(grew[0])]
             return self._warning_text(w, int(d.warning.lastinfo[int(w)]))
-        self._warnings_seen = counts
+        self._warnings_seen[:] = counts
         # MuJoCo flags (and resets) a non-finite or exploding state itself; this catches
         # what slips between its checks (one sum: a NaN or an overflow anywhere shows).
         if not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum())):
             return "non-finite state"
         return None
+
+    def engine_checks(self) -> EngineChecks:
+        m = self.model
+        creature_of = np.full(m.ngeom, -1, dtype=np.int64)
+        allowed = np.ones(m.ngeom)
+        for i, c in enumerate(self.creatures):
+            mine = c.handle.creature_geom
+            creature_of[mine] = i
+            allowed[mine] = c.handle.allowed_depth[mine]
+        d = self.data
+        return EngineChecks(
+            qpos=self._qpos,
+            qvel=d.qvel,
+            warnings=self._warning_counts,
+            bad=_BAD_WARNING_IDS.astype(np.int64),
+            seen=self._warnings_seen,
+            creature_of=creature_of,
+            allowed_depth=allowed,
+            flex_radius=np.ascontiguousarray(m.flex_radius, dtype=np.float64),
+            root_columns=self._root_columns,
+        )
+
+    def contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        c = self.data.contact
+        return c.dist, c.geom, c.flex
 
     def _warning_text(self, warning: mujoco.mjtWarning, info: int) -> str:
         """The engine's warning, with the actuator or joint it names spelled out."""

@@ -6,10 +6,13 @@ root's path since the last check went through a support (one ray each, cast as
 `footholds.first_entry` casts them, by kernels/paths.py's pieces); its body dropped more
 than a body length from the kinematic body; it rolled over (its up more than 90 deg from
 the kinematic up). The contact check (`Backend.penetration`) sits between the first and
-the second and stays with the engine's contacts, outside.
+the second: `engine_checks` reads the step's contacts for it, and the engine's warning
+counts and state for an instability, which comes before all of these (`check_run` does
+both in one call).
 
-The numpy reference is `watch.check_reference`, which this mirrors operation for
-operation; the tests hold the two equal.
+The numpy references are `watch.check_reference`, `World.instability` and
+`Backend.penetration`, which these mirror operation for operation (the state's sums are
+taken in order, not pairwise: they differ only past 1e300); the tests hold them equal.
 """
 
 from __future__ import annotations
@@ -22,7 +25,17 @@ from numba import njit
 from skitter.kernels.paths import entries, segments
 from skitter.kernels.rays import Tables, cast, example_tables
 
-__all__ = ["CROSSED", "DROPPED", "LEFT", "OK", "ROLLED", "check", "warm_up"]
+__all__ = [
+    "CROSSED",
+    "DROPPED",
+    "LEFT",
+    "OK",
+    "ROLLED",
+    "check",
+    "check_run",
+    "engine_checks",
+    "warm_up",
+]
 
 OK, LEFT, CROSSED, DROPPED, ROLLED = 0, 1, 2, 3, 4
 
@@ -95,10 +108,116 @@ def check(
     return code, value, point
 
 
+@njit(cache=True, nogil=True)
+def engine_checks(
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    warnings: np.ndarray,
+    bad: np.ndarray,
+    seen: np.ndarray,
+    dist: np.ndarray,
+    geom: np.ndarray,
+    flex: np.ndarray,
+    creature_of: np.ndarray,
+    allowed_depth: np.ndarray,
+    flex_radius: np.ndarray,
+    n_creatures: int,
+) -> tuple[int, bool, np.ndarray]:
+    """The engine's side of the checks: the first of the `bad` warnings whose count grew
+    past `seen` (-1: none), whether the state (`qpos`, `qvel`) is finite, and for each
+    creature its contact sunk deepest relative to its part's allowed depth (W, 6: the
+    ratio, -inf where it touches nothing; the part's geom, the other geom, the other
+    side's flex, the depth, the depth allowed) from this step's contacts (`dist` (nc,),
+    `geom`, `flex` (nc, 2)). A contact counts for a creature with its geom on one side
+    and anything not its own on the other; in a cloth the flex's radius may sink too."""
+    grew = -1
+    for k in range(bad.shape[0]):
+        if warnings[bad[k]] > seen[k]:
+            grew = k
+            break
+    total_q = 0.0
+    for i in range(qpos.shape[0]):
+        total_q += qpos[i]
+    total_v = 0.0
+    for i in range(qvel.shape[0]):
+        total_v += qvel[i]
+    finite = math.isfinite(total_q + total_v)
+    worst = np.zeros((n_creatures, 6))
+    worst[:, 0] = -np.inf
+    for c in range(dist.shape[0]):
+        depth = -dist[c]
+        for side in range(2):
+            g = geom[c, side]
+            if g < 0 or creature_of[g] < 0:
+                continue
+            me = creature_of[g]
+            other = geom[c, 1 - side]
+            if other >= 0 and creature_of[other] == me:
+                continue  # two of its own parts
+            allowed = allowed_depth[g]
+            f = flex[c, 1 - side]
+            if other < 0 and f >= 0:
+                allowed += flex_radius[f]
+            ratio = depth / allowed
+            if ratio > worst[me, 0]:
+                worst[me, 0], worst[me, 1], worst[me, 2] = ratio, g, other
+                worst[me, 3], worst[me, 4], worst[me, 5] = f, depth, allowed
+    return grew, finite, worst
+
+
+@njit(cache=True, nogil=True)
+def check_run(
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    warnings: np.ndarray,
+    bad: np.ndarray,
+    seen: np.ndarray,
+    dist: np.ndarray,
+    geom: np.ndarray,
+    flex: np.ndarray,
+    creature_of: np.ndarray,
+    allowed_depth: np.ndarray,
+    flex_radius: np.ndarray,
+    root_columns: np.ndarray,
+    last: np.ndarray,
+    has_last: np.ndarray,
+    kin_roots: np.ndarray,
+    kin_ups: np.ndarray,
+    body_lengths: np.ndarray,
+    extent: float,
+    tables: Tables,
+) -> tuple[bool, int, bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`engine_checks`, then `check` on the roots' poses read from `qpos` at
+    `root_columns` (each creature's seven): one call for a period's checks. First
+    whether all of them hold (no instability, every code `OK`, nothing sunk too deep)."""
+    grew, finite, worst = engine_checks(
+        qpos, qvel, warnings, bad, seen, dist, geom, flex, creature_of, allowed_depth,
+        flex_radius, kin_roots.shape[0],
+    )  # fmt: skip
+    poses = np.empty((kin_roots.shape[0], 7))
+    for i in range(kin_roots.shape[0]):
+        for j in range(7):
+            poses[i, j] = qpos[root_columns[7 * i + j]]
+    code, value, point = check(
+        poses, last, has_last, kin_roots, kin_ups, body_lengths, extent, tables, True
+    )
+    holds = grew < 0 and finite
+    for i in range(code.shape[0]):
+        holds = holds and code[i] == OK and worst[i, 0] <= 1.0
+    return holds, grew, finite, worst, code, value, point
+
+
 def warm_up() -> None:
-    """Build it for the argument types every call passes: one creature standing."""
+    """Build them for the argument types every call passes: one creature standing."""
     pose = np.array([[0.0, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0]])
     check(
         pose, np.zeros((1, 3)), np.ones(1, dtype=np.bool_), np.zeros((1, 3)),
         np.array([[0.0, 0.0, 1.0]]), np.ones(1), 10.0, example_tables(), True,
+    )  # fmt: skip
+    contacts = np.zeros(0), np.zeros((0, 2), np.int32), np.zeros((0, 2), np.int32)
+    check_run(
+        pose[0], np.zeros(6), np.zeros(8, np.int32), np.array([0, 1]),
+        np.zeros(2, np.int64), *contacts, np.zeros(1, np.int64), np.ones(1), np.zeros(0),
+        np.arange(7), np.zeros((1, 3)), np.ones(1, dtype=np.bool_), np.zeros((1, 3)),
+        np.array([[0.0, 0.0, 1.0]]), np.ones(1), 10.0, example_tables(),
     )  # fmt: skip
