@@ -41,3 +41,40 @@ def test_each_point_names_the_surface_it_lies_on() -> None:
     assert names == [
         "ground", "wall:+x", "wall:+z", "wall:-x", "pole", "board0:+z", "hammock", None,
     ]  # fmt: skip
+
+
+def _points_about(table: SurfaceTable, rng: np.random.Generator, n: int) -> tuple:
+    """`n` random points about the table's geoms (within twice their size, a few
+    centimetres at least), each on a random support body of the table or none."""
+    g = rng.integers(0, len(table.geoms), n)
+    centre = table.xpos[table.geoms[g]]
+    spread = np.maximum(np.minimum(table.sizes[g], 1.0), 0.03) * 2.0
+    points = centre + rng.uniform(-1.0, 1.0, (n, 3)) * spread
+    bodies = np.where(rng.random(n) < 0.8, table.bodies[g], rng.integers(-1, 12, n))
+    own = np.flatnonzero(table.body_surface >= 0)  # bodies without geoms: a cloth's nodes
+    if len(own):
+        bodies = np.where(rng.random(n) < 0.1, rng.choice(own, n), bodies)
+    return bodies.astype(np.int64), points
+
+
+def test_compiled_lookup_equals_numpy_on_random_points() -> None:
+    """kernels/surfaces.py against `SurfaceTable.of_reference`, on 3000 random points about
+    the geoms of the table above and of the supports of the bridge (boards and posts), the
+    steps, the 60° ramp, the grass and the hammock (a cloth's nodes have no geoms): the same
+    surface for every point."""
+    from skitter.config.load import load_run
+    from skitter.simulation import Simulation
+
+    rng = np.random.default_rng(3)
+    tables = [_table()]
+    for scene in ("bridge", "steps", "slope60", "grass", "hammock"):
+        sim = Simulation(load_run(scene, overrides={"sim.settle_seconds": 0.0}))
+        tables.append(sim.backend._surfaces)
+    faces = set()
+    for table in tables:
+        bodies, points = _points_about(table, rng, 500)
+        got = table.of(bodies, points)
+        want = table.of_reference(bodies, points)
+        np.testing.assert_array_equal(got, want)
+        faces |= {table.names[k] for k in got if k >= 0}
+    assert len(faces) > 40  # every kind of surface met: faces, planes, cylinders, cloth

@@ -1025,7 +1025,7 @@ class MujocoBackend:
         return self._surfaces.names
 
     def surfaces(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
-        return self._surfaces.of(bodies, points)
+        return self._surfaces.of(bodies, points, self.compiled)
 
     def shapes(self) -> SceneShapes:
         """The model's shapes as plain data (`backend.shapes`)."""

@@ -4,13 +4,16 @@ A foothold is stored on a body (its anchor), but one body may hold several suppo
 static world holds the ground and every terrain piece) and one support several faces (a
 wall's front, top and back). `SurfaceTable` names each: the geom's name, and for a box the
 face, `wall:+x` (its own axes). The foot-contact record (`surfaces_visited` in the metrics)
-names the surfaces the feet touched from these. Plain numpy on the engine's geom tables:
-this runs when a foot touches down, not every tick.
+names the surfaces the feet touched from these. It runs when a foot touches down, not
+every tick: by a compiled kernel (kernels/surfaces.py) unless the kernels are off, with
+`SurfaceTable.of_reference` in numpy, which the kernel mirrors.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from skitter.kernels import kernel
 
 __all__ = ["SurfaceTable"]
 
@@ -63,11 +66,35 @@ class SurfaceTable:
             self.body_surface[b] = names.index(label)
         self.names = tuple(names)
         self.rows = {int(b): np.nonzero(bodies == b)[0] for b in np.unique(bodies)}
+        # The same as compressed rows for the kernel: body b's geoms are rows
+        # body_rows[body_start[b]:body_start[b + 1]], in the order above.
+        order = np.argsort(bodies, kind="stable")
+        counts = np.bincount(bodies, minlength=len(body_names)) if len(bodies) else None
+        if counts is None:
+            counts = np.zeros(len(body_names), dtype=np.int64)
+        self.body_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        self.body_rows = order.astype(np.int64)
+        self._tables = (
+            self.body_start, self.body_rows, np.ascontiguousarray(geoms, np.int64),
+            np.ascontiguousarray(kinds, np.int32), np.ascontiguousarray(sizes, np.float64),
+            np.ascontiguousarray(rbound, np.float64), self.first, self.body_surface,
+        )  # fmt: skip
 
-    def of(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
+    def of(self, bodies: np.ndarray, points: np.ndarray, compiled: bool = True) -> np.ndarray:
         """(N,) the surface (index into `names`) each world point of `points` (N, 3) lies
         on: the nearest of its body's geoms, a box's face by the point's place in it; the
-        body's own name where it has no geom; -1 for a body that is no support."""
+        body's own name where it has no geom; -1 for a body that is no support. By the
+        compiled kernel, or with `compiled` false by `of_reference`."""
+        if not compiled:
+            return self.of_reference(bodies, points)
+        out: np.ndarray = kernel("surfaces", "surfaces_of")(
+            np.ascontiguousarray(bodies, np.int64), np.ascontiguousarray(points, np.float64),
+            *self._tables, self.xpos, self.xmat,
+        )  # fmt: skip
+        return out
+
+    def of_reference(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """`of` in numpy: kernels/surfaces.py's reference."""
         out = np.full(len(points), -1, dtype=np.int64)
         for body in np.unique(bodies):
             at = np.nonzero(bodies == body)[0]

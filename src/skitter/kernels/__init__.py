@@ -34,6 +34,7 @@ MODULES = (
     "display",
     "status",
     "trunk",
+    "surfaces",
 )
 
 
