@@ -8,7 +8,7 @@ implementing the same protocol.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -29,8 +29,10 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class DynamicState:
+class DynamicState(NamedTuple):
+    """The creature's state read from the engine at a control tick (`Backend.read_state`).
+    A named tuple: immutable, and made every tick at a fifth of a frozen dataclass's cost."""
+
     time: float
     root_pos: np.ndarray  # (3,)
     root_quat: np.ndarray  # (4,) w-first

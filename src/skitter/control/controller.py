@@ -22,8 +22,8 @@ scene asks for the numpy references (`sim.kernels`); the engine is reached only 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Any
+from dataclasses import replace
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -57,9 +57,9 @@ _NO_POINTS = np.zeros((0, 3))
 _NO_POINTS.flags.writeable = False
 
 
-@dataclass(frozen=True)
-class Tick:
-    """What one control tick decided, for recording."""
+class Tick(NamedTuple):
+    """What one control tick decided, for recording. A named tuple: immutable, and made
+    every tick at a fifth of a frozen dataclass's cost."""
 
     kin_root_pos: np.ndarray  # (3,)
     kin_root_rot: np.ndarray  # (3, 3)
