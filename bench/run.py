@@ -205,6 +205,22 @@ def measure_once(scene: str, overrides: list[str]) -> dict:
         "controller_us": 1e6 * sim.controller_seconds / ticks,
         "legs": sum(w.chains.n_legs for w in sim.walkers),  # of every creature
         "physics": done / sim.physics_seconds,
+        # Where a tick's wall time goes, µs: the loop's stages as the simulation times them.
+        "stages_us": {
+            "controller": 1e6 * sim.controller_seconds / ticks,
+            "recording": 1e6 * sim.recording_seconds / ticks,
+            "physics": 1e6 * sim.physics_seconds / ticks,
+            "status": 1e6 * sim.status_seconds / ticks,
+            "rest": 1e6
+            * (
+                wall
+                - sim.controller_seconds
+                - sim.recording_seconds
+                - sim.physics_seconds
+                - sim.status_seconds
+            )
+            / ticks,
+        },
     }
 
 
@@ -236,6 +252,7 @@ def summarise(scene: str, overrides: list[str], samples: list[dict]) -> dict:
         # The engine's own rate inside the walking run: contacts and constraints switching
         # under a walking creature cost more than the raw run's standing creature.
         "physics_only_steps_per_s_in_run": best["physics"],
+        "stage_us_per_tick": best["stages_us"],
         "repeats": len(samples),
     }
 

@@ -250,8 +250,13 @@ class Simulation:
         # A root this far from the origin has left the scene.
         extent = scene.ground.size + 2.0
         self.watch = RunWatch(self.backend, np.array([w.body_length for w in self.walkers]), extent)
+        # Where the loop's wall time goes (the bench's stage figures): reading the state and
+        # the controllers, recording them, the engine's steps, the checks after them,
+        # rendering.
         self.controller_seconds = 0.0
+        self.recording_seconds = 0.0
         self.physics_seconds = 0.0
+        self.status_seconds = 0.0
         self.render_seconds = 0.0
         self.manual_command: np.ndarray | None = None  # steers the first creature
         self.hooks = Hooks()
@@ -409,7 +414,9 @@ class Simulation:
         recorders = {id(w): Recorder(ticks, *self._record_shape(w)) for w in self.walkers}
 
         def record(sim: Simulation, state: DynamicState, tick: Tick, walking: bool) -> None:
+            start = time.perf_counter()
             recorders[id(sim.ticking)].observe(sim, state, tick, walking)
+            sim.recording_seconds += time.perf_counter() - start
 
         status, reason = "ok", ""
         next_frame = 0.0
@@ -444,7 +451,9 @@ class Simulation:
                 zip(self.chains.names, self.controller.missed.tolist(), strict=True)
             ),
             "controller_seconds": self.controller_seconds,
+            "recording_seconds": self.recording_seconds,
             "physics_seconds": self.physics_seconds,
+            "status_seconds": self.status_seconds,
             "render_seconds": self.render_seconds,
             "engine": {"name": self.backend.engine, "version": self.backend.engine_version},
             "gravity": float(np.linalg.norm(scene.sim.gravity)),
@@ -537,8 +546,10 @@ class Simulation:
             before(self, tick)
         start = time.perf_counter()
         self.backend.step(self.substeps)
-        self.physics_seconds += time.perf_counter() - start
+        stepped = time.perf_counter()
+        self.physics_seconds += stepped - start
         status, reason = self._run_status()
+        self.status_seconds += time.perf_counter() - stepped
         for after in self.hooks.after_physics:
             after(self, tick, status, reason)
         return status, reason
