@@ -89,11 +89,11 @@ def test_compiled_engine_checks_equal_the_engines_reference_every_tick(scene: st
 
     def args() -> tuple:
         e = engine
-        dist, geom, flex = sim.backend.contacts()
-        return (
-            e.qpos, e.qvel, e.warnings, e.bad, e.seen, dist, geom, flex, e.creature_of,
-            e.allowed_depth, e.flex_radius, len(sim.walkers),
+        views = (
+            e.qpos, e.qvel, e.warnings, e.bad, e.seen, e.creature_of, e.allowed_depth,
+            e.flex_radius,
         )  # fmt: skip
+        return views, sim.backend.contacts(), len(sim.walkers)
 
     for _ in range(150):
         sim.control_tick()

@@ -71,7 +71,13 @@ class RunWatch:
         n = len(self.views)
         self.last = np.zeros((n, 3))
         self.has_last = np.zeros(n, dtype=bool)
-        self.engine = world.engine_checks()
+        e = world.engine_checks()
+        self.engine = e
+        # kernels/status.py `Engine`: resolved once; the views stay current.
+        self._engine_views = (
+            e.qpos, e.qvel, e.warnings, e.bad, e.seen, e.creature_of, e.allowed_depth,
+            e.flex_radius,
+        )  # fmt: skip
         self._run_kernel = kernel("status", "check_run") if world.compiled else None
         self._all_ok = [("ok", "")] * n
 
@@ -88,11 +94,8 @@ class RunWatch:
             if problem:
                 return problem, []
             return None, self.check(self.world.root_poses(), kin_roots, kin_ups, time_s, dt)
-        e = self.engine
-        dist, geom, flex = self.world.contacts()
         holds, grew, finite, worst, code, value, point = self._run_kernel(
-            e.qpos, e.qvel, e.warnings, e.bad, e.seen, dist, geom, flex, e.creature_of,
-            e.allowed_depth, e.flex_radius, e.root_columns, self.last,
+            self._engine_views, self.world.contacts(), self.engine.root_columns, self.last,
             self.has_last, kin_roots, kin_ups, self.body_lengths, self.extent, tables,
         )  # fmt: skip
         if holds:

@@ -108,28 +108,30 @@ def check(
     return code, value, point
 
 
+# The engine's views and tables the checks read (watch.RunWatch, from `EngineChecks`):
+# qpos (nq,), qvel (nv,), the warning counts, the warnings that end a run, their counts at
+# the last check, each geom's creature (-1: none), each geom's allowed depth, each flex's
+# radius. And a step's contacts: their distances (nc,), geoms and flexes (nc, 2).
+Engine = tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+    np.ndarray,
+]  # fmt: skip
+Contacts = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
 @njit(cache=True, nogil=True)
 def engine_checks(
-    qpos: np.ndarray,
-    qvel: np.ndarray,
-    warnings: np.ndarray,
-    bad: np.ndarray,
-    seen: np.ndarray,
-    dist: np.ndarray,
-    geom: np.ndarray,
-    flex: np.ndarray,
-    creature_of: np.ndarray,
-    allowed_depth: np.ndarray,
-    flex_radius: np.ndarray,
-    n_creatures: int,
+    engine: Engine, contacts: Contacts, n_creatures: int
 ) -> tuple[int, bool, np.ndarray]:
-    """The engine's side of the checks: the first of the `bad` warnings whose count grew
-    past `seen` (-1: none), whether the state (`qpos`, `qvel`) is finite, and for each
-    creature its contact sunk deepest relative to its part's allowed depth (W, 6: the
-    ratio, -inf where it touches nothing; the part's geom, the other geom, the other
-    side's flex, the depth, the depth allowed) from this step's contacts (`dist` (nc,),
-    `geom`, `flex` (nc, 2)). A contact counts for a creature with its geom on one side
-    and anything not its own on the other; in a cloth the flex's radius may sink too."""
+    """The engine's side of the checks: the first of the warnings that end a run whose
+    count grew past the last check's (-1: none), whether the state (qpos, qvel) is finite,
+    and for each creature its contact sunk deepest relative to its part's allowed depth
+    (W, 6: the ratio, -inf where it touches nothing; the part's geom, the other geom, the
+    other side's flex, the depth, the depth allowed). A contact counts for a creature with
+    its geom on one side and anything not its own on the other; in a cloth the flex's
+    radius may sink too."""
+    qpos, qvel, warnings, bad, seen, creature_of, allowed_depth, flex_radius = engine
+    dist, geom, flex = contacts
     grew = -1
     for k in range(bad.shape[0]):
         if warnings[bad[k]] > seen[k]:
@@ -167,17 +169,8 @@ def engine_checks(
 
 @njit(cache=True, nogil=True)
 def check_run(
-    qpos: np.ndarray,
-    qvel: np.ndarray,
-    warnings: np.ndarray,
-    bad: np.ndarray,
-    seen: np.ndarray,
-    dist: np.ndarray,
-    geom: np.ndarray,
-    flex: np.ndarray,
-    creature_of: np.ndarray,
-    allowed_depth: np.ndarray,
-    flex_radius: np.ndarray,
+    engine: Engine,
+    contacts: Contacts,
     root_columns: np.ndarray,
     last: np.ndarray,
     has_last: np.ndarray,
@@ -187,13 +180,11 @@ def check_run(
     extent: float,
     tables: Tables,
 ) -> tuple[bool, int, bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """`engine_checks`, then `check` on the roots' poses read from `qpos` at
-    `root_columns` (each creature's seven): one call for a period's checks. First
-    whether all of them hold (no instability, every code `OK`, nothing sunk too deep)."""
-    grew, finite, worst = engine_checks(
-        qpos, qvel, warnings, bad, seen, dist, geom, flex, creature_of, allowed_depth,
-        flex_radius, kin_roots.shape[0],
-    )  # fmt: skip
+    """`engine_checks`, then `check` on the roots' poses read from qpos at `root_columns`
+    (each creature's seven): one call for a period's checks. First whether all of them
+    hold (no instability, every code `OK`, nothing sunk too deep)."""
+    grew, finite, worst = engine_checks(engine, contacts, kin_roots.shape[0])
+    qpos = engine[0]
     poses = np.empty((kin_roots.shape[0], 7))
     for i in range(kin_roots.shape[0]):
         for j in range(7):
@@ -214,10 +205,12 @@ def warm_up() -> None:
         pose, np.zeros((1, 3)), np.ones(1, dtype=np.bool_), np.zeros((1, 3)),
         np.array([[0.0, 0.0, 1.0]]), np.ones(1), 10.0, example_tables(), True,
     )  # fmt: skip
+    engine = (
+        pose[0], np.zeros(6), np.zeros(8, np.int32), np.array([0, 1]), np.zeros(2, np.int64),
+        np.zeros(1, np.int64), np.ones(1), np.zeros(0),
+    )  # fmt: skip
     contacts = np.zeros(0), np.zeros((0, 2), np.int32), np.zeros((0, 2), np.int32)
     check_run(
-        pose[0], np.zeros(6), np.zeros(8, np.int32), np.array([0, 1]),
-        np.zeros(2, np.int64), *contacts, np.zeros(1, np.int64), np.ones(1), np.zeros(0),
-        np.arange(7), np.zeros((1, 3)), np.ones(1, dtype=np.bool_), np.zeros((1, 3)),
-        np.array([[0.0, 0.0, 1.0]]), np.ones(1), 10.0, example_tables(),
+        engine, contacts, np.arange(7), np.zeros((1, 3)), np.ones(1, dtype=np.bool_),
+        np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), np.ones(1), 10.0, example_tables(),
     )  # fmt: skip
