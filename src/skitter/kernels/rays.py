@@ -125,9 +125,12 @@ def _ray_geom(
     pnt: np.ndarray,
     vec: np.ndarray,
     normal: np.ndarray,
+    lp: np.ndarray,
+    lv: np.ndarray,
 ) -> float:
     """Distance along `vec` from `pnt` to the geom's surface, or -1; its normal into
-    `normal` where hit."""
+    `normal` where hit. `lp`, `lv` (3,) are the caller's scratch for the ray in the geom's
+    frame (one pair for all of a query's rays: no allocation per ray and geom)."""
     if kind == SPHERE:
         x = _sphere_hit(pos, size[0] * size[0], pnt, vec)
         if x >= 0.0:
@@ -151,8 +154,6 @@ def _ray_geom(
         return -1.0
     # Into the geom's frame: l = mat' (p - pos).
     d0, d1, d2 = pnt[0] - pos[0], pnt[1] - pos[1], pnt[2] - pos[2]
-    lp = np.empty(3)
-    lv = np.empty(3)
     lp[0] = mat[0] * d0 + mat[3] * d1 + mat[6] * d2
     lp[1] = mat[1] * d0 + mat[4] * d1 + mat[7] * d2
     lp[2] = mat[2] * d0 + mat[5] * d1 + mat[8] * d2
@@ -186,9 +187,10 @@ def _ray_geom(
                         if inside and (x < 0.0 or sol < x):
                             x, axis, side_hit = sol, i, side
         if x >= 0.0:
-            n = np.zeros(3)
-            n[axis] = side_hit
-            _to_world(mat, n[0], n[1], n[2], normal)
+            n0 = float(side_hit) if axis == 0 else 0.0
+            n1 = float(side_hit) if axis == 1 else 0.0
+            n2 = float(side_hit) if axis == 2 else 0.0
+            _to_world(mat, n0, n1, n2, normal)
         return x
     radius, half = size[0], size[1]
     x = -1.0
@@ -247,6 +249,7 @@ def cast(
     body = np.zeros(n, dtype=np.int64)
     normal = np.zeros((n, 3))
     one = np.zeros(3)
+    lp, lv = np.empty(3), np.empty(3)
     # A geom beyond every ray's reach cannot be the nearest hit within it (grass: 400
     # blades, a handful near the feet).
     candidates = near_geoms(origins, max_distance, geoms, bounds, positions)
@@ -255,7 +258,7 @@ def cast(
         best = -1.0
         for i in candidates:
             g = geoms[i]
-            x = _ray_geom(kinds[i], positions[g], frames[g], sizes[i], pnt, vec, one)
+            x = _ray_geom(kinds[i], positions[g], frames[g], sizes[i], pnt, vec, one, lp, lv)
             if x >= 0.0 and (best < 0.0 or x < best):
                 best = x
                 body[r] = bodies[i]
