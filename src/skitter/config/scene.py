@@ -81,6 +81,11 @@ class Control:
     # Where no foothold lies within reach ahead and no surface continues past it (a drop):
     # "stop" with the feet planted, or "turn" back (control/edge.py). Either is an event.
     at_edge: str = spec("stop", choices=("stop", "turn"))
+    # Walk over edges onto the next face (control/landing.py): at a face rising ahead (the
+    # foot of a wall) the foothold search also looks ahead for it; where nothing lies ahead
+    # (a wall's top, a table's edge) it looks back around the edge for the face beyond.
+    # False (the default): footholds only below the feet, and a convex edge is a drop.
+    over_edges: bool = spec(False)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -105,7 +105,7 @@ class HybridController:
         offsets = np.array(morphology.gait.phase_offsets)
         self.clock = GaitClock(params.period, params.duty, offsets)
         self.walk = WalkCommand(command, params, morphology.walk_heading)
-        self.landing = Landing(backend, chains, params)
+        self.landing = Landing(backend, chains, params, control.over_edges)
         self.swings = Swings(backend, params, self.landing)
         self.stepper = Stepper(backend, control, params, self.clock, self.swings, self.landing)
         leg_length = float(chains.lengths.sum(axis=1).mean())
@@ -191,6 +191,10 @@ class HybridController:
             self.trunk.update(body.posture)
         else:
             kin_feet, force = self.step_by_step(body, state, walking, planted)
+        if self.control.over_edges and body.target.line_weight == 0.0:
+            # Over edges up turns far from the start's: a line of feet keeps the roll of the
+            # last footprint (posture.py), not the start's, which may lie along forward now.
+            body.start_up = body.target.up
         # A search that found nothing ahead this tick: a drop? Then stop at once (edge.py).
         looks = walking and self.landing.any_none_ahead  # one attribute read on most ticks
         if looks and self.edge.look(state.time, self.walk.value, legs.direction, body.posture):

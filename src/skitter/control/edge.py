@@ -40,6 +40,7 @@ __all__ = ["EdgeWatch"]
 _PROBES = np.linspace(0.25, 1.0, 7)
 # Turning back ends once the walking direction is this far from the drop's (cos 170°).
 _TURNED_COS = -0.985
+COURSE_GAIN = 2.0  # 1/s: how hard a straight walk over edges turns back to its plane
 RECHECK_S = 0.2  # how often a creature stopped at a drop looks again (`EdgeWatch.recheck`)
 
 
@@ -68,6 +69,9 @@ class EdgeWatch:
         self.turning = False
         self._steered = np.zeros(3)
         self._checked = -np.inf  # when `recheck` last looked
+        # Over edges (`control.over_edges`): the normal of the plane the walk started in
+        # (its left), which a straight command keeps to across faces (`_keep_course`).
+        self._course: np.ndarray | None = None
 
     def look(
         self, time: float, walked: np.ndarray, direction: np.ndarray, posture: Posture
@@ -131,7 +135,15 @@ class EdgeWatch:
         hits = self.backend.cast_rays(points + depth * p.up, down, depth + self.leave)
         broad = np.isfinite(hits.distance) & (hits.normal @ p.up > 0.0)
         narrow, _, _ = self.backend.nearest_support_points(points, depth)
-        return np.asarray(broad | narrow, dtype=bool)
+        held = np.asarray(broad | narrow, dtype=bool)
+        if self.landing.over_edges and not held.all():
+            # Over edges (`control.over_edges`): a face around a convex edge, found by a ray
+            # back toward the creature from below the plane beyond it (landing.py), holds.
+            rows = np.nonzero(~held)[0]
+            back = np.broadcast_to(-way, (len(rows), 3))
+            around = self.backend.cast_rays(points[rows] - depth * p.up, back, self.leave)
+            held[rows] = np.isfinite(around.distance) & (around.normal @ way > 0.0)
+        return held
 
     def recheck(self, time: float, posture: Posture) -> None:
         """Standing at a known drop ("stop"): look again every `RECHECK_S`. A support
@@ -148,7 +160,9 @@ class EdgeWatch:
 
     def steer(self, asked: np.ndarray, posture: Posture | None) -> np.ndarray:
         """The command to walk (walking frame), given the one `asked`: unchanged (the same
-        array) away from a known drop."""
+        array) away from a known drop, and off the edges of faces."""
+        if self.landing.over_edges and posture is not None:
+            asked = self._keep_course(asked, posture)
         if self.drop is None or posture is None:
             return asked
         R = posture.rotation
@@ -171,6 +185,25 @@ class EdgeWatch:
                 body = body.copy()
                 body[:2] -= along * toward
         return self._hold(walking_to_body(body, -self.heading))
+
+    def _keep_course(self, asked: np.ndarray, p: Posture) -> np.ndarray:
+        """A straight command (no yaw rate asked) walked over edges keeps to the plane it
+        started in: the yaw rate turns the walking direction back into it at `COURSE_GAIN`
+        × its sideways part (a heading hold that measures across faces, where the start's
+        walking plane cannot: up the wall it is edge-on)."""
+        R = p.rotation
+        facing = R[:, 0] * np.cos(self.heading) + R[:, 1] * np.sin(self.heading)
+        left = np.cross(p.up, facing)
+        if self._course is None:
+            self._course = normalize(left)
+        if asked[2] != 0.0 or not (asked[0] or asked[1]):
+            return asked
+        side = float(facing @ self._course)
+        limit = 0.5 * self.params.max_yaw_rate
+        turn = min(max(-COURSE_GAIN * side * float(left @ self._course), -limit), limit)
+        out = np.array(asked, float)
+        out[2] = turn
+        return out
 
     def _hold(self, command: np.ndarray) -> np.ndarray:
         """The same array while the command stands, so the walk is not laid anew each tick."""

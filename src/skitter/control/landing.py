@@ -19,6 +19,11 @@ from skitter.posture import Posture
 
 __all__ = ["Landing"]
 
+# Around a convex edge: how far below a nominal end's plane the rays back toward the
+# creature start, in units of a step height plus the search depth, deepest first; and how
+# much of its reach a leg may stretch to a foothold found across an edge.
+_AROUND = np.array([3.0, 2.5, 2.0, 1.5, 1.0, 0.5])
+_COMFORT = 0.9
 # Where a swing's end finds no foothold: shifts along the stride tried in turn, in units of
 # half the leg's length, nearest first, ahead before behind (behind first, a creature can
 # stall at a gap's edge, stepping back onto the side it stands on).
@@ -28,8 +33,13 @@ _GAP_SHIFTS = np.array([1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6, -6, 7, -7, 8, -8])
 class Landing:
     """Foothold searches for legs' swing ends, in the frame of a posture."""
 
-    def __init__(self, backend: Backend, chains: LegChains, params: StepParams) -> None:
+    def __init__(
+        self, backend: Backend, chains: LegChains, params: StepParams, over_edges: bool = False
+    ) -> None:
         self.backend = backend
+        # `control.over_edges`: every search is settled here too (`settle`), which looks
+        # ahead for a face rising across a concave edge and back around a convex one.
+        self.over_edges = over_edges
         self.chains = chains
         self.params = params
         # The search and its gap check in one compiled call (kernels/landing.py), and the
@@ -108,7 +118,10 @@ class Landing:
         lost: np.ndarray,
     ) -> None:
         """The end of `aim`, its search done (`found`, `point`): footholds `lost` (none,
-        or down in a gap) looked for along the stride; each swing bent toward its own."""
+        or down in a gap) looked for along the stride; each swing bent toward its own.
+        With `over_edges`, first the faces across an edge (`_over_edges`)."""
+        if self.over_edges and len(which):
+            found, point, lost = self._over_edges(legs, which, ends, target, found, point, lost)
         rows = np.nonzero(lost)[0]
         if len(rows):
             rows = rows[~self._foot_spans(legs, target, which[rows], ends[rows])]
@@ -202,3 +215,67 @@ class Landing:
             holds.point.reshape(n, k, 3)[rows, pick],
             holds.body.reshape(n, k)[rows, pick],
         )
+
+    def _over_edges(
+        self,
+        legs: LegState,
+        which: np.ndarray,
+        ends: np.ndarray,
+        p: Posture,
+        found: np.ndarray,
+        point: np.ndarray,
+        lost: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Footholds across an edge (`control.over_edges`), written into the legs' holds;
+        returns `found`, `point`, `lost` with them.
+
+        Concave (the foot of a wall): a ray from each hip toward a step height above its
+        nominal end, on to the leg's reach, that meets a face turned toward it and more
+        than 60° from up (the wall rising ahead) gives the foothold on that face, in place
+        of the one below. Convex (a wall's top, a table's edge): a leg that found nothing
+        looks back around the edge, along its stride toward the creature, from points a
+        little below its nominal end's plane beyond it: the first face turned toward such a
+        ray within the leg's reach (the top beyond a wall's edge) is its foothold. Where
+        neither finds a face, nothing changes: a real drop is still one (edge.py)."""
+        chains, params = self.chains, self.params
+        along = legs.direction[which] @ p.rotation.T
+        along /= np.maximum(np.linalg.norm(along, axis=1), 1e-12)[:, None]
+        hips = p.position + chains.attach[which] @ p.rotation.T
+        reach = params.reach[which]
+        aim = ends + params.step_height * p.up - hips
+        aim /= np.maximum(np.linalg.norm(aim, axis=1), 1e-12)[:, None]
+        hits = self.backend.cast_rays(hips, aim, float(reach.max()))
+        wall = np.isfinite(hits.distance) & (hits.distance <= _COMFORT * reach)
+        wall &= ((hits.normal * aim).sum(axis=1) < 0.0) & (hits.normal @ p.up < 0.5)
+        wall &= (hits.normal * along).sum(axis=1) < -0.5  # it faces the way walked
+        found, point, lost = found.copy(), point.copy(), lost.copy()
+        if wall.any():
+            found[wall], point[wall], lost[wall] = True, hits.point[wall], False
+            self._hold(legs, which[wall], hits.point[wall], hits.body[wall])
+        rows = np.nonzero(~found)[0]
+        if len(rows):
+            # Around: rays back toward the creature from below the plane beyond the edge
+            # find the face there; the foothold is the deepest one within reach, so that
+            # the feet on the new face turn up over the edge.
+            span = params.step_height + params.search_depth
+            back = -along[rows]
+            far = float(reach[rows].max())
+            for depth in _AROUND * span:
+                around = self.backend.cast_rays(ends[rows] - depth * p.up, back, far)
+                ok = np.isfinite(around.distance) & ((around.normal * back).sum(axis=1) < 0.0)
+                d = around.point - hips[rows]
+                ok &= (d * d).sum(axis=1) <= (_COMFORT * reach[rows]) ** 2
+                if ok.any():
+                    got = rows[ok]
+                    found[got], point[got], lost[got] = True, around.point[ok], False
+                    self._hold(legs, which[got], around.point[ok], around.body[ok])
+                    rows = rows[~ok]
+                    if not len(rows):
+                        break
+        return found, point, lost
+
+    @staticmethod
+    def _hold(legs: LegState, which: np.ndarray, points: np.ndarray, bodies: np.ndarray) -> None:
+        legs.hold_found[which], legs.hold_point[which] = True, points
+        legs.hold_body[which] = bodies
+        legs.held_by_distance[which] = False
