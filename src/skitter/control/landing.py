@@ -22,8 +22,9 @@ __all__ = ["Landing"]
 # Around a convex edge: how far below a nominal end's plane the rays back toward the
 # creature start, in units of a step height plus the search depth, deepest first; and how
 # much of its reach a leg may stretch to a foothold found across an edge.
-_AROUND = np.array([3.0, 2.5, 2.0, 1.5, 1.0, 0.5])
+_AROUND = np.array([1.0, 0.5, 1.5, 2.0])
 _COMFORT = 0.9
+_AHEAD = 1.5
 # Where a swing's end finds no foothold: shifts along the stride tried in turn, in units of
 # half the leg's length, nearest first, ahead before behind (behind first, a creature can
 # stall at a gap's edge, stepping back onto the side it stands on).
@@ -40,6 +41,11 @@ class Landing:
         # `control.over_edges`: every search is settled here too (`settle`), which looks
         # ahead for a face rising across a concave edge and back around a convex one.
         self.over_edges = over_edges
+        # The swing (its `swing_start`) in which each leg took a foothold across an edge,
+        # and that foothold: the later searches of the swing keep it (`_over_edges`).
+        self.crossed_in = np.full(chains.n_legs, np.nan)
+        self.crossed_point = np.zeros((chains.n_legs, 3))
+        self.crossed_body = np.zeros(chains.n_legs, dtype=int)
         self.chains = chains
         self.params = params
         # The search and its gap check in one compiled call (kernels/landing.py), and the
@@ -252,26 +258,71 @@ class Landing:
         if wall.any():
             found[wall], point[wall], lost[wall] = True, hits.point[wall], False
             self._hold(legs, which[wall], hits.point[wall], hits.body[wall])
+        span = params.step_height + params.search_depth
+        base = ends.copy()
+        if _AHEAD > 0.0:
+            # A foot whose face ends just ahead of its foothold (a wall's top edge) goes
+            # around the edge already, from a little further ahead.
+            near = np.nonzero(found & ~wall)[0]
+            if len(near):
+                lifted = point[near] + params.step_height * p.up
+                way = self.backend.cast_rays(lifted, along[near], _AHEAD * span)
+                probe = point[near] + _AHEAD * span * along[near]
+                down = np.broadcast_to(-p.up, probe.shape)
+                below = self.backend.cast_rays(probe + span * p.up, down, 2.0 * span)
+                edge = ~np.isfinite(below.distance) & ~np.isfinite(way.distance)
+                # ...seen from its hip: a probe behind a face (past a concave corner, below
+                # the floor ahead) is no edge.
+                to = probe + params.step_height * p.up - hips[near]
+                gap = np.linalg.norm(to, axis=1)
+                seen = self.backend.cast_rays(hips[near], to / gap[:, None], float(gap.max()))
+                edge &= ~(seen.distance < gap)
+                rows = near[edge]
+                base[rows] = probe[edge]
+                found[rows], lost[rows] = False, True
+        rows_around: list[int] = []
         rows = np.nonzero(~found)[0]
         if len(rows):
             # Around: rays back toward the creature from below the plane beyond the edge
-            # find the face there; the foothold is the deepest one within reach, so that
-            # the feet on the new face turn up over the edge.
-            span = params.step_height + params.search_depth
-            back = -along[rows]
+            # find the face there.
             far = float(reach[rows].max())
             for depth in _AROUND * span:
-                around = self.backend.cast_rays(ends[rows] - depth * p.up, back, far)
+                back = -along[rows]
+                around = self.backend.cast_rays(base[rows] - depth * p.up, back, far)
                 ok = np.isfinite(around.distance) & ((around.normal * back).sum(axis=1) < 0.0)
                 d = around.point - hips[rows]
                 ok &= (d * d).sum(axis=1) <= (_COMFORT * reach[rows]) ** 2
                 if ok.any():
                     got = rows[ok]
+                    rows_around.extend(got.tolist())
                     found[got], point[got], lost[got] = True, around.point[ok], False
                     self._hold(legs, which[got], around.point[ok], around.body[ok])
                     rows = rows[~ok]
                     if not len(rows):
                         break
+        # Those sent around that found nothing there keep the foothold they had.
+        back_home = np.nonzero(~found & (base != ends).any(axis=1))[0]
+        if len(back_home):
+            found[back_home], lost[back_home] = True, False
+        # A foothold taken across an edge is kept for the rest of its swing, while within
+        # reach: the searches late in a swing would otherwise flip it between the faces
+        # as the body moves, and the foot would cut through the edge between them.
+        start = legs.swing_start[which]
+        taken = wall.copy()
+        taken[rows_around] = True
+        keep = self.crossed_in[which] == start
+        d = self.crossed_point[which] - hips
+        keep &= (d * d).sum(axis=1) <= (_COMFORT * reach) ** 2
+        if keep.any():
+            k = np.nonzero(keep)[0]
+            found[k], point[k], lost[k] = True, self.crossed_point[which[k]], False
+            self._hold(legs, which[k], point[k], self.crossed_body[which[k]])
+        new = taken & ~keep
+        if new.any():
+            k = which[new]
+            self.crossed_in[k] = start[new]
+            self.crossed_point[k] = point[new]
+            self.crossed_body[k] = legs.hold_body[k]
         return found, point, lost
 
     @staticmethod
