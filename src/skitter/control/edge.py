@@ -188,21 +188,24 @@ class EdgeWatch:
 
     def _keep_course(self, asked: np.ndarray, p: Posture) -> np.ndarray:
         """A straight command (no yaw rate asked) walked over edges keeps to the plane it
-        started in: the yaw rate turns the walking direction back into it at `COURSE_GAIN`
-        × its sideways part (a heading hold that measures across faces, where the start's
-        walking plane cannot: up the wall it is edge-on)."""
+        started in (`_course`, its normal): the yaw rate turns the walking direction toward
+        that plane's line on the face underfoot (normal × up) at `COURSE_GAIN` × the angle
+        between them — a heading hold that measures across faces, where the start's walking
+        plane cannot (up the wall it is edge-on)."""
         R = p.rotation
         facing = R[:, 0] * np.cos(self.heading) + R[:, 1] * np.sin(self.heading)
-        left = np.cross(p.up, facing)
         if self._course is None:
-            self._course = normalize(left)
+            self._course = normalize(np.cross(p.up, facing))
         if asked[2] != 0.0 or not (asked[0] or asked[1]):
             return asked
-        side = float(facing @ self._course)
+        line = np.cross(self._course, p.up)
+        if float(line @ line) < 1e-6:
+            return asked  # the face underfoot lies in the plane: no line to keep to
+        line = normalize(line)
+        error = float(np.arctan2(np.cross(facing, line) @ p.up, facing @ line))
         limit = 0.5 * self.params.max_yaw_rate
-        turn = min(max(-COURSE_GAIN * side * float(left @ self._course), -limit), limit)
         out = np.array(asked, float)
-        out[2] = turn
+        out[2] = min(max(COURSE_GAIN * error, -limit), limit)
         return out
 
     def _hold(self, command: np.ndarray) -> np.ndarray:
