@@ -19,12 +19,14 @@ from skitter.posture import Posture
 
 __all__ = ["Landing"]
 
-# Around a convex edge: how far below a nominal end's plane the rays back toward the
-# creature start, in units of a step height plus the search depth, deepest first; and how
-# much of its reach a leg may stretch to a foothold found across an edge.
+# Over edges (`control.over_edges`, `Landing._over_edges`), in units of the search's span
+# (a step height plus the search depth): how far below a swing end's plane the rays back
+# around a convex edge start, in the order tried; how far ahead of a foothold its face may
+# end for the foot to go around already. And how much of its reach a leg may stretch to a
+# foothold across an edge.
 _AROUND = np.array([1.0, 0.5, 1.5, 2.0])
-_COMFORT = 0.9
 _AHEAD = 1.5
+_COMFORT = 0.9
 # Where a swing's end finds no foothold: shifts along the stride tried in turn, in units of
 # half the leg's length, nearest first, ahead before behind (behind first, a creature can
 # stall at a gap's edge, stepping back onto the side it stands on).
@@ -236,13 +238,18 @@ class Landing:
         returns `found`, `point`, `lost` with them.
 
         Concave (the foot of a wall): a ray from each hip toward a step height above its
-        nominal end, on to the leg's reach, that meets a face turned toward it and more
-        than 60° from up (the wall rising ahead) gives the foothold on that face, in place
-        of the one below. Convex (a wall's top, a table's edge): a leg that found nothing
-        looks back around the edge, along its stride toward the creature, from points a
-        little below its nominal end's plane beyond it: the first face turned toward such a
-        ray within the leg's reach (the top beyond a wall's edge) is its foothold. Where
-        neither finds a face, nothing changes: a real drop is still one (edge.py)."""
+        nominal end, on to the leg's reach, that meets a face turned toward it, more than
+        60° from up and facing the way walked (the wall rising ahead) gives the foothold on
+        that face, in place of the one below. Convex (a wall's top, a table's edge): a leg
+        that found nothing looks back around the edge, along its stride toward the
+        creature, from points below its nominal end's plane beyond it (`_AROUND`): the first
+        face turned toward such a ray within `_COMFORT` of the leg's reach (the top beyond
+        a wall's edge) is its foothold. A leg whose face ends within `_AHEAD` ahead of the
+        foothold it found (seen from its hip: not past a concave corner) goes around from
+        there already, so that enough feet reach the new face for up to turn over the
+        edge; it keeps its foothold where nothing is found around. A foothold taken across
+        an edge is kept for the rest of its swing, while within reach. Where nothing is
+        found across an edge, nothing changes: a real drop is still one (edge.py)."""
         chains, params = self.chains, self.params
         along = legs.direction[which] @ p.rotation.T
         along /= np.maximum(np.linalg.norm(along, axis=1), 1e-12)[:, None]
@@ -260,26 +267,26 @@ class Landing:
             self._hold(legs, which[wall], hits.point[wall], hits.body[wall])
         span = params.step_height + params.search_depth
         base = ends.copy()
-        if _AHEAD > 0.0:
-            # A foot whose face ends just ahead of its foothold (a wall's top edge) goes
-            # around the edge already, from a little further ahead.
-            near = np.nonzero(found & ~wall)[0]
-            if len(near):
-                lifted = point[near] + params.step_height * p.up
-                way = self.backend.cast_rays(lifted, along[near], _AHEAD * span)
-                probe = point[near] + _AHEAD * span * along[near]
-                down = np.broadcast_to(-p.up, probe.shape)
-                below = self.backend.cast_rays(probe + span * p.up, down, 2.0 * span)
-                edge = ~np.isfinite(below.distance) & ~np.isfinite(way.distance)
-                # ...seen from its hip: a probe behind a face (past a concave corner, below
-                # the floor ahead) is no edge.
-                to = probe + params.step_height * p.up - hips[near]
-                gap = np.linalg.norm(to, axis=1)
-                seen = self.backend.cast_rays(hips[near], to / gap[:, None], float(gap.max()))
-                edge &= ~(seen.distance < gap)
-                rows = near[edge]
-                base[rows] = probe[edge]
-                found[rows], lost[rows] = False, True
+        # A foot whose face ends just ahead of its foothold (a wall's top edge) goes around
+        # the edge already, from that far ahead: nothing rises on the way there and
+        # nothing lies below it...
+        near = np.nonzero(found & ~wall)[0]
+        if len(near):
+            lifted = point[near] + params.step_height * p.up
+            way = self.backend.cast_rays(lifted, along[near], _AHEAD * span)
+            probe = point[near] + _AHEAD * span * along[near]
+            down = np.broadcast_to(-p.up, probe.shape)
+            below = self.backend.cast_rays(probe + span * p.up, down, 2.0 * span)
+            edge = ~np.isfinite(below.distance) & ~np.isfinite(way.distance)
+            # ...and it is seen from the hip: a probe behind a face (past a concave corner,
+            # below the floor ahead) is no edge.
+            to = probe + params.step_height * p.up - hips[near]
+            gap = np.maximum(np.linalg.norm(to, axis=1), 1e-12)
+            seen = self.backend.cast_rays(hips[near], to / gap[:, None], float(gap.max()))
+            edge &= ~(seen.distance < gap)
+            rows = near[edge]
+            base[rows] = probe[edge]
+            found[rows], lost[rows] = False, True
         rows_around: list[int] = []
         rows = np.nonzero(~found)[0]
         if len(rows):
@@ -327,6 +334,7 @@ class Landing:
 
     @staticmethod
     def _hold(legs: LegState, which: np.ndarray, points: np.ndarray, bodies: np.ndarray) -> None:
+        """Legs `which` will plant on `points` of `bodies` (a foothold found by a ray)."""
         legs.hold_found[which], legs.hold_point[which] = True, points
         legs.hold_body[which] = bodies
         legs.held_by_distance[which] = False
