@@ -2,8 +2,10 @@
 the floor into a vertical wall, the spider plants its front feet on the wall, turns its up
 through the 90° concave edge and climbs (`floor_wall`); over a block, it goes up its near
 face, over the convex top edge, along the top, over the far edge, down the far face and
-onto the floor again (`wall_over`). Every figure is recomputed from the run folder's
-trajectory.npz and held against metrics.json."""
+onto the floor again (`wall_over`); at a real drop, the end of a 1 cm plate with no face
+around its edge within reach, it still stops or turns back (`tests/data/plate_drop.toml`).
+Every figure is recomputed from the run folder's trajectory.npz and held against
+metrics.json."""
 
 from __future__ import annotations
 
@@ -15,13 +17,16 @@ import numpy as np
 import pytest
 
 from skitter.cli import run_scene
-from skitter.config.load import load_run
+from skitter.config.load import load_run, parse_overrides
 from skitter.geometry import quat_up
 from skitter.kinematics import LegChains
 
+PLATE = Path(__file__).parent / "data" / "plate_drop.toml"
 
-def _run(out: Path, scene: str) -> tuple[dict, Any]:
-    run_scene(scene, out=out, video=False)
+
+def _run(out: Path, scene: str, *overrides: str, seconds: float | None = None) -> tuple[dict, Any]:
+    run_scene(scene, seconds=seconds, out=out, video=False,
+              overrides=parse_overrides(list(overrides)))  # fmt: skip
     metrics = json.loads((out / "metrics.json").read_text())
     return metrics, np.load(out / "trajectory.npz")
 
@@ -173,3 +178,33 @@ def test_legs_stay_within_their_joint_limits(
     over = np.maximum(a["q"] - hi, lo - a["q"])[real]
     assert (over > np.radians(2.0)).mean() < 0.005
     assert over.max() < np.radians(25.0)
+
+
+def test_a_real_drop_still_stops_it_over_edges(tmp_path: Path) -> None:
+    """With `over_edges` the spider walks off the end of a thin raised plate only as far
+    as the edge: no face continues around it within reach (its end face is 1 cm, the rays
+    around start 2.75 cm and more below the plane), so it is a drop and the walk stops
+    there, the body on the plate, standing; with `at_edge = "turn"` it walks back."""
+    metrics, a = _run(tmp_path / "stop", str(PLATE))
+    assert metrics["status"] == "ok"
+    edges = [e for e in metrics["events"] if e["kind"] == "edge"]
+    assert [e["action"] for e in edges] == ["stop"]
+    t, pos = a["t"], a["body_pos"]
+    late = t >= t[-1] - 1.5
+    assert edges[0]["t"] < t[-1] - 1.5
+    assert np.ptp(pos[late][:, :2], axis=0).max() < 0.005  # it stands
+    # On the plate (its top z = 0.305, its end x = 0.8): the body over it, most feet planted
+    # and every planted one on it (its top or its end face), none below it.
+    assert pos[-1, 0] < 0.8 and pos[-1, 2] > 0.305
+    planted = a["foot_attached"][-1]
+    assert planted.sum() >= 6
+    feet = a["foot_pos"][-1][planted]
+    assert feet[:, 2].min() > 0.295 - 0.004 and feet[:, 0].max() < 0.8 + 0.004
+    assert set(metrics["surfaces_visited"]) <= {"plate:+z", "plate:+x"}
+    turned, b = _run(tmp_path / "turn", str(PLATE), 'control.at_edge="turn"', seconds=14.0)
+    assert turned["status"] == "ok"
+    assert [e["action"] for e in turned["events"] if e["kind"] == "edge"] == ["turn"]
+    assert b["kin_forward"][-1] @ b["walk_dir"] < -0.9
+    late = b["t"] >= b["t"][-1] - 2.0
+    back = -(b["body_pos"][late][-1] - b["body_pos"][late][0]) @ b["walk_dir"] / 2.0
+    assert back > 0.1

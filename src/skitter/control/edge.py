@@ -106,6 +106,8 @@ class EdgeWatch:
         self.drop, self.where = way, posture.position.copy()
         self._checked = float(time)
         self.turning = self.action == "turn"
+        if self.turning and self._course is not None:
+            self._course = -self._course  # walking back, it keeps to its plane the other way
         self.events.append({"t": round(float(time), 6), "kind": "edge", "action": self.action})
         return True
 
@@ -160,10 +162,10 @@ class EdgeWatch:
 
     def steer(self, asked: np.ndarray, posture: Posture | None) -> np.ndarray:
         """The command to walk (walking frame), given the one `asked`: unchanged (the same
-        array) away from a known drop, and off the edges of faces."""
-        if self.landing.over_edges and posture is not None:
-            asked = self._keep_course(asked, posture)
+        array) away from a known drop; over edges, on its course (`_keep_course`)."""
         if self.drop is None or posture is None:
+            if self.landing.over_edges and posture is not None:
+                return self._keep_course(asked, posture)
             return asked
         R = posture.rotation
         if self.turning:
