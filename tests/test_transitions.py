@@ -1,6 +1,7 @@
 """Surface transitions (`control.over_edges`, control/landing.py): walking a command from
 the floor into a vertical wall, the spider plants its front feet on the wall, turns its up
-through the 90° concave edge and climbs (`floor_wall`); over a block, it goes up its near
+through the 90° concave edge and climbs (`floor_wall`), and on up onto a ceiling, walking
+upside down under it (`wall_ceiling`); over a block, it goes up its near
 face, over the convex top edge, along the top, over the far edge, down the far face and
 onto the floor again (`wall_over`); at a real drop, the end of a 1 cm plate with no face
 around its edge within reach, it still stops or turns back (`tests/data/plate_drop.toml`).
@@ -34,6 +35,11 @@ def _run(out: Path, scene: str, *overrides: str, seconds: float | None = None) -
 @pytest.fixture(scope="module")
 def floor_wall(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Any]:
     return _run(tmp_path_factory.mktemp("transitions") / "floor_wall", "floor_wall")
+
+
+@pytest.fixture(scope="module")
+def wall_ceiling(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Any]:
+    return _run(tmp_path_factory.mktemp("transitions") / "wall_ceiling", "wall_ceiling")
 
 
 @pytest.fixture(scope="module")
@@ -101,6 +107,36 @@ def test_floor_to_wall_turns_up_through_the_edge_and_climbs(floor_wall: tuple[di
     assert not [e for e in metrics["events"] if e["kind"] == "edge"]
 
 
+def test_floor_to_wall_to_ceiling_ends_upside_down(wall_ceiling: tuple[dict, Any]) -> None:
+    """Two concave edges: the floor onto the wall (its face x = 0.5), the wall onto the
+    ceiling (its underside z = 0.8); it ends walking upside down under the ceiling, back
+    over where it started, its weight on the supports throughout."""
+    metrics, a = wall_ceiling
+    assert metrics["status"] == "ok"
+    assert _visited(a) == ["ground", "wall:-x", "ceiling:-z"] == metrics["surfaces_visited"]
+    up = _ups(a)
+    down = np.array([0.0, 0.0, -1.0])
+    # Under the ceiling: up within 30° of -z for over 2 s, within 15° at the end, the body
+    # a body height below it, walked back past x = 0.1 along it, every planted foot on it.
+    under = (up @ down > np.cos(np.radians(30.0))) & (a["body_pos"][:, 2] > 0.7)
+    assert under.sum() * float(a["control_dt"]) > 2.0
+    assert _angle_deg(up[-1], down) < 15.0
+    assert 0.7 < a["body_pos"][-1, 2] < 0.8 and a["body_pos"][-1, 0] < 0.1
+    planted = a["foot_attached"][-1]
+    assert planted.sum() >= 4
+    assert np.abs(a["foot_pos"][-1][planted][:, 2] - 0.8).max() < 0.003
+    # Up turned through 180° in two edges, smoothly; the supports carried the weight
+    # (foot constraints under the ceiling included: 0.9-1.1 of it over the walk).
+    assert abs(metrics["up_turn_deg"] - 180.0) < 25.0
+    turn = np.degrees(np.arccos(np.clip((up[10:] * up[:-10]).sum(axis=1), -1.0, 1.0)))
+    assert turn.max() < 25.0 and np.abs(up[:, 1]).max() < 0.3
+    assert 0.9 <= metrics["weight_support_ratio"] <= 1.1
+    slip = _median_slip(a)
+    assert slip < 0.002
+    assert slip == pytest.approx(metrics["foot_slip_m"]["median"], rel=1e-9)
+    assert sum(metrics["footholds_missed"].values()) == 0
+
+
 def _first_touch(a: Any, name: str) -> int:
     """The first sample at which a planted foot stands on surface `name`, -1 if none."""
     names = [str(n) for n in a["surface_names"]]
@@ -157,11 +193,9 @@ def names_index(a: Any, name: str) -> int:
     return [str(n) for n in a["surface_names"]].index(name)
 
 
-@pytest.mark.parametrize("scene", ["floor_wall", "wall_over"])
-def test_legs_stay_within_their_joint_limits(
-    scene: str, floor_wall: tuple[dict, Any], wall_over: tuple[dict, Any]
-) -> None:
-    _, a = {"floor_wall": floor_wall, "wall_over": wall_over}[scene]
+@pytest.mark.parametrize("scene", ["floor_wall", "wall_ceiling", "wall_over"])
+def test_legs_stay_within_their_joint_limits(scene: str, request: pytest.FixtureRequest) -> None:
+    _, a = request.getfixturevalue(scene)
     limits = _joint_limits(scene)
     # The kinematic legs (the displayed model, posed by the IK, which clamps) never leave
     # their joint limits, reaching around an edge or not...
