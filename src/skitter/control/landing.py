@@ -252,7 +252,9 @@ class Landing:
         found across an edge, nothing changes: a real drop is still one (edge.py)."""
         chains, params = self.chains, self.params
         along = legs.direction[which] @ p.rotation.T
-        along /= np.maximum(np.linalg.norm(along, axis=1), 1e-12)[:, None]
+        size = np.linalg.norm(along, axis=1)
+        striding = size > 1e-9  # a leg with no stride direction has no way ahead to look
+        along = np.where(striding[:, None], along / np.maximum(size, 1e-12)[:, None], p.forward)
         hips = p.position + chains.attach[which] @ p.rotation.T
         reach = params.reach[which]
         aim = ends + params.step_height * p.up - hips
@@ -261,6 +263,7 @@ class Landing:
         wall = np.isfinite(hits.distance) & (hits.distance <= _COMFORT * reach)
         wall &= ((hits.normal * aim).sum(axis=1) < 0.0) & (hits.normal @ p.up < 0.5)
         wall &= (hits.normal * along).sum(axis=1) < -0.5  # it faces the way walked
+        wall &= striding
         found, point, lost = found.copy(), point.copy(), lost.copy()
         if wall.any():
             found[wall], point[wall], lost[wall] = True, hits.point[wall], False
@@ -270,7 +273,7 @@ class Landing:
         # A foot whose face ends just ahead of its foothold (a wall's top edge) goes around
         # the edge already, from that far ahead: nothing rises on the way there and
         # nothing lies below it...
-        near = np.nonzero(found & ~wall)[0]
+        near = np.nonzero(found & ~wall & striding)[0]
         if len(near):
             lifted = point[near] + params.step_height * p.up
             way = self.backend.cast_rays(lifted, along[near], _AHEAD * span)
@@ -288,7 +291,7 @@ class Landing:
             base[rows] = probe[edge]
             found[rows], lost[rows] = False, True
         rows_around: list[int] = []
-        rows = np.nonzero(~found)[0]
+        rows = np.nonzero(~found & striding)[0]
         if len(rows):
             # Around: rays back toward the creature from below the plane beyond the edge
             # find the face there.
