@@ -40,6 +40,7 @@ __all__ = ["EdgeWatch"]
 _PROBES = np.linspace(0.25, 1.0, 7)
 # Turning back ends once the walking direction is this far from the drop's (cos 170°).
 _TURNED_COS = -0.985
+COURSE_GAIN = 2.0  # 1/s: how hard a straight walk over edges turns back to its plane
 RECHECK_S = 0.2  # how often a creature stopped at a drop looks again (`EdgeWatch.recheck`)
 
 
@@ -68,6 +69,9 @@ class EdgeWatch:
         self.turning = False
         self._steered = np.zeros(3)
         self._checked = -np.inf  # when `recheck` last looked
+        # Over edges (`control.over_edges`): the normal of the plane the walk started in
+        # (its left), which a straight command keeps to across faces (`_keep_course`).
+        self._course: np.ndarray | None = None
 
     def look(
         self, time: float, walked: np.ndarray, direction: np.ndarray, posture: Posture
@@ -102,6 +106,8 @@ class EdgeWatch:
         self.drop, self.where = way, posture.position.copy()
         self._checked = float(time)
         self.turning = self.action == "turn"
+        if self.turning and self._course is not None:
+            self._course = -self._course  # walking back, it keeps to its plane the other way
         self.events.append({"t": round(float(time), 6), "kind": "edge", "action": self.action})
         return True
 
@@ -131,7 +137,15 @@ class EdgeWatch:
         hits = self.backend.cast_rays(points + depth * p.up, down, depth + self.leave)
         broad = np.isfinite(hits.distance) & (hits.normal @ p.up > 0.0)
         narrow, _, _ = self.backend.nearest_support_points(points, depth)
-        return np.asarray(broad | narrow, dtype=bool)
+        held = np.asarray(broad | narrow, dtype=bool)
+        if self.landing.over_edges and not held.all():
+            # Over edges (`control.over_edges`): a face around a convex edge, found by a ray
+            # back toward the creature from below the plane beyond it (landing.py), holds.
+            rows = np.nonzero(~held)[0]
+            back = np.broadcast_to(-way, (len(rows), 3))
+            around = self.backend.cast_rays(points[rows] - depth * p.up, back, self.leave)
+            held[rows] = np.isfinite(around.distance) & (around.normal @ way > 0.0)
+        return held
 
     def recheck(self, time: float, posture: Posture) -> None:
         """Standing at a known drop ("stop"): look again every `RECHECK_S`. A support
@@ -148,8 +162,10 @@ class EdgeWatch:
 
     def steer(self, asked: np.ndarray, posture: Posture | None) -> np.ndarray:
         """The command to walk (walking frame), given the one `asked`: unchanged (the same
-        array) away from a known drop."""
+        array) away from a known drop; over edges, on its course (`_keep_course`)."""
         if self.drop is None or posture is None:
+            if self.landing.over_edges and posture is not None:
+                return self._keep_course(asked, posture)
             return asked
         R = posture.rotation
         if self.turning:
@@ -171,6 +187,28 @@ class EdgeWatch:
                 body = body.copy()
                 body[:2] -= along * toward
         return self._hold(walking_to_body(body, -self.heading))
+
+    def _keep_course(self, asked: np.ndarray, p: Posture) -> np.ndarray:
+        """A straight command (no yaw rate asked) walked over edges keeps to the plane it
+        started in (`_course`, its normal): the yaw rate turns the walking direction toward
+        that plane's line on the face underfoot (normal × up) at `COURSE_GAIN` × the angle
+        between them — a heading hold that measures across faces, where the start's walking
+        plane cannot (up the wall it is edge-on)."""
+        R = p.rotation
+        facing = R[:, 0] * np.cos(self.heading) + R[:, 1] * np.sin(self.heading)
+        if self._course is None:
+            self._course = normalize(np.cross(p.up, facing))
+        if asked[2] != 0.0 or not (asked[0] or asked[1]):
+            return asked
+        line = np.cross(self._course, p.up)
+        if float(line @ line) < 1e-6:
+            return asked  # the face underfoot lies in the plane: no line to keep to
+        line = normalize(line)
+        error = float(np.arctan2(np.cross(facing, line) @ p.up, facing @ line))
+        limit = 0.5 * self.params.max_yaw_rate
+        out = np.array(asked, float)
+        out[2] = min(max(COURSE_GAIN * error, -limit), limit)
+        return out
 
     def _hold(self, command: np.ndarray) -> np.ndarray:
         """The same array while the command stands, so the walk is not laid anew each tick."""

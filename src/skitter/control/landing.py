@@ -19,6 +19,14 @@ from skitter.posture import Posture
 
 __all__ = ["Landing"]
 
+# Over edges (`control.over_edges`, `Landing._over_edges`), in units of the search's span
+# (a step height plus the search depth): how far below a swing end's plane the rays back
+# around a convex edge start, in the order tried; how far ahead of a foothold its face may
+# end for the foot to go around already. And how much of its reach a leg may stretch to a
+# foothold across an edge.
+_AROUND = np.array([1.0, 0.5, 1.5, 2.0])
+_AHEAD = 1.5
+_COMFORT = 0.9
 # Where a swing's end finds no foothold: shifts along the stride tried in turn, in units of
 # half the leg's length, nearest first, ahead before behind (behind first, a creature can
 # stall at a gap's edge, stepping back onto the side it stands on).
@@ -28,8 +36,18 @@ _GAP_SHIFTS = np.array([1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6, -6, 7, -7, 8, -8])
 class Landing:
     """Foothold searches for legs' swing ends, in the frame of a posture."""
 
-    def __init__(self, backend: Backend, chains: LegChains, params: StepParams) -> None:
+    def __init__(
+        self, backend: Backend, chains: LegChains, params: StepParams, over_edges: bool = False
+    ) -> None:
         self.backend = backend
+        # `control.over_edges`: every search is settled here too (`settle`), which looks
+        # ahead for a face rising across a concave edge and back around a convex one.
+        self.over_edges = over_edges
+        # The swing (its `swing_start`) in which each leg took a foothold across an edge,
+        # and that foothold: the later searches of the swing keep it (`_over_edges`).
+        self.crossed_in = np.full(chains.n_legs, np.nan)
+        self.crossed_point = np.zeros((chains.n_legs, 3))
+        self.crossed_body = np.zeros(chains.n_legs, dtype=int)
         self.chains = chains
         self.params = params
         # The search and its gap check in one compiled call (kernels/landing.py), and the
@@ -108,7 +126,10 @@ class Landing:
         lost: np.ndarray,
     ) -> None:
         """The end of `aim`, its search done (`found`, `point`): footholds `lost` (none,
-        or down in a gap) looked for along the stride; each swing bent toward its own."""
+        or down in a gap) looked for along the stride; each swing bent toward its own.
+        With `over_edges`, first the faces across an edge (`_over_edges`)."""
+        if self.over_edges and len(which):
+            found, point, lost = self._over_edges(legs, which, ends, target, found, point, lost)
         rows = np.nonzero(lost)[0]
         if len(rows):
             rows = rows[~self._foot_spans(legs, target, which[rows], ends[rows])]
@@ -202,3 +223,121 @@ class Landing:
             holds.point.reshape(n, k, 3)[rows, pick],
             holds.body.reshape(n, k)[rows, pick],
         )
+
+    def _over_edges(
+        self,
+        legs: LegState,
+        which: np.ndarray,
+        ends: np.ndarray,
+        p: Posture,
+        found: np.ndarray,
+        point: np.ndarray,
+        lost: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Footholds across an edge (`control.over_edges`), written into the legs' holds;
+        returns `found`, `point`, `lost` with them.
+
+        Concave (the foot of a wall): a ray from each hip toward a step height above its
+        nominal end, on to the leg's reach, that meets a face turned toward it, more than
+        60° from up and facing the way walked (the wall rising ahead) gives the foothold on
+        that face, in place of the one below. Convex (a wall's top, a table's edge): a leg
+        that found nothing looks back around the edge, along its stride toward the
+        creature, from points below its nominal end's plane beyond it (`_AROUND`): the first
+        face turned toward such a ray within `_COMFORT` of the leg's reach (the top beyond
+        a wall's edge) is its foothold. A leg whose face ends within `_AHEAD` ahead of the
+        foothold it found (seen from its hip: not past a concave corner) goes around from
+        there already, so that enough feet reach the new face for up to turn over the
+        edge; it keeps its foothold where nothing is found around. A foothold taken across
+        an edge is kept for the rest of its swing, while within reach. Where nothing is
+        found across an edge, nothing changes: a real drop is still one (edge.py)."""
+        chains, params = self.chains, self.params
+        along = legs.direction[which] @ p.rotation.T
+        size = np.linalg.norm(along, axis=1)
+        striding = size > 1e-9  # a leg with no stride direction has no way ahead to look
+        along = np.where(striding[:, None], along / np.maximum(size, 1e-12)[:, None], p.forward)
+        hips = p.position + chains.attach[which] @ p.rotation.T
+        reach = params.reach[which]
+        aim = ends + params.step_height * p.up - hips
+        aim /= np.maximum(np.linalg.norm(aim, axis=1), 1e-12)[:, None]
+        hits = self.backend.cast_rays(hips, aim, float(reach.max()))
+        wall = np.isfinite(hits.distance) & (hits.distance <= _COMFORT * reach)
+        wall &= ((hits.normal * aim).sum(axis=1) < 0.0) & (hits.normal @ p.up < 0.5)
+        wall &= (hits.normal * along).sum(axis=1) < -0.5  # it faces the way walked
+        wall &= striding
+        found, point, lost = found.copy(), point.copy(), lost.copy()
+        if wall.any():
+            found[wall], point[wall], lost[wall] = True, hits.point[wall], False
+            self._hold(legs, which[wall], hits.point[wall], hits.body[wall])
+        span = params.step_height + params.search_depth
+        base = ends.copy()
+        # A foot whose face ends just ahead of its foothold (a wall's top edge) goes around
+        # the edge already, from that far ahead: nothing rises on the way there and
+        # nothing lies below it...
+        near = np.nonzero(found & ~wall & striding)[0]
+        if len(near):
+            lifted = point[near] + params.step_height * p.up
+            way = self.backend.cast_rays(lifted, along[near], _AHEAD * span)
+            probe = point[near] + _AHEAD * span * along[near]
+            down = np.broadcast_to(-p.up, probe.shape)
+            below = self.backend.cast_rays(probe + span * p.up, down, 2.0 * span)
+            edge = ~np.isfinite(below.distance) & ~np.isfinite(way.distance)
+            # ...and it is seen from the hip: a probe behind a face (past a concave corner,
+            # below the floor ahead) is no edge.
+            to = probe + params.step_height * p.up - hips[near]
+            gap = np.maximum(np.linalg.norm(to, axis=1), 1e-12)
+            seen = self.backend.cast_rays(hips[near], to / gap[:, None], float(gap.max()))
+            edge &= ~(seen.distance < gap)
+            rows = near[edge]
+            base[rows] = probe[edge]
+            found[rows], lost[rows] = False, True
+        rows_around: list[int] = []
+        rows = np.nonzero(~found & striding)[0]
+        if len(rows):
+            # Around: rays back toward the creature from below the plane beyond the edge
+            # find the face there.
+            far = float(reach[rows].max())
+            for depth in _AROUND * span:
+                back = -along[rows]
+                around = self.backend.cast_rays(base[rows] - depth * p.up, back, far)
+                ok = np.isfinite(around.distance) & ((around.normal * back).sum(axis=1) < 0.0)
+                d = around.point - hips[rows]
+                ok &= (d * d).sum(axis=1) <= (_COMFORT * reach[rows]) ** 2
+                if ok.any():
+                    got = rows[ok]
+                    rows_around.extend(got.tolist())
+                    found[got], point[got], lost[got] = True, around.point[ok], False
+                    self._hold(legs, which[got], around.point[ok], around.body[ok])
+                    rows = rows[~ok]
+                    if not len(rows):
+                        break
+        # Those sent around that found nothing there keep the foothold they had.
+        back_home = np.nonzero(~found & (base != ends).any(axis=1))[0]
+        if len(back_home):
+            found[back_home], lost[back_home] = True, False
+        # A foothold taken across an edge is kept for the rest of its swing, while within
+        # reach: the searches late in a swing would otherwise flip it between the faces
+        # as the body moves, and the foot would cut through the edge between them.
+        start = legs.swing_start[which]
+        taken = wall.copy()
+        taken[rows_around] = True
+        keep = self.crossed_in[which] == start
+        d = self.crossed_point[which] - hips
+        keep &= (d * d).sum(axis=1) <= (_COMFORT * reach) ** 2
+        if keep.any():
+            k = np.nonzero(keep)[0]
+            found[k], point[k], lost[k] = True, self.crossed_point[which[k]], False
+            self._hold(legs, which[k], point[k], self.crossed_body[which[k]])
+        new = taken & ~keep
+        if new.any():
+            k = which[new]
+            self.crossed_in[k] = start[new]
+            self.crossed_point[k] = point[new]
+            self.crossed_body[k] = legs.hold_body[k]
+        return found, point, lost
+
+    @staticmethod
+    def _hold(legs: LegState, which: np.ndarray, points: np.ndarray, bodies: np.ndarray) -> None:
+        """Legs `which` will plant on `points` of `bodies` (a foothold found by a ray)."""
+        legs.hold_found[which], legs.hold_point[which] = True, points
+        legs.hold_body[which] = bodies
+        legs.held_by_distance[which] = False
