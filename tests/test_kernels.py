@@ -800,6 +800,31 @@ def test_compiled_recorded_poses_equal_numpy_on_every_tick(
     assert np.allclose(result.arrays["kin_part_quat"][-1][kept], kin_quat[kept], atol=1e-6)
 
 
+@pytest.mark.parametrize("scene", ["scorpion_slope", "ant_bridge"])
+def test_compiled_appendage_copies_equal_numpy_on_every_tick(scene: str) -> None:
+    """kernels/display.py `chain_poses` against `Appendages.copy_poses_reference` (numpy),
+    on every tick of a 2 s run: each appendage segment's start and turn within 1e-12, on
+    the scorpion (claws of three joints, a tail of five) and the ant (antennae)."""
+    sim = Simulation(load_run(scene))
+    appendages = sim.walkers[0].controller.appendages
+    assert appendages.count
+    compiled = appendages._compiled
+    compared = []
+
+    def both(*args: Any) -> tuple[np.ndarray, np.ndarray]:
+        starts, quats = compiled(*args)
+        posture = sim.walkers[0].controller._placed().posture
+        want_starts, want_quats = appendages.copy_poses_reference(posture)
+        assert np.allclose(starts, want_starts, rtol=0.0, atol=1e-12)
+        assert np.allclose(quats, want_quats, rtol=0.0, atol=1e-12)
+        compared.append(len(starts))
+        return starts, quats
+
+    appendages._compiled = both
+    sim.execute(2.0)
+    assert len(compared) >= 190 and min(compared) >= 2
+
+
 @pytest.mark.parametrize("scene", ["centipede_bridge", "centipede_curve", "ant_bridge"])
 def test_compiled_trunk_equals_numpy_on_every_tick(scene: str) -> None:
     """kernels/trunk.py against TrunkTrain.update in numpy, on every tick of a 3 s run of

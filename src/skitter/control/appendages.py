@@ -12,6 +12,7 @@ import numpy as np
 
 from skitter.backend.interface import Backend
 from skitter.geometry import matrix_to_quat
+from skitter.kernels import kernel
 from skitter.kinematics import LegChains
 from skitter.morphology import Morphology
 from skitter.posture import Posture
@@ -39,6 +40,9 @@ class Appendages:
         self._phase = np.repeat([np.pi if a.side < 0 else 0.0 for a in specs], each)
         self._padded = np.zeros((len(specs), J))
         self.q = self._rest.copy()
+        axes, lengths, _, _ = self.chains.kernel_tables
+        self._tables = (axes, lengths)
+        self._compiled = kernel("display", "chain_poses")
 
     def angles(self, time: float) -> np.ndarray:
         """Every appendage joint's angle at `time` (s), flat."""
@@ -52,7 +56,20 @@ class Appendages:
 
     def copy_poses(self, posture: Posture) -> tuple[np.ndarray, np.ndarray]:
         """The kinematic copy's appendage segments on the kinematic body at the last
-        angles: world starts (A, 3) and w-first turns (A, 4), in the backend's order."""
+        angles: world starts (A, 3) and w-first turns (A, 4), in the backend's order. By
+        the compiled kernel (kernels/display.py `chain_poses`) unless the kernels are off."""
+        if not self.backend.compiled:
+            return self.copy_poses_reference(posture)
+        self._padded[self._real] = self.q
+        c = self.chains
+        poses: tuple[np.ndarray, np.ndarray] = self._compiled(
+            posture.position, posture.rotation, c.attach, c.frame, *self._tables,
+            self._padded, self._real,
+        )  # fmt: skip
+        return poses
+
+    def copy_poses_reference(self, posture: Posture) -> tuple[np.ndarray, np.ndarray]:
+        """`copy_poses` in numpy: kernels/display.py `chain_poses`'s reference."""
         self._padded[self._real] = self.q
         base_pos, base_rot = self.chains.bases(posture.position, posture.rotation)
         points, frames = self.chains.forward(base_pos, base_rot, self._padded)

@@ -36,6 +36,10 @@ class KinematicDisplay:
         self.compiled = kernel("display", "leg_segments") if chains.compiled else None
         self.compiled_record = kernel("display", "record_poses") if chains.compiled else None
         self.rows = backend.copy_rows
+        # The appendage and trunk copies recorded: their part rows and which of each
+        # pose they take (resolved once; most have a part row for every copy).
+        self._appendage_put = self._recorded(self.rows.appendages)
+        self._trunk_put = self._recorded(self.rows.trunk)
 
     def pose(self, body: KinematicBody) -> None:
         """Pose the copy as `body` stands, if it moved since the last time."""
@@ -77,9 +81,19 @@ class KinematicDisplay:
         else:
             self._record(body, xpos, xquat, parts, part_pos, part_quat, kin_pos, kin_quat)
         if self.appendages.count:
-            self._put(rows.appendages, *self.appendages.copy_poses(body.posture), kin_pos, kin_quat)
+            target, source = self._appendage_put
+            pos, quat = self.appendages.copy_poses(body.posture)
+            kin_pos[target], kin_quat[target] = pos[source], quat[source]
         if self.trunk.count:
-            self._put(rows.trunk, *self.trunk.copy_poses(), kin_pos, kin_quat)
+            target, source = self._trunk_put
+            pos, quat = self.trunk.copy_poses()
+            kin_pos[target], kin_quat[target] = pos[source], quat[source]
+
+    @staticmethod
+    def _recorded(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The part rows of the copies with one (`rows` >= 0), and those copies' places."""
+        source = np.flatnonzero(rows >= 0)
+        return rows[source], source
 
     def _record(
         self,

@@ -1,12 +1,14 @@
 """The kinematic copy's leg segments, compiled: where each segment starts and how it turns
 (`KinematicDisplay._pose`, when the copy is drawn), and every tick's recorded poses of
-the creature's parts and of their kinematic copies (`record_poses`), for export.
+the creature's parts and of their kinematic copies (`record_poses`), for export; and the
+copies of the appendages' segments (`chain_poses`, `Appendages.copy_poses`).
 
-The numpy references are `KinematicDisplay._segments` and `KinematicDisplay._record`,
-which these mirror: the chain's points taken into the world by each leg's base, each
-capsule's shortest turn from +x onto its segment, the root's turn as
-`geometry.matrix_to_quat`. Only rounding differs (numpy's product with the base frame is
-BLAS's); the copy is only seen, so nothing physical depends on it.
+The numpy references are `KinematicDisplay._segments`, `KinematicDisplay._record` and
+`Appendages.copy_poses_reference`, which these mirror: the chain's points taken into the
+world by each leg's base, each capsule's shortest turn from +x onto its segment, a
+frame's turn (the root's, an appendage segment's) as `geometry.matrix_to_quat`. Only
+rounding differs (numpy's products of frames are BLAS's); the copy is only seen, so
+nothing physical depends on it.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["leg_segments", "record_poses", "warm_up"]
+__all__ = ["chain_poses", "leg_segments", "record_poses", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -135,9 +137,84 @@ def record_poses(
                     kin_quat[r, c] = quats[leg, k, c]
 
 
+@njit(cache=True, nogil=True)
+def chain_poses(
+    root_pos: np.ndarray,
+    root_rot: np.ndarray,
+    attach: np.ndarray,
+    frame: np.ndarray,
+    axes: np.ndarray,
+    lengths: np.ndarray,
+    q: np.ndarray,
+    real: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each real segment's world start (A, 3) and w-first turn (A, 4) of chains hung from
+    the root at `root_pos`, `root_rot` (`attach` (C, 3) and `frame` (C, 3, 3) in its frame)
+    at the angles `q` (C, J) about `axes` (C, J, 3), with `lengths` (C, J); `real` (C, J)
+    marks the segments that exist, in order: `LegChains.bases` and `forward`, then
+    `geometry.matrix_to_quat` of each segment's frame."""
+    C, J = q.shape
+    count = 0
+    for c in range(C):
+        for k in range(J):
+            count += real[c, k]
+    starts = np.empty((count, 3))
+    quats = np.empty((count, 4))
+    R = np.empty((3, 3))
+    turned = np.empty((3, 3))
+    turn = np.empty((3, 3))
+    point = np.empty(3)
+    n = 0
+    for c in range(C):
+        for i in range(3):
+            point[i] = root_pos[i] + (
+                attach[c, 0] * root_rot[i, 0]
+                + attach[c, 1] * root_rot[i, 1]
+                + attach[c, 2] * root_rot[i, 2]
+            )
+            for j in range(3):
+                R[i, j] = (
+                    root_rot[i, 0] * frame[c, 0, j]
+                    + root_rot[i, 1] * frame[c, 1, j]
+                    + root_rot[i, 2] * frame[c, 2, j]
+                )
+        for k in range(J):
+            x, y, z = axes[c, k, 0], axes[c, k, 1], axes[c, k, 2]
+            co, si = math.cos(q[c, k]), math.sin(q[c, k])
+            t = 1.0 - co
+            # geometry.axis_angle_matrices, term by term.
+            turn[0, 0] = co + x * x * t
+            turn[0, 1] = x * y * t - z * si
+            turn[0, 2] = x * z * t + y * si
+            turn[1, 0] = y * x * t + z * si
+            turn[1, 1] = co + y * y * t
+            turn[1, 2] = y * z * t - x * si
+            turn[2, 0] = z * x * t - y * si
+            turn[2, 1] = z * y * t + x * si
+            turn[2, 2] = co + z * z * t
+            for i in range(3):
+                for j in range(3):
+                    turned[i, j] = (
+                        R[i, 0] * turn[0, j] + R[i, 1] * turn[1, j] + R[i, 2] * turn[2, j]
+                    )
+            R[:, :] = turned
+            if real[c, k]:
+                for i in range(3):
+                    starts[n, i] = point[i]
+                _matrix_quat(R, quats[n])
+                n += 1
+            for i in range(3):
+                point[i] = point[i] + R[i, 0] * lengths[c, k]
+    return starts, quats
+
+
 def warm_up() -> None:
     """Build them for the argument types every call passes: one one-link leg."""
     leg_segments(np.zeros((1, 3)), np.eye(3)[None], np.zeros((1, 2, 3)), np.ones((1, 1)))
+    chain_poses(
+        np.zeros(3), np.eye(3), np.zeros((1, 3)), np.eye(3)[None], np.ones((1, 2, 3)) / 3**0.5,
+        np.ones((1, 2)), np.zeros((1, 2)), np.ones((1, 2), dtype=np.bool_),
+    )  # fmt: skip
     rows = np.zeros((2, 3), np.float32), np.zeros((2, 4), np.float32)
     record_poses(
         np.zeros((3, 3)), np.zeros((3, 4)), np.array([1, 2]), np.zeros((1, 3)),
