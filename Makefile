@@ -21,6 +21,9 @@ $(STAMP): pyproject.toml constraints.txt scripts/system-deps.sh package.json pac
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade-strategy only-if-needed -c constraints.txt -e ".[test]"
 	$(BIN)/python -m skitter.kernels
+	# skitter's own bytecode, once: where PYTHONDONTWRITEBYTECODE is set, every run would
+	# compile its source again (half a second of each run's start-up).
+	$(BIN)/python -m compileall -q src/skitter
 	@command -v npm >/dev/null 2>&1 || { echo "need node and npm (Node 20)"; exit 2; }
 	npm ci --no-audit --no-fund --loglevel=error
 	node_modules/.bin/esbuild src/skitter/report/viewer.js --bundle --format=iife --minify \
