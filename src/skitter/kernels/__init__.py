@@ -41,7 +41,8 @@ MODULES = (
 @functools.cache
 def kernel(module: str, name: str) -> Callable[..., Any]:
     """The compiled function `name` of `skitter.kernels.<module>`, built (or read from
-    numba's cache) and run once on the module's `warm_up` inputs.
+    numba's cache) and run once on the module's `warm_up` inputs for it (`name`
+    "warm_up": every kernel of the module, as `python -m skitter.kernels` builds them).
 
     Raises ConfigError in one line when numba is missing or cannot build it: a run stops
     rather than fall back to numpy unannounced."""
@@ -51,7 +52,7 @@ def kernel(module: str, name: str) -> Callable[..., Any]:
         numba_version = "not installed"
     try:
         mod = importlib.import_module(f"skitter.kernels.{module}")
-        mod.warm_up()
+        mod.warm_up(name)  # that kernel alone (any other name: all of the module's)
         function: Callable[..., Any] = getattr(mod, name)
     except Exception as exc:
         reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__

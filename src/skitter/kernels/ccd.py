@@ -239,14 +239,18 @@ def pose_legs(
     return q_new, points, joint_axes, base_pos, base_rot, reached
 
 
-def warm_up() -> None:
-    """Build both kernels for the argument types every call passes, on a one-joint leg."""
+def warm_up(only: str | None = None) -> None:
+    """Build both kernels for the argument types every call passes, on a one-joint leg. Only
+    `only` where it names one of them (`kernels.kernel` asks for the one it hands out)."""
+    every = only not in ("solve_local", "pose_legs")
     one = np.ones((1, 1))
     axes = np.ones((1, 1, 3)) / np.sqrt(3.0)
     empty = (np.zeros((0, 1, 3)), np.zeros((0, 1, 3)))
-    solve_local(axes, one, -one, one, np.ones((1, 3)), np.zeros((1, 1)), False, *empty, 1, 1e-3)
-    eye = np.eye(3)
-    pose_legs(
-        np.zeros(3), eye, np.zeros((1, 3)), eye[None], axes, one, -one, one, np.ones((1, 3)),
-        np.zeros((1, 1)), np.zeros((1, 1)), 1, 1e-3,
-    )  # fmt: skip
+    if every or only == "solve_local":
+        solve_local(axes, one, -one, one, np.ones((1, 3)), np.zeros((1, 1)), False, *empty, 1, 1e-3)
+    if every or only == "pose_legs":
+        eye = np.eye(3)
+        pose_legs(
+            np.zeros(3), eye, np.zeros((1, 3)), eye[None], axes, one, -one, one, np.ones((1, 3)),
+            np.zeros((1, 1)), np.zeros((1, 1)), 1, 1e-3,
+        )  # fmt: skip

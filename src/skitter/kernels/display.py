@@ -208,16 +208,22 @@ def chain_poses(
     return starts, quats
 
 
-def warm_up() -> None:
-    """Build them for the argument types every call passes: one one-link leg."""
-    leg_segments(np.zeros((1, 3)), np.eye(3)[None], np.zeros((1, 2, 3)), np.ones((1, 1)))
-    chain_poses(
-        np.zeros(3), np.eye(3), np.zeros((1, 3)), np.eye(3)[None], np.ones((1, 2, 3)) / 3**0.5,
-        np.ones((1, 2)), np.zeros((1, 2)), np.ones((1, 2), dtype=np.bool_),
-    )  # fmt: skip
-    rows = np.zeros((2, 3), np.float32), np.zeros((2, 4), np.float32)
-    record_poses(
-        np.zeros((3, 3)), np.zeros((3, 4)), np.array([1, 2]), np.zeros((1, 3)),
-        np.eye(3)[None], np.zeros((1, 2, 3)), np.ones((1, 1)), np.zeros(3), np.eye(3), 0,
-        np.array([[1]]), *rows, *(np.zeros_like(r) for r in rows),
-    )  # fmt: skip
+def warm_up(only: str | None = None) -> None:
+    """Build them for the argument types every call passes: one one-link leg. Only `only`
+    where it names one of them (`kernels.kernel` asks for the one it hands out)."""
+    every = only not in ("leg_segments", "chain_poses", "record_poses")
+    if every or only == "leg_segments":
+        leg_segments(np.zeros((1, 3)), np.eye(3)[None], np.zeros((1, 2, 3)), np.ones((1, 1)))
+    if every or only == "chain_poses":
+        chain_poses(
+            np.zeros(3), np.eye(3), np.zeros((1, 3)), np.eye(3)[None],
+            np.ones((1, 2, 3)) / 3**0.5, np.ones((1, 2)), np.zeros((1, 2)),
+            np.ones((1, 2), dtype=np.bool_),
+        )  # fmt: skip
+    if every or only == "record_poses":
+        rows = np.zeros((2, 3), np.float32), np.zeros((2, 4), np.float32)
+        record_poses(
+            np.zeros((3, 3)), np.zeros((3, 4)), np.array([1, 2]), np.zeros((1, 3)),
+            np.eye(3)[None], np.zeros((1, 2, 3)), np.ones((1, 1)), np.zeros(3), np.eye(3), 0,
+            np.array([[1]]), *rows, *(np.zeros_like(r) for r in rows),
+        )  # fmt: skip

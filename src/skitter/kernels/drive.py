@@ -74,9 +74,13 @@ def body_force(
     return force
 
 
-def warm_up() -> None:
-    """Build both for the argument types every call passes."""
-    q = np.zeros((1, 1))
-    joint_targets(q, q, q.copy(), q, 0.2, 0.01)
-    v = np.zeros(3)
-    body_force(v, v, v, v, v.copy(), np.ones(3), 1.0, np.array([0.0, 0.0, 1.0]), False, v, 0.01)
+def warm_up(only: str | None = None) -> None:
+    """Build both for the argument types every call passes. Only `only` where it names one of
+    them (`kernels.kernel` asks for the one it hands out)."""
+    every = only not in ("joint_targets", "body_force")
+    if every or only == "joint_targets":
+        q = np.zeros((1, 1))
+        joint_targets(q, q, q.copy(), q, 0.2, 0.01)
+    if every or only == "body_force":
+        v = np.zeros(3)
+        body_force(v, v, v, v, v.copy(), np.ones(3), 1.0, np.array([0.0, 0.0, 1.0]), False, v, 0.01)

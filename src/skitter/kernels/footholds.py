@@ -326,16 +326,20 @@ def _by_rays(
             point[leg], body[leg] = fan_point[r], fan_body[r]
 
 
-def warm_up() -> None:
-    """Build the search for the argument types every call passes: one foot over a box."""
+def warm_up(only: str | None = None) -> None:
+    """Build the search for the argument types every call passes: one foot over a box. Only
+    `only` where it names one of them (`kernels.kernel` asks for the one it hands out)."""
+    every = only not in ("find", "nearest")
     tables = example_tables()
     one = np.zeros(1, dtype=np.int64)
     narrow = (one, one, np.full(1, 0.1), np.full(1, 0.01), np.full(1, 0.11), *tables[-2:])
     up = np.array([0.0, 0.0, 1.0])
     point = np.array([[0.0, 0.0, 0.2]])
-    find(
-        point, up, np.array([[0.0, 1.0, 0.0]]), np.ones(1), point + up * 0.05, np.ones(1), 0.02,
-        one,
-        np.ones(1, dtype=np.bool_), 0.005, np.array([[0.6, 0.8]]), tables, narrow,
-    )  # fmt: skip
-    nearest(point, 0.1, narrow)  # called from Python too (the backend's nearest points)
+    if every or only == "find":
+        find(
+            point, up, np.array([[0.0, 1.0, 0.0]]), np.ones(1), point + up * 0.05, np.ones(1), 0.02,
+            one,
+            np.ones(1, dtype=np.bool_), 0.005, np.array([[0.6, 0.8]]), tables, narrow,
+        )  # fmt: skip
+    if every or only == "nearest":
+        nearest(point, 0.1, narrow)  # called from Python too (the backend's nearest points)

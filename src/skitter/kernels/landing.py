@@ -196,8 +196,10 @@ def aim_late(
     return which, ends, found, point, lost
 
 
-def warm_up() -> None:
-    """Build it for the argument types every call passes: one leg over a box."""
+def warm_up(only: str | None = None) -> None:
+    """Build it for the argument types every call passes: one leg over a box. Only `only` where
+    it names one of them (`kernels.kernel` asks for the one it hands out)."""
+    every = only not in ("aim", "aim_late")
     tables = example_tables()
     no_narrow = (
         np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0),
@@ -205,16 +207,18 @@ def warm_up() -> None:
     )  # fmt: skip
     one = np.zeros(1, dtype=np.int64)
     fan = np.array([[1.0, 0.0], [0.8, 0.6]])
-    aim(
-        one, np.array([[0.0, 0.0, 0.1]]), np.array([0.0, 0.0, 0.2]), np.eye(3),
-        np.array([0.0, 0.0, 1.0]), np.zeros((1, 3)), np.ones(1), np.full(1, 0.3), 0.02,
-        0.02, 1e-3, one, np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_),
-        np.zeros((1, 3)), one.copy(), fan, tables, no_narrow,
-    )  # fmt: skip
-    v = np.zeros((1, 3))
-    aim_late(
-        np.full(1, 2, dtype=np.int64), np.ones(1), 0, np.array([0.0, 0.0, 0.2]), np.eye(3),
-        np.array([0.0, 0.0, 1.0]), v, np.ones(1), v, v, np.ones(1), np.full(1, 0.3), 0.02,
-        0.02, 1e-3, one, np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_), v.copy(),
-        one.copy(), v.copy(), fan, tables, no_narrow,
-    )  # fmt: skip
+    if every or only == "aim":
+        aim(
+            one, np.array([[0.0, 0.0, 0.1]]), np.array([0.0, 0.0, 0.2]), np.eye(3),
+            np.array([0.0, 0.0, 1.0]), np.zeros((1, 3)), np.ones(1), np.full(1, 0.3), 0.02,
+            0.02, 1e-3, one, np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_),
+            np.zeros((1, 3)), one.copy(), fan, tables, no_narrow,
+        )  # fmt: skip
+    if every or only == "aim_late":
+        v = np.zeros((1, 3))
+        aim_late(
+            np.full(1, 2, dtype=np.int64), np.ones(1), 0, np.array([0.0, 0.0, 0.2]), np.eye(3),
+            np.array([0.0, 0.0, 1.0]), v, np.ones(1), v, v, np.ones(1), np.full(1, 0.3), 0.02,
+            0.02, 1e-3, one, np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_), v.copy(),
+            one.copy(), v.copy(), fan, tables, no_narrow,
+        )  # fmt: skip

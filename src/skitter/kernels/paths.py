@@ -131,9 +131,13 @@ def entries_and_rays(
     return path, (far, body[n:].copy(), point[n:].copy(), normal[n:].copy())
 
 
-def warm_up() -> None:
-    """Build both queries for the argument types every call passes, on one segment."""
+def warm_up(only: str | None = None) -> None:
+    """Build both queries for the argument types every call passes, on one segment. Only `only`
+    where it names one of them (`kernels.kernel` asks for the one it hands out)."""
+    every = only not in ("first_entry", "entries_and_rays")
     start, end = np.zeros((1, 3)), np.ones((1, 3))
     tables = example_tables()
-    first_entry(start, end, np.zeros(1), 0.0, tables)
-    entries_and_rays(start, end, np.zeros(1), 0.0, (start, end, 1.0), tables)
+    if every or only == "first_entry":
+        first_entry(start, end, np.zeros(1), 0.0, tables)
+    if every or only == "entries_and_rays":
+        entries_and_rays(start, end, np.zeros(1), 0.0, (start, end, 1.0), tables)

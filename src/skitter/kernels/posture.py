@@ -157,7 +157,7 @@ def _frame(forward: np.ndarray, up: np.ndarray) -> np.ndarray:
     return R
 
 
-def warm_up() -> None:
+def warm_up(only: str | None = None) -> None:
     """Build the kernel for the argument types every call passes, on three feet."""
     feet = np.array([[0.1, 0.1, 0.0], [0.1, -0.1, 0.0], [-0.1, 0.0, 0.0]])
     up, forward = np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])

@@ -287,8 +287,10 @@ def hits(
     return dist, body, point, normal
 
 
-def warm_up() -> None:
-    """Build the kernel for the argument types every call passes: a ray at each shape."""
+def warm_up(only: str | None = None) -> None:
+    """Build the kernel for the argument types every call passes: a ray at each shape. Only
+    `only` where it names one of them (`kernels.kernel` asks for the one it hands out)."""
+    every = only not in ("cast", "hits")
     kinds = np.array([PLANE, SPHERE, CAPSULE, CYLINDER, BOX], dtype=np.int32)
     geoms = np.arange(5)
     positions = np.array([[0.0, 0.0, 0.0], [0, 0, 1], [0, 0, 2], [0, 0, 3], [0, 0, 4]])
@@ -297,5 +299,7 @@ def warm_up() -> None:
     down = np.array([[0.0, 0.0, -1.0]])
     start = np.array([[0.0, 0.0, 5.0]])
     tables = (geoms, kinds, geoms, sizes, np.full(5, np.inf), positions, frames)
-    cast(start, down, tables, 10.0)
-    hits(start, down, tables, 10.0)
+    if every or only == "cast":
+        cast(start, down, tables, 10.0)
+    if every or only == "hits":
+        hits(start, down, tables, 10.0)

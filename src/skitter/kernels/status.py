@@ -198,19 +198,23 @@ def check_run(
     return holds, grew, finite, worst, code, value, point
 
 
-def warm_up() -> None:
-    """Build them for the argument types every call passes: one creature standing."""
+def warm_up(only: str | None = None) -> None:
+    """Build them for the argument types every call passes: one creature standing. Only
+    `only` where it names one of them (`kernels.kernel` asks for the one it hands out)."""
+    every = only not in ("check", "check_run")
     pose = np.array([[0.0, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0]])
-    check(
-        pose, np.zeros((1, 3)), np.ones(1, dtype=np.bool_), np.zeros((1, 3)),
-        np.array([[0.0, 0.0, 1.0]]), np.ones(1), 10.0, example_tables(), True,
-    )  # fmt: skip
-    engine = (
-        pose[0], np.zeros(6), np.zeros(8, np.int32), np.array([0, 1]), np.zeros(2, np.int64),
-        np.zeros(1, np.int64), np.ones(1), np.zeros(0),
-    )  # fmt: skip
-    contacts = np.zeros(0), np.zeros((0, 2), np.int32), np.zeros((0, 2), np.int32)
-    check_run(
-        engine, contacts, np.arange(7), np.zeros((1, 3)), np.ones(1, dtype=np.bool_),
-        np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), np.ones(1), 10.0, example_tables(),
-    )  # fmt: skip
+    if every or only == "check":
+        check(
+            pose, np.zeros((1, 3)), np.ones(1, dtype=np.bool_), np.zeros((1, 3)),
+            np.array([[0.0, 0.0, 1.0]]), np.ones(1), 10.0, example_tables(), True,
+        )  # fmt: skip
+    if every or only == "check_run":
+        engine = (
+            pose[0], np.zeros(6), np.zeros(8, np.int32), np.array([0, 1]),
+            np.zeros(2, np.int64), np.zeros(1, np.int64), np.ones(1), np.zeros(0),
+        )  # fmt: skip
+        contacts = np.zeros(0), np.zeros((0, 2), np.int32), np.zeros((0, 2), np.int32)
+        check_run(
+            engine, contacts, np.arange(7), np.zeros((1, 3)), np.ones(1, dtype=np.bool_),
+            np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), np.ones(1), 10.0, example_tables(),
+        )  # fmt: skip

@@ -111,14 +111,18 @@ def clock(
     return landing, old, new, lift
 
 
-def warm_up() -> None:
-    """Build both for the argument types every call passes, on two legs."""
+def warm_up(only: str | None = None) -> None:
+    """Build both for the argument types every call passes, on two legs. Only `only` where it
+    names one of them (`kernels.kernel` asks for the one it hands out)."""
+    every = only not in ("lift_off", "clock")
     yes = np.ones(2, dtype=np.bool_)
-    lift_off(
-        yes, np.zeros(2), np.ones(2), 0.5, np.zeros((2, 3)), np.zeros(3), np.eye(3),
-        np.ones((2, 3)), np.ones(2), 0.1,
-    )  # fmt: skip
-    clock(
-        np.zeros(2, dtype=np.int64), np.zeros(2), 0.0, 0.1, np.zeros(2), 0.5, np.zeros((2, 3)),
-        np.zeros(3), np.eye(3), np.ones((2, 3)), np.ones(2), 0.1,
-    )  # fmt: skip
+    if every or only == "lift_off":
+        lift_off(
+            yes, np.zeros(2), np.ones(2), 0.5, np.zeros((2, 3)), np.zeros(3), np.eye(3),
+            np.ones((2, 3)), np.ones(2), 0.1,
+        )  # fmt: skip
+    if every or only == "clock":
+        clock(
+            np.zeros(2, dtype=np.int64), np.zeros(2), 0.0, 0.1, np.zeros(2), 0.5, np.zeros((2, 3)),
+            np.zeros(3), np.eye(3), np.ones((2, 3)), np.ones(2), 0.1,
+        )  # fmt: skip

@@ -105,7 +105,7 @@ def surfaces_of(
     return out
 
 
-def warm_up() -> None:
+def warm_up(only: str | None = None) -> None:
     """Build it for the argument types every call passes: a point on a box."""
     surfaces_of(
         np.zeros(1, np.int64), np.zeros((1, 3)), np.array([0, 1]), np.zeros(1, np.int64),

@@ -102,9 +102,13 @@ def arc_points(
     return out
 
 
-def warm_up() -> None:
-    """Build it for the argument types every call passes: one foot over a box."""
+def warm_up(only: str | None = None) -> None:
+    """Build it for the argument types every call passes: one foot over a box. Only `only`
+    where it names one of them (`kernels.kernel` asks for the one it hands out)."""
+    every = only not in ("clear_moves", "arc_points")
     tables = example_tables()
-    clear_moves(np.array([[0.0, 0.0, 0.2]]), np.zeros((1, 3)), 1e-3, 5e-3, tables)
-    one, leg = np.zeros((1, 3)), np.zeros(1, dtype=np.int64)
-    arc_points(np.zeros(3), np.eye(3), leg, np.ones(1), one, np.ones(1), one, 0.01, one, one)
+    if every or only == "clear_moves":
+        clear_moves(np.array([[0.0, 0.0, 0.2]]), np.zeros((1, 3)), 1e-3, 5e-3, tables)
+    if every or only == "arc_points":
+        one, leg = np.zeros((1, 3)), np.zeros(1, dtype=np.int64)
+        arc_points(np.zeros(3), np.eye(3), leg, np.ones(1), one, np.ones(1), one, 0.01, one, one)

@@ -271,7 +271,7 @@ def rigid_tick(
     )  # fmt: skip
 
 
-def warm_up() -> None:
+def warm_up(only: str | None = None) -> None:
     """Build it for the argument types every call passes: one one-joint leg over a box,
     in swing."""
     tables = example_tables()

@@ -227,7 +227,7 @@ def follow(
     return kept, joints, rot, q
 
 
-def warm_up() -> None:
+def warm_up(only: str | None = None) -> None:
     """Build it for the argument types every call passes: two segments behind a root on a
     straight track, standing over two feet and not."""
     track = np.zeros((4, 6))
