@@ -72,12 +72,12 @@ class RunWatch:
         self.last = np.zeros((n, 3))
         self.has_last = np.zeros(n, dtype=bool)
         e = world.engine_checks()
-        self.engine = e
         # kernels/status.py `Engine`: resolved once; the views stay current.
         self._engine_views = (
             e.qpos, e.qvel, e.warnings, e.bad, e.seen, e.creature_of, e.allowed_depth,
             e.flex_radius,
         )  # fmt: skip
+        self._root_columns = e.root_columns
         self._run_kernel = kernel("status", "check_run") if world.compiled else None
         self._all_ok = [("ok", "")] * n
 
@@ -95,7 +95,7 @@ class RunWatch:
                 return problem, []
             return None, self.check(self.world.root_poses(), kin_roots, kin_ups, time_s, dt)
         holds, grew, finite, worst, code, value, point = self._run_kernel(
-            self._engine_views, self.world.contacts(), self.engine.root_columns, self.last,
+            self._engine_views, self.world.contacts(), self._root_columns, self.last,
             self.has_last, kin_roots, kin_ups, self.body_lengths, self.extent, tables,
         )  # fmt: skip
         if holds:

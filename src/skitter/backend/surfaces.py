@@ -69,9 +69,7 @@ class SurfaceTable:
         # The same as compressed rows for the kernel: body b's geoms are rows
         # body_rows[body_start[b]:body_start[b + 1]], in the order above.
         order = np.argsort(bodies, kind="stable")
-        counts = np.bincount(bodies, minlength=len(body_names)) if len(bodies) else None
-        if counts is None:
-            counts = np.zeros(len(body_names), dtype=np.int64)
+        counts = np.bincount(np.asarray(bodies, np.int64), minlength=len(body_names))
         self.body_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         self.body_rows = order.astype(np.int64)
         self._tables = (
