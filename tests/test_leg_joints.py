@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -62,3 +63,23 @@ def test_legs_of_three_and_four_joints_walk_together(tmp_path: Path) -> None:
     assert state.joint_q.shape == q.shape == (8, 4)
     assert np.all(state.joint_q[[0, 4], 3] == 0.0)  # the padding slot of L1 and R1
     assert float(np.abs(state.joint_q[[0, 4], :3] - q[[0, 4], :3]).max()) < np.radians(15.0)
+
+
+def _same_state(a: tuple[Any, ...], b: tuple[Any, ...]) -> None:
+    for x, y in zip(a, b, strict=True):
+        assert np.array_equal(np.asarray(x), np.asarray(y))
+
+
+def test_compiled_state_read_equals_its_reference(tmp_path: Path) -> None:
+    """kernels/state.py reads every array of the state as `read_state_reference` does, to
+    the bit: on legs of three and four joints (the padding slots read 0), and on the
+    bridge's planks and a colony's three creatures, after a second of walking."""
+    spider3 = str(_three_jointed_front(tmp_path))
+    for scene, creature in (("flat", spider3), ("bridge", None), ("colony", None)):
+        sim = Simulation(load_run(scene, creature))
+        sim.execute(1.0)
+        for w in sim.walkers:
+            _same_state(w.backend.read_state(), w.backend.read_state_reference())
+        supports = sim.backend.read_state().support_pos
+        assert len(supports) == len(sim.backend.support_names)
+        assert len(supports) >= (0 if scene == "flat" else 5)  # the bridge's planks

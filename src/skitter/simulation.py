@@ -250,6 +250,9 @@ class Simulation:
         # A root this far from the origin has left the scene.
         extent = scene.ground.size + 2.0
         self.watch = RunWatch(self.backend, np.array([w.body_length for w in self.walkers]), extent)
+        self._kin_roots = np.zeros((len(self.walkers), 3))  # the watch's inputs, each period
+        self._kin_ups = np.zeros((len(self.walkers), 3))
+        self._pursuing = any(w.pursuit is not None for w in self.walkers)
         # Where the loop's wall time goes (the bench's stage figures): reading the state and
         # the controllers, recording them, the engine's steps, the checks after them,
         # rendering.
@@ -558,10 +561,11 @@ class Simulation:
         """The run's status after a control period's steps: the engine's instability, else
         the first creature's that failed (the reason names it, where the scene names its
         creatures), else `arrived` once every creature has, else ok."""
-        ticks = [w.tick for w in self.walkers if w.tick is not None]
-        assert len(ticks) == len(self.walkers)  # every creature ticked before the steps
-        kin_roots = np.array([t.kin_root_pos for t in ticks])
-        kin_ups = np.array([t.kin_root_rot[:, 2] for t in ticks])
+        kin_roots, kin_ups = self._kin_roots, self._kin_ups  # (W, 3), filled in place
+        for i, w in enumerate(self.walkers):
+            assert w.tick is not None  # every creature ticked before the steps
+            kin_roots[i] = w.tick.kin_root_pos
+            kin_ups[i] = w.tick.kin_root_rot[:, 2]
         problem, verdicts = self.watch.after_period(
             kin_roots, kin_ups, self.backend.time, self.control_dt
         )
@@ -569,6 +573,8 @@ class Simulation:
             for w in self.walkers:
                 w.status, w.reason = "diverged", problem
             return "diverged", problem
+        if verdicts is self.watch.all_ok and not self._pursuing:
+            return "ok", ""  # most periods: every check holds, and nothing to arrive at
         arrived = True
         for w, (status, reason) in zip(self.walkers, verdicts, strict=True):
             # An arrived creature stands, and is watched as before.

@@ -79,7 +79,8 @@ class RunWatch:
         )  # fmt: skip
         self._root_columns = e.root_columns
         self._run_kernel = kernel("status", "check_run") if world.compiled else None
-        self._all_ok = [("ok", "")] * n
+        # The verdicts while every check holds: one list, handed out as is (not a copy).
+        self.all_ok: list[tuple[str, str]] = [("ok", "")] * n
 
     def after_period(
         self, kin_roots: np.ndarray, kin_ups: np.ndarray, time_s: float, dt: float
@@ -99,7 +100,7 @@ class RunWatch:
             self.has_last, kin_roots, kin_ups, self.body_lengths, self.extent, tables,
         )  # fmt: skip
         if holds:
-            return None, list(self._all_ok)
+            return None, self.all_ok
         if grew >= 0 or not finite:
             problem = self.world.instability()  # its sentence (the reference's own check)
             if problem:

@@ -10,8 +10,9 @@ import math
 import os
 import re
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 # The GL backend is read when mujoco is imported; headless machines need EGL or OSMesa.
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -323,6 +324,16 @@ class MujocoCreature:
         self._qpos, self._qvel, self._xmat = d.qpos, d.qvel, d.xmat
         self._site_xpos, self._xpos = d.site_xpos, d.xpos
         self._root_frame = d.xmat[handle.root_body].reshape(3, 3)  # a view, kept current
+        # Each leg's joint slots' qpos columns (L, J), -1 in a slot it does not have.
+        slots = np.full(handle.actuators.shape if handle.joint_mask is None
+                        else handle.joint_mask.shape, -1, dtype=np.int64)  # fmt: skip
+        if handle.joint_mask is None:
+            slots[:] = handle.joint_qpos
+        else:
+            slots[handle.joint_mask] = handle.joint_qpos
+        self._joint_slots = slots
+        self._read_kernel: Callable[..., Any] | None = None  # kernels/state.py, at first use
+        self._support_points = world.support_point_ids
         # Its bodies (the root and everything under it, parents first) and the mocap body
         # of each one's kinematic copy (-1 where it has none), for recording whole poses.
         m, p = self.model, handle.prefix
@@ -397,6 +408,24 @@ class MujocoCreature:
 
     # -- state ---------------------------------------------------------------------------
     def read_state(self) -> DynamicState:
+        """The state now, in one compiled call (kernels/state.py) with the kernels on."""
+        if not self.world.compiled:
+            return self.read_state_reference()
+        if self._read_kernel is None:
+            self._read_kernel = kernel("state", "read_state")
+        h = self.handle
+        pos, quat, vel, up, joint_q, feet, supports, segments = self._read_kernel(
+            self._qpos, self._qvel, self._xpos, self._site_xpos, h.root_qpos, h.root_dof,
+            self._joint_slots, h.foot_sites, *self._support_points, h.seg_bodies,
+        )  # fmt: skip
+        v = h.root_dof + 3
+        return DynamicState(
+            float(self.data.time), pos, quat, vel, self._root_frame @ self._qvel[v : v + 3],
+            up, joint_q, feet, supports, segments,
+        )  # fmt: skip
+
+    def read_state_reference(self) -> DynamicState:
+        """`read_state` in numpy: the kernel's reference."""
         d, qpos, qvel, h = self.data, self._qpos, self._qvel, self.handle
         r, v = h.root_qpos, h.root_dof
         return DynamicState(
@@ -777,6 +806,12 @@ class MujocoBackend:
     @property
     def time(self) -> float:
         return float(self.data.time)
+
+    @property
+    def support_point_ids(self) -> tuple[np.ndarray, np.ndarray]:
+        """The sites, then the bodies, whose positions are the supports' reference points
+        (`support_positions`)."""
+        return self._support_sites, self._support_xbodies
 
     def support_positions(self) -> np.ndarray:
         if not len(self._support_xbodies):  # most scenes: one read, no joining

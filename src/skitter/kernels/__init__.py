@@ -35,6 +35,7 @@ MODULES = (
     "status",
     "trunk",
     "surfaces",
+    "state",
 )
 
 
