@@ -65,6 +65,20 @@ def test_the_segments_follow_the_roots_path_and_bend(square: Run) -> None:
     assert float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))).max()) > 5.0
 
 
+def test_the_segments_copies_turn_as_their_reference(square: Run) -> None:
+    """The kinematic copy's segment turns (kernels/display.py `frame_quats`) are
+    `geometry.matrix_to_quat` of their frames to within rounding (1e-12), unit and w >= 0,
+    on the frames the segments have at the end of the square."""
+    _, _, sim = square
+    trunk = sim.controller.trunk
+    _, quats = trunk.copy_poses()
+    reference = trunk.copy_quats_reference()
+    assert quats.shape == reference.shape == (2, 4)
+    assert np.abs(quats - reference).max() < 1e-12
+    assert np.allclose(np.linalg.norm(quats, axis=1), 1.0) and (quats[:, 0] >= 0.0).all()
+    assert np.allclose(quat_to_matrix(quats), trunk.rot, atol=1e-9)
+
+
 def test_walking_backward_the_trunk_stays_behind() -> None:
     """Backing up for 3 s, the segments stay behind the root in its frame (they retrace
     the track instead of folding over it)."""

@@ -17,6 +17,8 @@ root, nothing here does anything.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from skitter.backend.interface import Backend, DynamicState
@@ -54,6 +56,8 @@ class TrunkTrain:
         self.pos = np.zeros((k, 3))  # kinematic joints, world
         self.rot = np.tile(np.eye(3), (k, 1, 1))  # kinematic frames (columns fwd, left, up)
         self.q = np.zeros((k, 2))  # yaw, pitch toward the segment ahead
+        # The copy's turns by kernels/display.py (`copy_poses`), unless the kernels are off.
+        self._frame_quats: Callable[[np.ndarray], np.ndarray] | None = None
         if not k:
             return
         joints = [seg.joint for seg in followers]
@@ -88,6 +92,8 @@ class TrunkTrain:
         self.body_height = morphology.posture.body_height
         # `update` by its compiled kernel (kernels/trunk.py), unless the kernels are off.
         self._follow = kernel("trunk", "follow") if compiled else None
+        if compiled:
+            self._frame_quats = kernel("display", "frame_quats")
         self._read = self._smeared if self.stands else self._distances
         self._no_floor = np.zeros((k, 3))
 
@@ -256,7 +262,13 @@ class TrunkTrain:
     def copy_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """The kinematic copy's segments behind the root: positions (B-1, 3) and w-first
         turns (B-1, 4)."""
-        return self.pos, np.array([matrix_to_quat(R) for R in self.rot]).reshape(-1, 4)
+        if self._frame_quats is not None:
+            return self.pos, self._frame_quats(self.rot)
+        return self.pos, self.copy_quats_reference()
+
+    def copy_quats_reference(self) -> np.ndarray:
+        """The copy's turns in numpy: kernels/display.py `frame_quats`'s reference."""
+        return np.array([matrix_to_quat(R) for R in self.rot]).reshape(-1, 4)
 
     def pose(self) -> None:
         """Pose the kinematic copy's segments."""

@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["chain_poses", "leg_segments", "record_poses", "warm_up"]
+__all__ = ["chain_poses", "frame_quats", "leg_segments", "record_poses", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -85,6 +85,16 @@ def _matrix_quat(R: np.ndarray, out: np.ndarray) -> None:
     sign = -1.0 if q0 / norm < 0.0 else 1.0
     out[0], out[1] = sign * (q0 / norm), sign * (q1 / norm)
     out[2], out[3] = sign * (q2 / norm), sign * (q3 / norm)
+
+
+@njit(cache=True, nogil=True)
+def frame_quats(frames: np.ndarray) -> np.ndarray:
+    """`geometry.matrix_to_quat` of each frame (N, 3, 3): (N, 4), w-first and w >= 0 (the
+    trunk segments' copies, `TrunkTrain.copy_poses`)."""
+    out = np.empty((frames.shape[0], 4))
+    for i in range(frames.shape[0]):
+        _matrix_quat(frames[i], out[i])
+    return out
 
 
 @njit(cache=True, nogil=True)
@@ -211,7 +221,9 @@ def chain_poses(
 def warm_up(only: str | None = None) -> None:
     """Build them for the argument types every call passes: one one-link leg. Only `only`
     where it names one of them (`kernels.kernel` asks for the one it hands out)."""
-    every = only not in ("leg_segments", "chain_poses", "record_poses")
+    every = only not in ("leg_segments", "chain_poses", "record_poses", "frame_quats")
+    if every or only == "frame_quats":
+        frame_quats(np.tile(np.eye(3), (2, 1, 1)))
     if every or only == "leg_segments":
         leg_segments(np.zeros((1, 3)), np.eye(3)[None], np.zeros((1, 2, 3)), np.ones((1, 1)))
     if every or only == "chain_poses":
