@@ -245,12 +245,19 @@ class PurePursuit:
         """Arc length of the nearest point, in the tangent plane, on the current segment or
         the next: a path that comes back to its start is not taken as done when it begins."""
         best, arc = math.inf, 0.0
+        within = self.goal.next_within
         for i in range(self._segment, min(self._segment + 2, len(self._len))):
             a, b = self._points[i], self._points[i + 1]
             ab, ap = _in_plane(_sub(b, a), up), _in_plane(_sub(p, a), up)
             t = min(max(_dot(ap, ab) / max(_dot(ab, ab), 1e-18), 0.0), 1.0)
             off = (ap[0] - t * ab[0], ap[1] - t * ab[1], ap[2] - t * ab[2])
             d = math.sqrt(_dot(off, off))
+            if i > self._segment and within is not None:
+                # The next segment only where it lies on the face underfoot, not across
+                # the body's up from it (`Goal.next_within`).
+                q = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2]))
+                if abs(_dot(_sub(q, p), up)) > within:
+                    continue
             if d < best:
                 best, arc = d, self._ends[i] - self._len[i] + t * self._len[i]
         return arc
@@ -292,4 +299,7 @@ class PurePursuit:
             1.0 - speed / self.speed
         )
         yaw = max(-self.max_yaw_rate, min(self.max_yaw_rate, yaw))
+        if self.goal.straight_across and _dot(d, u) + self.stand_off > self.goal.arrive_radius:
+            # The aim is on a face above this one's plane (`Goal.straight_across`).
+            return np.array([self.speed, 0.0, 0.0])
         return np.array([speed, 0.0, yaw])

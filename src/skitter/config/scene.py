@@ -266,6 +266,18 @@ class Goal:
     speed: float | None = spec(None, gt=0.0)  # m/s; unset: 80% of the nominal speed
     lookahead: float = spec(0.25, gt=0.0)  # m
     arrive_radius: float = spec(0.06, gt=0.0)  # m
+    # How far along the body's up the nearest point of the path's next segment may lie
+    # for the progress to move onto it (m); unset: any. A path that climbs a face and
+    # comes back over its own approach on another (up a table's leg, back along the
+    # underside of its top) is otherwise taken, seen in the tangent plane, as already
+    # walked there.
+    next_within: float | None = spec(None, gt=0.0)
+    # Walk straight on while the aim lies above the face underfoot, across a concave edge
+    # (a face rising ahead, an overhang above): no yaw rate asked, so a walk over edges
+    # keeps to its course plane (control/edge.py) up to the face the aim is on. Seen in
+    # the tangent plane such an aim lies close in front of the body, where the gait's
+    # sway of a few millimetres is a large heading error. False: pursuit everywhere.
+    straight_across: bool = spec(False)
 
 
 @dataclass(frozen=True, kw_only=True)
