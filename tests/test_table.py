@@ -16,7 +16,7 @@ from skitter.config.load import load_run
 from skitter.geometry import quat_up
 
 UNDERSIDE_Z = 0.4  # the top's underside (table.toml)
-TOP_X = (-0.09, 1.21)  # the top's extent along x and y (about y = 0)
+TOP_X = (-0.19, 1.31)  # the top's extent along x and y (about y = 0)
 
 
 @pytest.fixture(scope="module")
@@ -40,10 +40,10 @@ def test_table_arrives_under_the_top(table: tuple[dict, Any]) -> None:
     assert first["ground"] < first["leg"] < first["top:-z"]
     assert metrics["surfaces_visited"][:3] == ["ground", "leg", "top:-z"]
     # At the end: under the top (a body height below its underside), near the last
-    # waypoint (x = 0.1), every planted foot on the underside.
+    # waypoint (x = -0.05), every planted foot on the underside.
     end = a["body_pos"][-1]
     assert UNDERSIDE_Z - 0.1 < end[2] < UNDERSIDE_Z
-    assert abs(end[0] - 0.1) < 0.1 and abs(end[1]) < 0.1
+    assert abs(end[0] + 0.05) < 0.1 and abs(end[1]) < 0.1
     planted = a["foot_attached"][-1]
     assert planted.sum() >= 4
     assert np.abs(a["foot_pos"][-1][planted][:, 2] - UNDERSIDE_Z).max() < 0.005
@@ -72,6 +72,6 @@ def test_table_hangs_under_the_top_and_the_supports_carry_it(table: tuple[dict, 
     on = a["foot_attached"]
     gap = np.linalg.norm(a["foot_pos"] - a["anchor_pos"], axis=-1)
     assert float(np.median(gap[on])) < 0.002
-    # It climbed: up turned through the two edges, 180°, and more (measured: 302°, as it
+    # It climbed: up turned through the two edges, 180°, and more (measured: 215°, as it
     # rolls to and fro on the round leg).
     assert metrics["up_turn_deg"] > 150.0

@@ -242,9 +242,11 @@ class Landing:
         60° from up and facing the way walked (the wall rising ahead) gives the foothold on
         that face, in place of the one below. Convex (a wall's top, a table's edge): a leg
         that found nothing looks back around the edge, along its stride toward the
-        creature, from points below its nominal end's plane beyond it (`_AROUND`): the first
-        face turned toward such a ray within `_COMFORT` of the leg's reach (the top beyond
-        a wall's edge) is its foothold. A leg whose face ends within `_AHEAD` ahead of the
+        creature, from points below its nominal end's plane beyond it (`_AROUND`), each
+        reached from that end without passing through a face (not through a thin slab,
+        from under a table's top onto its upper face): the first face turned toward such a
+        ray within `_COMFORT` of the leg's reach (the top beyond a wall's edge) is its
+        foothold. A leg whose face ends within `_AHEAD` ahead of the
         foothold it found (seen from its hip: not past a concave corner) goes around from
         there already, so that enough feet reach the new face for up to turn over the
         edge; it keeps its foothold where nothing is found around. A foothold taken across
@@ -296,10 +298,18 @@ class Landing:
             # Around: rays back toward the creature from below the plane beyond the edge
             # find the face there.
             far = float(reach[rows].max())
+            # Each ray starts off the edge, below the plane: a start behind a face turned
+            # toward it (through a thin slab, a table's top, onto its upper face) is no way
+            # round.
+            down = np.broadcast_to(-p.up, (len(rows), 3))
+            below = self.backend.cast_rays(base[rows], down, float(_AROUND.max() * span))
+            entered = np.isfinite(below.distance) & (below.normal @ p.up > 0.0)
+            blocked = np.where(entered, below.distance, np.inf)  # aligned with `rows`
             for depth in _AROUND * span:
                 back = -along[rows]
                 around = self.backend.cast_rays(base[rows] - depth * p.up, back, far)
                 ok = np.isfinite(around.distance) & ((around.normal * back).sum(axis=1) < 0.0)
+                ok &= blocked >= depth
                 d = around.point - hips[rows]
                 ok &= (d * d).sum(axis=1) <= (_COMFORT * reach[rows]) ** 2
                 if ok.any():
@@ -307,7 +317,7 @@ class Landing:
                     rows_around.extend(got.tolist())
                     found[got], point[got], lost[got] = True, around.point[ok], False
                     self._hold(legs, which[got], around.point[ok], around.body[ok])
-                    rows = rows[~ok]
+                    rows, blocked = rows[~ok], blocked[~ok]
                     if not len(rows):
                         break
         # Those sent around that found nothing there keep the foothold they had.
