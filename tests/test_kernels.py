@@ -526,6 +526,36 @@ def test_compiled_drive_equals_numpy_on_every_tick(scene: str) -> None:
     assert len(ticks) > 250 and max(ticks) > 0.0
 
 
+_WITHOUT_NUMBA = """
+import sys
+sys.modules["numba"] = None  # numba cannot be imported in this process
+from skitter.cli import main
+run = ["run", sys.argv[1], "--seconds", "0.3", "--no-video", "--out", sys.argv[2]]
+sys.exit(main(run + sys.argv[3:]))
+"""
+
+
+@pytest.mark.parametrize("scene", ["ant_bridge", "scorpion_slope"])
+def test_the_numpy_references_run_in_a_process_without_numba(scene: str, tmp_path: Path) -> None:
+    """In a fresh process where numba cannot be imported at all, a creature with
+    appendages and trunk segments (the ant, the scorpion) runs on the numpy references
+    (`sim.kernels = "numpy"`), and the compiled default stops in one line, exit 2."""
+    import subprocess
+    import sys
+
+    def run(out: str, *extra: str) -> subprocess.CompletedProcess[str]:
+        command = [sys.executable, "-c", _WITHOUT_NUMBA, scene, str(tmp_path / out), *extra]
+        return subprocess.run(command, capture_output=True, text=True, timeout=300)
+
+    done = run("numpy", "--set", 'sim.kernels="numpy"')
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "numpy" / "metrics.json").exists()
+    done = run("compiled")
+    assert done.returncode == 2
+    err = done.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("skitter: error: numba: the compiled kernel ")
+
+
 def test_every_kernel_builds_from_the_command_line() -> None:
     """`python -m skitter.kernels` (run by `make setup`) builds every kernel module, so a
     first run compiles nothing more."""

@@ -24,8 +24,7 @@ from skitter.backend import Backend, World
 from skitter.backend.interface import Penetration
 from skitter.footholds import first_entry
 from skitter.geometry import quat_up
-from skitter.kernels import kernel
-from skitter.kernels.status import CROSSED, DROPPED, LEFT, OK, ROLLED
+from skitter.kernels import CROSSED, DROPPED, LEFT, OK, ROLLED, kernel
 from skitter.units import length
 
 __all__ = ["RunWatch", "check_reference"]

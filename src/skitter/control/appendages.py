@@ -42,7 +42,8 @@ class Appendages:
         self.q = self._rest.copy()
         axes, lengths, _, _ = self.chains.kernel_tables
         self._tables = (axes, lengths)
-        self._compiled = kernel("display", "chain_poses")
+        # kernels/display.py's, unless the kernels are off (the numpy path needs no numba).
+        self._compiled = kernel("display", "chain_poses") if backend.compiled else None
 
     def angles(self, time: float) -> np.ndarray:
         """Every appendage joint's angle at `time` (s), flat."""
@@ -58,7 +59,7 @@ class Appendages:
         """The kinematic copy's appendage segments on the kinematic body at the last
         angles: world starts (A, 3) and w-first turns (A, 4), in the backend's order. By
         the compiled kernel (kernels/display.py `chain_poses`) unless the kernels are off."""
-        if not self.backend.compiled:
+        if self._compiled is None or not self.backend.compiled:
             return self.copy_poses_reference(posture)
         self._padded[self._real] = self.q
         c = self.chains

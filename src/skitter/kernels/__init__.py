@@ -17,7 +17,11 @@ import numpy as np
 
 from skitter.errors import ConfigError
 
-__all__ = ["MODULES", "kernel"]
+__all__ = ["CROSSED", "DROPPED", "LEFT", "MODULES", "OK", "ROLLED", "kernel"]
+
+# The run checks' verdicts (kernels/status.py gives them, watch.py reads them), here where
+# reading them needs no numba: the numpy references run without it.
+OK, LEFT, CROSSED, DROPPED, ROLLED = 0, 1, 2, 3, 4
 
 # Every kernel module (each has a `warm_up`); `python -m skitter.kernels` builds them all.
 MODULES = (

@@ -22,6 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
+from skitter.kernels import CROSSED, DROPPED, LEFT, OK, ROLLED
 from skitter.kernels.paths import entries, segments
 from skitter.kernels.rays import Tables, cast, example_tables
 
@@ -36,8 +37,6 @@ __all__ = [
     "engine_checks",
     "warm_up",
 ]
-
-OK, LEFT, CROSSED, DROPPED, ROLLED = 0, 1, 2, 3, 4
 
 
 @njit(cache=True, nogil=True)
