@@ -189,6 +189,10 @@ def _dot(a: Point, b: Point) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
+def _lerp(a: Point, b: Point, t: float) -> Point:
+    return a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])
+
+
 def _in_plane(d: Point, up: Point) -> Point:
     """`d` with its component along the unit `up` taken out."""
     k = _dot(d, up)
@@ -238,8 +242,7 @@ class PurePursuit:
         arc = min(max(arc, 0.0), self.total)
         i = min(bisect.bisect_left(self._ends, arc), len(self._len) - 1)
         t = (arc - (self._ends[i] - self._len[i])) / max(self._len[i], 1e-12)
-        a, b = self._points[i], self._points[i + 1]
-        return a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])
+        return _lerp(self._points[i], self._points[i + 1], t)
 
     def _progress(self, p: Point, up: Point) -> float:
         """Arc length of the nearest point, in the tangent plane, on the current segment or
@@ -252,11 +255,11 @@ class PurePursuit:
             t = min(max(_dot(ap, ab) / max(_dot(ab, ab), 1e-18), 0.0), 1.0)
             off = (ap[0] - t * ab[0], ap[1] - t * ab[1], ap[2] - t * ab[2])
             d = math.sqrt(_dot(off, off))
-            if i > self._segment and within is not None:
-                # The next segment only where it lies on the face underfoot, not across
-                # the body's up from it (`Goal.next_within`).
-                q = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2]))
-                if abs(_dot(_sub(q, p), up)) > within:
+            # The next segment only where it lies on the face underfoot, not across the
+            # body's up from it (`Goal.next_within`).
+            if within is not None and i > self._segment:
+                off_face = abs(_dot(_sub(_lerp(a, b, t), p), up))
+                if off_face > within:
                     continue
             if d < best:
                 best, arc = d, self._ends[i] - self._len[i] + t * self._len[i]
@@ -286,11 +289,14 @@ class PurePursuit:
         aim = self._point_at(st.arc + self.goal.lookahead)
         if st.arc + self.goal.lookahead >= self.total:
             aim = self._points[-1]
+        d = _sub(aim, p)
+        if self.goal.straight_across and _dot(d, u) + self.stand_off > self.goal.arrive_radius:
+            # The aim is on a face above this one's plane (`Goal.straight_across`).
+            return np.array([self.speed, 0.0, 0.0])
         # The heading error in the tangent plane: the aim seen from the body's forward
         # (projected onto the plane) toward its left (up × forward).
         f = _in_plane((float(forward[0]), float(forward[1]), float(forward[2])), u)
         left = (u[1] * f[2] - u[2] * f[1], u[2] * f[0] - u[0] * f[2], u[0] * f[1] - u[1] * f[0])
-        d = _sub(aim, p)
         alpha = math.atan2(_dot(d, left), _dot(d, f))
         remaining = self.total - st.arc
         speed = self.speed * max(0.0, math.cos(alpha)) ** 2
@@ -299,7 +305,4 @@ class PurePursuit:
             1.0 - speed / self.speed
         )
         yaw = max(-self.max_yaw_rate, min(self.max_yaw_rate, yaw))
-        if self.goal.straight_across and _dot(d, u) + self.stand_off > self.goal.arrive_radius:
-            # The aim is on a face above this one's plane (`Goal.straight_across`).
-            return np.array([self.speed, 0.0, 0.0])
         return np.array([speed, 0.0, yaw])
