@@ -119,8 +119,9 @@ def wait_for_rows(out: Path, process: subprocess.Popen[str], count: int) -> None
         time.sleep(0.05)
 
 
-def workers_of(out: Path) -> list[psutil.Process]:
-    """Live worker processes of the sweep into `out` (their command line names its runs/)."""
+def pool_of(out: Path) -> list[psutil.Process]:
+    """Live processes of the local pool of the sweep into `out`: its fork server and the
+    workers forked from it (their command line, the server's, names its runs/)."""
     runs = str(out / "runs")
     alive = []
     for p in psutil.process_iter(["cmdline", "status"]):
@@ -128,6 +129,18 @@ def workers_of(out: Path) -> list[psutil.Process]:
         if runs in cmdline and p.info["status"] != psutil.STATUS_ZOMBIE:
             alive.append(p)
     return alive
+
+
+def workers_of(out: Path) -> list[psutil.Process]:
+    """The pool's workers alone: the processes of pool_of whose parent is of it too."""
+    pool = pool_of(out)
+    pids = {p.pid for p in pool}
+    workers = []
+    for p in pool:
+        with contextlib.suppress(psutil.NoSuchProcess):
+            if p.ppid() in pids:
+                workers.append(p)
+    return workers
 
 
 def run_files(out: Path) -> dict[str, int]:
@@ -276,9 +289,9 @@ def test_resume_after_sigkill_redoes_nothing(tmp_path: Path) -> None:
     published = run_files(out)
     assert 3 <= len(before) < 8 and set(before) <= set(published)
     deadline = time.monotonic() + 10
-    while workers_of(out) and time.monotonic() < deadline:
+    while pool_of(out) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert workers_of(out) == []
+    assert pool_of(out) == []
     done = sweep(spec, out)
     assert done.returncode == 0, done.stderr
     rows = assert_unique_rows(out, 8)
@@ -303,12 +316,12 @@ def test_sigint_stops_cleanly_and_a_rerun_resumes(tmp_path: Path) -> None:
     out = tmp_path / "sweep"
     process = start_sweep(spec, out)
     wait_for_rows(out, process, 2)
-    assert len(workers_of(out)) == 2
+    assert len(workers_of(out)) == 2 and len(pool_of(out)) == 3  # forked from one server
     os.killpg(process.pid, signal.SIGINT)  # as Ctrl-C: the whole foreground group
     _, err = process.communicate(timeout=30)
     assert process.returncode == 130, err
     assert err.strip().splitlines()[-1].startswith("skitter: interrupted"), err
-    assert workers_of(out) == []
+    assert pool_of(out) == []
     left = [p.pid for p in psutil.process_iter() if _session(p) == process.pid]
     assert left == [], left
     assert_no_partials(out)
@@ -322,6 +335,29 @@ def test_sigint_stops_cleanly_and_a_rerun_resumes(tmp_path: Path) -> None:
     assert all(now[k] == t for k, t in published.items())
     assert f"{len(published)} finished before" in done.stdout
     assert {r["status"] for r in rows} == {"ok"}
+
+
+def test_a_fork_server_killed_mid_sweep_is_replaced_and_its_runs_retried(
+    tmp_path: Path,
+) -> None:
+    spec = spec_file(tmp_path, EIGHT_FLAT)
+    out = tmp_path / "sweep"
+    process = start_sweep(spec, out)
+    wait_for_rows(out, process, 2)
+    workers = workers_of(out)
+    servers = [p for p in pool_of(out) if p not in workers]
+    assert len(servers) == 1 and len(workers) == 2
+    servers[0].kill()  # its workers die with it, their runs unfinished
+    _, err = process.communicate(timeout=300)
+    assert process.returncode == 0, err
+    rows = assert_unique_rows(out, 8)
+    assert {r["status"] for r in rows} == {"ok"}
+    retried = [r for r in rows if r["attempts"] == 2]
+    assert 1 <= len(retried) <= 2, [r["attempts"] for r in rows]
+    for r in retried:
+        assert r["error"].startswith("the worker died"), r["error"]
+    assert pool_of(out) == []
+    assert_no_partials(out)
 
 
 def _session(p: psutil.Process) -> int | None:
@@ -358,7 +394,7 @@ def test_faults_are_rows_and_the_other_runs_go_on(tmp_path: Path) -> None:
         assert by_index[i]["error"] == ""
     assert "Segmentation fault" in (out / "workers.log").read_text()
     assert_no_partials(out)
-    assert workers_of(out) == []
+    assert pool_of(out) == []
     assert "2 crashed" in done.stdout and "1 timeout" in done.stdout
 
 

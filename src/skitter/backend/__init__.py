@@ -18,14 +18,21 @@ __all__ = [
     "RayHits",
     "SupportState",
     "World",
+    "engine_class",
     "make_backend",
 ]
 
 
-def make_backend(engine: str, *args, **kwargs) -> World:
-    """Build the named engine's backend; the engine module is imported only here."""
+def engine_class(engine: str) -> type[World]:
+    """The named engine's backend class; the engine module is imported only here. Called
+    early by a sweep's fork server, so that its workers' first runs do not pay the import."""
     if engine == "mujoco":
         from skitter.backend.mujoco_backend import MujocoBackend
 
-        return MujocoBackend(*args, **kwargs)
+        return MujocoBackend
     raise ValueError(f"unknown engine {engine!r}")
+
+
+def make_backend(engine: str, *args, **kwargs) -> World:
+    """Build the named engine's backend."""
+    return engine_class(engine)(*args, **kwargs)

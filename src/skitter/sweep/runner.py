@@ -145,15 +145,16 @@ def run_sweep(
         raise ConfigError("command line", "--workers", f"must be at least 1, got {workers}")
     if run_timeout is not None and not run_timeout > 0:
         raise ConfigError("command line", "--run-timeout", f"must be positive, got {run_timeout}")
-    spec = load_spec(spec_path)
-    if ray is not None:
-        from skitter.sweep.ray_pool import check_ray
-
-        check_ray(ray)
     out = Path(out)
-    _check_folder(out)
+    # The pool first: its fork server's warm-up (over a second) overlaps all the checks.
     pool = _local_pool(out, workers or default_workers()) if ray is None else None
     try:
+        spec = load_spec(spec_path)
+        if ray is not None:
+            from skitter.sweep.ray_pool import check_ray
+
+            check_ray(ray)
+        _check_folder(out)
         return _sweep(spec, out, pool, workers, ray, run_timeout, watch, stream)
     finally:
         if pool is not None:

@@ -1,11 +1,12 @@
-"""A local sweep worker: `python -m skitter.sweep.worker RUNS_DIR`, started by the process
-pool (local_pool.py). It reads one job a line (JSON) on stdin, says `started` when it begins
-one and `done` with the outcome when it ends, each a JSON line on stdout, and exits at the
-end of stdin.
+"""A local sweep worker: a process forked by the fork server (fork_server.py) that runs one
+job at a time. It reads one job a line (JSON) on stdin, says `started` when it begins one and
+`done` with the outcome when it ends, each a JSON line on stdout, and ends at the end of
+stdin.
 
-It dies with its parent (the kernel sends it SIGKILL when the sweep goes, however it goes),
-leaves SIGINT to the sweep (a Ctrl-C reaches the whole process group; the sweep decides),
-and on SIGTERM ends its run without publishing it (the staged folder is removed)."""
+It dies with the fork server (the kernel sends it SIGKILL when the server goes, and the
+server goes with the sweep, however the sweep goes), leaves SIGINT to the sweep (a Ctrl-C
+reaches the whole process group; the sweep decides), and on SIGTERM ends its run without
+publishing it (the staged folder is removed)."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-__all__ = ["main"]
+__all__ = ["die_with_parent", "serve", "warm_up"]
 
 _PR_SET_PDEATHSIG = 1  # prctl(2)
 
@@ -28,22 +29,27 @@ class _Stopped(BaseException):
     """SIGTERM: the sweep is stopping; raised in the run so that its stage is removed."""
 
 
-def _die_with_parent(parent: int) -> None:
+def die_with_parent(parent: int) -> None:
+    """Have the kernel SIGKILL this process when `parent` (its parent's pid) ends."""
     try:
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-    except (OSError, AttributeError):  # not Linux: the worker still ends at the end of stdin
+    except (OSError, AttributeError):  # not Linux: a worker still ends at the end of stdin
         return
     if os.getppid() != parent:  # the parent went before the request was made
         os._exit(1)
 
 
-def _warm_up() -> None:
+def warm_up() -> None:
     """Import the engine and the controller and load the compiled kernels now, before the
-    first job: its wall time, and its time limit, are then the run's own."""
-    import skitter.simulation  # noqa: F401
+    first job (in the fork server, once for all its workers): a job's wall time, and its
+    time limit, are then the run's own."""
+    import skitter.simulation
+    import skitter.sweep.job  # noqa: F401
+    from skitter.backend import engine_class
     from skitter.errors import ConfigError
     from skitter.kernels import MODULES, kernel
 
+    engine_class("mujoco")  # the default engine's module: a fifth of a first run's wall
     try:
         for module in MODULES:
             kernel(module, "warm_up")
@@ -51,9 +57,10 @@ def _warm_up() -> None:
         pass  # a run that needs them reports it as its error
 
 
-def main(argv: list[str]) -> int:
-    runs_dir = Path(argv[0])
-    _die_with_parent(int(os.environ.get("SKITTER_SWEEP_PARENT", os.getppid())))
+def serve(runs_dir: Path) -> int:
+    """Run the jobs read from stdin until its end (or SIGTERM); the exit code."""
+    from skitter.sweep.job import execute_job
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     stopping = False
 
@@ -67,12 +74,10 @@ def main(argv: list[str]) -> int:
             raise _Stopped
 
     signal.signal(signal.SIGTERM, stop)
-    faulthandler.enable()  # a segfault's stack goes to the worker log
+    faulthandler.enable()  # a segfault's stack goes to the worker log (stderr)
     # The messages keep stdout to themselves: anything else printed goes to the log.
     out = os.fdopen(os.dup(sys.stdout.fileno()), "w")
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
-    _warm_up()
-    from skitter.sweep.job import execute_job
 
     def say(message: dict[str, Any]) -> None:
         out.write(json.dumps(message) + "\n")
@@ -89,13 +94,3 @@ def main(argv: list[str]) -> int:
         except (_Stopped, BrokenPipeError):
             return 0
     return 0
-
-
-if __name__ == "__main__":
-    code = main(sys.argv[1:])
-    sys.stdout.flush()
-    sys.stderr.flush()
-    # Skip the interpreter's teardown (the engine's and the compiled kernels' finalisers):
-    # it costs a third of a second a worker, paid by the sweep at its end, and a worker
-    # has nothing left to clean up once its last run is published.
-    os._exit(code)
