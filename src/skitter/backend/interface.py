@@ -203,6 +203,11 @@ class Backend(Protocol):
         body of `bodies` lies on; -1 on a body that is no support."""
         ...
 
+    def face_normals(self, surfaces: np.ndarray) -> np.ndarray:
+        """(N, 3) the world outward normal of each of `surfaces` that is a box's face; NaN
+        for any other surface, or none (-1)."""
+        ...
+
     def to_world(self, bodies: np.ndarray, local_points: np.ndarray) -> np.ndarray: ...
 
     def body_poses(self) -> tuple[np.ndarray, np.ndarray]:

@@ -373,6 +373,9 @@ class MujocoCreature:
     def surfaces(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
         return self.world.surfaces(bodies, points)
 
+    def face_normals(self, surfaces: np.ndarray) -> np.ndarray:
+        return self.world.face_normals(surfaces)
+
     def part_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """World poses of every body of the creature (`part_names`), (P, 3) and (P, 4)
         w-first, then of their kinematic copies as last posed (NaN where a body has none).
@@ -1061,6 +1064,9 @@ class MujocoBackend:
 
     def surfaces(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
         return self._surfaces.of(bodies, points, self.compiled)
+
+    def face_normals(self, surfaces: np.ndarray) -> np.ndarray:
+        return self._surfaces.face_normals(surfaces)
 
     def shapes(self) -> SceneShapes:
         """The model's shapes as plain data (`backend.shapes`)."""

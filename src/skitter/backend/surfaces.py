@@ -91,6 +91,22 @@ class SurfaceTable:
         )  # fmt: skip
         return out
 
+    def face_normals(self, surfaces: np.ndarray) -> np.ndarray:
+        """(N, 3) the world outward normal of each surface of `surfaces` that is a box's
+        face, as its geom stands now; NaN for any other surface (a cylinder, a cloth) or
+        none (-1)."""
+        out = np.full((len(surfaces), 3), np.nan)
+        box = np.nonzero(self.kinds == BOX)[0]
+        for row in box:
+            face = surfaces - self.first[row]
+            on = (face >= 0) & (face < len(_FACES)) & (surfaces >= 0)
+            if on.any():
+                frame = self.xmat[self.geoms[row]].reshape(3, 3)
+                axis = face[on] % 3
+                sign = np.where(face[on] < 3, 1.0, -1.0)
+                out[on] = frame[:, axis].T * sign[:, None]
+        return out
+
     def of_reference(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
         """`of` in numpy: kernels/surfaces.py's reference."""
         out = np.full(len(points), -1, dtype=np.int64)

@@ -57,6 +57,11 @@ _NO_POINTS = np.zeros((0, 3))
 _NO_POINTS.flags.writeable = False
 
 
+# Over edges, feet on opposite faces (`Controller._fold`): the weight of the way out of
+# the fold beside the mean of the faces' normals.
+_FOLD_OUT = 2.0
+
+
 class Tick(NamedTuple):
     """What one control tick decided, for recording. A named tuple: immutable, and made
     every tick at a fifth of a frozen dataclass's cost."""
@@ -191,6 +196,8 @@ class HybridController:
             self.trunk.update(body.posture)
         else:
             kin_feet, force = self.step_by_step(body, state, walking, planted)
+        if self.control.over_edges:
+            self._fold(body)
         if self.control.over_edges and body.target.line_weight == 0.0:
             # Over edges up turns far from the start's: a line of feet keeps the roll of the
             # last footprint (posture.py), not the start's, which may lie along forward now.
@@ -202,6 +209,50 @@ class HybridController:
         elif self.edge.drop is not None:  # standing at one: does the support go on now?
             self.edge.recheck(state.time, body.posture)
         return self._finish(body, state, kin_feet, planted, force)
+
+    def _fold(self, body: KinematicBody) -> None:
+        """Over edges (`control.over_edges`), feet planted on opposite faces at once (a
+        thin slab's top and its underside, round its edge): the feet's triangles say little
+        of up there (the footprint folds over the slab, its feet a slab's thickness apart),
+        so the target's up is the mean of the faces' outward normals under the planted
+        feet plus `_FOLD_OUT` × the way out of the fold (normal to the opposite faces, the
+        side the body leans to), and the filter follows that target.
+        Every planted foot must stand on a box's face; anywhere else nothing changes."""
+        legs = self.legs
+        planted = legs.planted
+        if int(np.count_nonzero(planted)) < 3:
+            return
+        bodies = legs.anchor_body[planted]
+        normals = self.backend.face_normals(
+            self.backend.surfaces(bodies, self.backend.to_world(bodies, legs.anchor_local[planted]))
+        )
+        if not np.isfinite(normals).all():
+            return
+        dots = normals @ normals.T
+        i, j = np.unravel_index(int(np.argmin(dots)), dots.shape)
+        if float(dots[i, j]) > -0.5:
+            return
+        # Round the slab's edge: the way out of the fold, normal to the opposite faces, on
+        # the side the body's up already leans to (it leans over the edge as the first
+        # foot goes round).
+        target, axis = body.target, normalize(normals[i] - normals[j])
+        s = self.smoothing.state
+        out = s[2] - float(s[2] @ axis) * axis
+        if float(out @ out) < 1e-12:
+            out = target.forward - float(target.forward @ axis) * axis
+            if float(out @ out) < 1e-12:
+                return
+        up = normalize(normals.mean(axis=0) + _FOLD_OUT * normalize(out))
+        forward = target.forward - float(target.forward @ up) * up
+        if float(forward @ forward) < 1e-12:
+            return
+        forward = normalize(forward)
+        position = target.position + self.params.body_height * (up - target.up)
+        k = self.smoothing.factor
+        s[0] += k * (position - target.position)
+        s[1] += k * (forward - target.forward)
+        s[2] += k * (up - target.up)
+        body.target = Posture(position, forward, up)
 
     def step_by_step(
         self, body: KinematicBody, state: DynamicState, walking: bool, planted: np.ndarray
