@@ -208,6 +208,12 @@ class Backend(Protocol):
         for any other surface, or none (-1)."""
         ...
 
+    def face_box(self, surface: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
+        """The box whose face `surface` is: its world centre, frame (columns its axes), half
+        sizes and first surface (its `+x` face; then +y, +z, -x, -y, -z); None for any
+        other surface."""
+        ...
+
     def to_world(self, bodies: np.ndarray, local_points: np.ndarray) -> np.ndarray: ...
 
     def body_poses(self) -> tuple[np.ndarray, np.ndarray]:

@@ -376,6 +376,9 @@ class MujocoCreature:
     def face_normals(self, surfaces: np.ndarray) -> np.ndarray:
         return self.world.face_normals(surfaces)
 
+    def face_box(self, surface: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
+        return self.world.face_box(surface)
+
     def part_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """World poses of every body of the creature (`part_names`), (P, 3) and (P, 4)
         w-first, then of their kinematic copies as last posed (NaN where a body has none).
@@ -1067,6 +1070,9 @@ class MujocoBackend:
 
     def face_normals(self, surfaces: np.ndarray) -> np.ndarray:
         return self._surfaces.face_normals(surfaces)
+
+    def face_box(self, surface: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
+        return self._surfaces.face_box(surface)
 
     def shapes(self) -> SceneShapes:
         """The model's shapes as plain data (`backend.shapes`)."""

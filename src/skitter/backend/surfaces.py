@@ -107,6 +107,18 @@ class SurfaceTable:
                 out[on] = frame[:, axis].T * sign[:, None]
         return out
 
+    def face_box(self, surface: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
+        """The box whose face `surface` is, as its geom stands now: its centre (3,), frame
+        (3, 3, columns its axes), half sizes (3,) and its first surface (its `+x` face, the
+        faces in `_FACES` order from there); None where `surface` is no box's face."""
+        for row in np.nonzero(self.kinds == BOX)[0]:
+            face = surface - int(self.first[row])
+            if surface >= 0 and 0 <= face < len(_FACES):
+                geom = self.geoms[row]
+                frame = self.xmat[geom].reshape(3, 3).copy()
+                return self.xpos[geom].copy(), frame, self.sizes[row].copy(), int(self.first[row])
+        return None
+
     def of_reference(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
         """`of` in numpy: kernels/surfaces.py's reference."""
         out = np.full(len(points), -1, dtype=np.int64)
