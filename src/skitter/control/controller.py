@@ -271,9 +271,9 @@ class HybridController:
             self._folding = None  # round (or back): the feet's footprint sets up again
             return
         self._folding = fold
-        share = (0.5 * np.count_nonzero(on_edge) + np.count_nonzero(on_under)) / len(surfaces)
-        if not on_top.any():
-            share = 1.0  # every planted foot round the top's edge: up the underside's
+        gone = 0.5 * int(np.count_nonzero(on_edge)) + int(np.count_nonzero(on_under))
+        # Every planted foot round the top's edge: up the underside's.
+        share = gone / len(surfaces) if on_top.any() else 1.0
         fold.angle = max(fold.angle, np.pi * min(_FOLD_GAIN * share, 1.0))
         c, sn = np.cos(fold.angle), np.sin(fold.angle)
         up = c * fold.top_normal + sn * fold.out
