@@ -22,7 +22,7 @@ scene asks for the numpy references (`sim.kernels`); the engine is reached only 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -36,6 +36,7 @@ from skitter.control.command import WalkCommand
 from skitter.control.display import KinematicDisplay
 from skitter.control.drive import BodyFollow, Grip, JointDrive
 from skitter.control.edge import EdgeWatch
+from skitter.control.fold import SlabFold
 from skitter.control.landing import Landing
 from skitter.control.legs import LegMode, LegState
 from skitter.control.params import StepParams
@@ -55,39 +56,6 @@ __all__ = ["HybridController", "LegMode", "Tick"]
 
 _NO_POINTS = np.zeros((0, 3))
 _NO_POINTS.flags.writeable = False
-
-
-# Over a thin slab's edge (`HybridController._fold`): how fast up turns with the share of
-# the planted feet gone round the edge (1: 180° once every planted foot is on the underside).
-_FOLD_GAIN = 1.1
-
-
-@dataclass
-class _Fold:
-    """Round a slab's edge (`HybridController._fold`), latched on the fold's first tick:
-    the box's top, edge face and underside (surfaces), the top's outward normal, the edge
-    face's (`out`) and the edge's line (top_normal × out); the heading across the edge and
-    along it (its components on `out` and `line` then); the angle turned so far; the box
-    (centre, frame, half sizes)."""
-
-    top: int
-    edge: int
-    under: int
-    top_normal: np.ndarray
-    out: np.ndarray
-    line: np.ndarray
-    across: float
-    along: float
-    angle: float
-    box: tuple[np.ndarray, np.ndarray, np.ndarray]
-
-
-def _box_distance(
-    point: np.ndarray, centre: np.ndarray, frame: np.ndarray, size: np.ndarray
-) -> float:
-    """A point's distance from a box (0 inside it)."""
-    local = np.abs(frame.T @ (point - centre)) - size
-    return float(np.linalg.norm(np.maximum(local, 0.0)))
 
 
 class Tick(NamedTuple):
@@ -181,7 +149,10 @@ class HybridController:
             self.rigid = rigid if rigid.ray_tables is not None else None
         self.body: KinematicBody | None = None  # set by place()
         self._ticks = 0
-        self._folding: _Fold | None = None  # round a thin slab's edge (`_fold`)
+        # Round a thin slab's edge (fold.py): only where the walk goes over edges.
+        self.fold = (
+            SlabFold(backend, self.smoothing, params.body_height) if control.over_edges else None
+        )
 
     def place(self, position: np.ndarray, direction: np.ndarray, up: np.ndarray) -> None:
         """Stand the creature on the support found along -`up` from `position`, facing
@@ -225,8 +196,8 @@ class HybridController:
             self.trunk.update(body.posture)
         else:
             kin_feet, force = self.step_by_step(body, state, walking, planted)
-        if self.control.over_edges:
-            self._fold(body)
+        if self.fold is not None:
+            self.fold.follow(self.legs, body)
         if self.control.over_edges and body.target.line_weight == 0.0:
             # Over edges up turns far from the start's: a line of feet keeps the roll of the
             # last footprint (posture.py), not the start's, which may lie along forward now.
@@ -238,111 +209,6 @@ class HybridController:
         elif self.edge.drop is not None:  # standing at one: does the support go on now?
             self.edge.recheck(state.time, body.posture)
         return self._finish(body, state, kin_feet, planted, force)
-
-    def _fold(self, body: KinematicBody) -> None:
-        """Over edges (`control.over_edges`), round a thin slab's edge: from the first tick
-        the planted feet stand on opposite faces of one box at once (its top and its
-        underside) until every planted foot is on one face, the body turns about the edge's
-        line. The feet's triangles say little of up there (the footprint folds over the
-        slab), so the target is set from the slab, latched on that first tick (`_Fold`):
-        up turns from the top's normal towards the edge face's by the share of the planted
-        feet gone round (`_FOLD_GAIN` × their mean of 0 on the top, 1/2 on the edge face,
-        1 on the underside, × 180°; never back), forward turns with it about the edge's
-        line (the heading across the edge kept), and the body's centre stays a body height
-        off the slab (pushed out along up). The filter follows that target. Every planted
-        foot must stand on the latched box's top, edge face or underside; anywhere else,
-        and in every other scene, nothing changes."""
-        legs = self.legs
-        planted = legs.planted
-        if int(np.count_nonzero(planted)) < 3:
-            return
-        bodies = legs.anchor_body[planted]
-        surfaces = self.backend.surfaces(
-            bodies, self.backend.to_world(bodies, legs.anchor_local[planted])
-        )
-        fold = self._folding
-        if fold is None:
-            fold = self._fold_start(surfaces)
-            if fold is None:
-                return
-        on_top, on_edge = surfaces == fold.top, surfaces == fold.edge
-        on_under = surfaces == fold.under
-        if not (on_top | on_edge | on_under).all() or on_top.all() or on_under.all():
-            self._folding = None  # round (or back): the feet's footprint sets up again
-            return
-        self._folding = fold
-        gone = 0.5 * int(np.count_nonzero(on_edge)) + int(np.count_nonzero(on_under))
-        # Every planted foot round the top's edge: up the underside's.
-        share = gone / len(surfaces) if on_top.any() else 1.0
-        fold.angle = max(fold.angle, np.pi * min(_FOLD_GAIN * share, 1.0))
-        c, sn = np.cos(fold.angle), np.sin(fold.angle)
-        up = c * fold.top_normal + sn * fold.out
-        forward = fold.across * (c * fold.out - sn * fold.top_normal) + fold.along * fold.line
-        target, h = body.target, self.params.body_height
-        position = target.position + h * (up - target.up)
-        # Keep the centre a body height off the slab: out along up until it is.
-        centre, frame, size = fold.box
-        lo, hi = 0.0, 4.0 * h
-        if _box_distance(position, centre, frame, size) < h:
-            for _ in range(24):
-                mid = 0.5 * (lo + hi)
-                if _box_distance(position + mid * up, centre, frame, size) < h:
-                    lo = mid
-                else:
-                    hi = mid
-            position = position + hi * up
-        k = self.smoothing.factor
-        st = self.smoothing.state
-        st[0] += k * (position - target.position)
-        st[1] += k * (forward - target.forward)
-        st[2] += k * (up - target.up)
-        body.target = Posture(position, forward, up)
-
-    def _fold_start(self, surfaces: np.ndarray) -> _Fold | None:
-        """The fold's frame if the planted feet's `surfaces` are all one box's faces and two
-        of them opposite faces; else None."""
-        normals = self.backend.face_normals(surfaces)
-        if not np.isfinite(normals).all():
-            return None
-        dots = normals @ normals.T
-        i, j = np.unravel_index(int(np.argmin(dots)), dots.shape)
-        if float(dots[i, j]) > -0.5:
-            return None
-        found = self.backend.face_box(int(surfaces[i]))
-        if found is None:
-            return None
-        centre, frame, size, first = found
-        if not ((surfaces >= first) & (surfaces < first + 6)).all():
-            return None
-        s = self.smoothing.state
-        # The top: of the two opposite faces the one the body's up is still nearer.
-        if float(normals[j] @ s[2]) > float(normals[i] @ s[2]):
-            i, j = j, i
-        top_normal = normals[i]
-        # The edge face: of the box's faces square to the top, the one the body leans and
-        # heads to.
-        lean = s[2] + normalize(s[1])
-        lean = lean - float(lean @ top_normal) * top_normal
-        best, edge, out = -np.inf, -1, np.zeros(3)
-        for axis in range(3):
-            if abs(float(frame[:, axis] @ top_normal)) > 0.5:
-                continue
-            for sign, face in ((1.0, axis), (-1.0, axis + 3)):
-                score = sign * float(frame[:, axis] @ lean)
-                if score > best:
-                    best, edge, out = score, first + face, sign * frame[:, axis]
-        line = np.cross(top_normal, out)
-        heading = s[1] - float(s[1] @ top_normal) * top_normal
-        if float(heading @ heading) < 1e-12:
-            heading = out
-        heading = normalize(heading)
-        angle = float(np.arctan2(s[2] @ out, s[2] @ top_normal))
-        return _Fold(
-            top=int(surfaces[i]), edge=edge, under=int(surfaces[j]),
-            top_normal=top_normal, out=out, line=line,
-            across=float(heading @ out), along=float(heading @ line),
-            angle=min(max(angle, 0.0), np.pi), box=(centre, frame, size),
-        )  # fmt: skip
 
     def step_by_step(
         self, body: KinematicBody, state: DynamicState, walking: bool, planted: np.ndarray
