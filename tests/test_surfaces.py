@@ -78,3 +78,28 @@ def test_compiled_lookup_equals_numpy_on_random_points() -> None:
         np.testing.assert_array_equal(got, want)
         faces |= {table.names[k] for k in got if k >= 0}
     assert len(faces) > 40  # every kind of surface met: faces, planes, cylinders, cloth
+
+
+def test_a_box_face_gives_its_outward_normal_and_its_box() -> None:
+    table = _table()
+    turn = axis_angle_matrices(np.array([[0.0, 0.0, 1.0]]), np.array([np.pi / 6]))[0]
+    wall = np.array([1.0, 0.0, 0.5])
+    faces = {name: k for k, name in enumerate(table.names)}
+    surfaces = np.array([
+        faces["wall:+x"], faces["wall:-y"], faces["wall:+z"], faces["board0:-z"],
+        faces["pole"], faces["ground"], -1,
+    ])  # fmt: skip
+    normals = table.face_normals(surfaces)
+    np.testing.assert_allclose(normals[0], turn[:, 0], atol=1e-12)
+    np.testing.assert_allclose(normals[1], -turn[:, 1], atol=1e-12)
+    np.testing.assert_allclose(normals[2], [0.0, 0.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(normals[3], [0.0, 0.0, -1.0], atol=1e-12)
+    assert np.isnan(normals[4:]).all()  # a cylinder, a plane, no surface: no face
+    found = table.face_box(faces["wall:-y"])
+    assert found is not None
+    centre, frame, size, first = found
+    np.testing.assert_allclose(centre, wall, atol=1e-12)
+    np.testing.assert_allclose(frame, turn, atol=1e-12)
+    np.testing.assert_allclose(size, [0.1, 0.4, 0.5], atol=1e-12)
+    assert table.names[first] == "wall:+x"
+    assert table.face_box(faces["pole"]) is None and table.face_box(-1) is None
