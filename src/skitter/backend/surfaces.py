@@ -91,6 +91,34 @@ class SurfaceTable:
         )  # fmt: skip
         return out
 
+    def face_normals(self, surfaces: np.ndarray) -> np.ndarray:
+        """(N, 3) the world outward normal of each surface of `surfaces` that is a box's
+        face, as its geom stands now; NaN for any other surface (a cylinder, a cloth) or
+        none (-1)."""
+        out = np.full((len(surfaces), 3), np.nan)
+        box = np.nonzero(self.kinds == BOX)[0]
+        for row in box:
+            face = surfaces - self.first[row]
+            on = (face >= 0) & (face < len(_FACES)) & (surfaces >= 0)
+            if on.any():
+                frame = self.xmat[self.geoms[row]].reshape(3, 3)
+                axis = face[on] % 3
+                sign = np.where(face[on] < 3, 1.0, -1.0)
+                out[on] = frame[:, axis].T * sign[:, None]
+        return out
+
+    def face_box(self, surface: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
+        """The box whose face `surface` is, as its geom stands now: its centre (3,), frame
+        (3, 3, columns its axes), half sizes (3,) and its first surface (its `+x` face, the
+        faces in `_FACES` order from there); None where `surface` is no box's face."""
+        for row in np.nonzero(self.kinds == BOX)[0]:
+            face = surface - int(self.first[row])
+            if surface >= 0 and 0 <= face < len(_FACES):
+                geom = self.geoms[row]
+                frame = self.xmat[geom].reshape(3, 3).copy()
+                return self.xpos[geom].copy(), frame, self.sizes[row].copy(), int(self.first[row])
+        return None
+
     def of_reference(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
         """`of` in numpy: kernels/surfaces.py's reference."""
         out = np.full(len(points), -1, dtype=np.int64)

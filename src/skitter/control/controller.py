@@ -36,6 +36,7 @@ from skitter.control.command import WalkCommand
 from skitter.control.display import KinematicDisplay
 from skitter.control.drive import BodyFollow, Grip, JointDrive
 from skitter.control.edge import EdgeWatch
+from skitter.control.fold import SlabFold
 from skitter.control.landing import Landing
 from skitter.control.legs import LegMode, LegState
 from skitter.control.params import StepParams
@@ -148,6 +149,10 @@ class HybridController:
             self.rigid = rigid if rigid.ray_tables is not None else None
         self.body: KinematicBody | None = None  # set by place()
         self._ticks = 0
+        # Round a thin slab's edge (fold.py): only where the walk goes over edges.
+        self.fold = (
+            SlabFold(backend, self.smoothing, params.body_height) if control.over_edges else None
+        )
 
     def place(self, position: np.ndarray, direction: np.ndarray, up: np.ndarray) -> None:
         """Stand the creature on the support found along -`up` from `position`, facing
@@ -191,6 +196,8 @@ class HybridController:
             self.trunk.update(body.posture)
         else:
             kin_feet, force = self.step_by_step(body, state, walking, planted)
+        if self.fold is not None:
+            self.fold.follow(self.legs, body)
         if self.control.over_edges and body.target.line_weight == 0.0:
             # Over edges up turns far from the start's: a line of feet keeps the roll of the
             # last footprint (posture.py), not the start's, which may lie along forward now.
