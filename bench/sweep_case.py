@@ -27,7 +27,7 @@ from pathlib import Path
 __all__ = ["SWEEP_SCALING_TARGET", "sweep_scaling"]
 
 SWEEP_SCALING_TARGET = 1.8  # 2 workers' throughput over 1 worker's
-ROUNDS = 3
+ROUNDS = 5
 SPEC = """\
 scene = "bridge"
 [[axes]]
