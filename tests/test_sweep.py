@@ -569,3 +569,34 @@ def test_the_progress_bar_counts_by_status_on_a_terminal_only() -> None:
     quiet = io.StringIO()  # not a terminal: nothing
     SweepProgress(total=10, skipped=0, stream=quiet).update(Counter({"ok": 1}), 1, final=True)
     assert quiet.getvalue() == ""
+
+
+def test_the_pool_kills_a_worker_deaf_to_sigterm_after_its_grace(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import skitter.sweep.local_pool as local_pool
+
+    monkeypatch.setattr(local_pool, "STOP_GRACE_S", 1.0)
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    pool = local_pool.LocalPool(runs, 1)
+    pool.start()
+    try:
+        job = {"index": 0, "key": "k", "scene": "flat", "creature": None, "overrides": {},
+               "seconds": 1.0, "attempt": 1, "fault": "hang"}  # fmt: skip
+        pool.submit(job)
+        deadline = time.monotonic() + 120
+        while not pool.started():
+            assert time.monotonic() < deadline, "the job never started"
+            pool.wait(0.1)
+        worker = pool.workers[0]
+        assert pool.server is not None and pool.server.until(lambda: worker.pid is not None)
+        assert worker.pid is not None
+        os.kill(worker.pid, signal.SIGSTOP)  # deaf to SIGTERM, as a worker stuck in C
+        start = time.monotonic()
+    finally:
+        pool.close()
+    assert 0.9 <= time.monotonic() - start < 10.0
+    time.sleep(0.2)
+    with pytest.raises(ProcessLookupError):
+        os.kill(worker.pid, 0)

@@ -122,6 +122,8 @@ class _ForkServer:
         """One message: a worker's pid, or a worker's end; or the server's own end."""
         try:
             message = self.control.recv(MAX_MESSAGE)
+        except TimeoutError:
+            raise  # a wait's time limit (`until`), not the server's end
         except OSError:
             message = b""
         if not message:
