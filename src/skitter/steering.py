@@ -293,6 +293,10 @@ class PurePursuit:
         if self.goal.straight_across and _dot(d, u) + self.stand_off > self.goal.arrive_radius:
             # The aim is on a face above this one's plane (`Goal.straight_across`).
             return np.array([self.speed, 0.0, 0.0])
+        behind = self.goal.straight_round
+        if behind is not None and _dot(d, u) + self.stand_off < -behind:
+            # The aim is on a face behind this one, round a slab's edge (`Goal.straight_round`).
+            return np.array([self.speed, 0.0, 0.0])
         # The heading error in the tangent plane: the aim seen from the body's forward
         # (projected onto the plane) toward its left (up × forward).
         f = _in_plane((float(forward[0]), float(forward[1]), float(forward[2])), u)

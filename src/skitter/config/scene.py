@@ -278,6 +278,12 @@ class Goal:
     # the tangent plane such an aim lies close in front of the body, where the gait's
     # sway of a few millimetres is a large heading error. False: pursuit everywhere.
     straight_across: bool = spec(False)
+    # Walk straight on, too, while the aim lies more than this behind the face underfoot
+    # (m; unset: never): on the far face of a thin slab, round its convex edge (from a
+    # table top's underside onto its top). Seen in the tangent plane such an aim lies
+    # behind the body, which pursuit would turn round to; walked straight, the walk keeps
+    # to its course plane round the edge (control/fold.py) onto the face the aim is on.
+    straight_round: float | None = spec(None, gt=0.0)
 
 
 @dataclass(frozen=True, kw_only=True)
