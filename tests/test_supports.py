@@ -38,8 +38,8 @@ SLIP_LIMIT = {"thread_under": 0.012, "thread": 0.007}
 # The centipede's 42 feet cross the bridge's six seams: a swing that ends over one misses
 # now and then (the stick insect's too; see its test), and the foot hangs until its next.
 # Round the thin edge of `table_edge` the rear feet's swings can find nothing as the body
-# turns over (L4 and R4 once each on the default run).
-MISS_LIMIT = {"thread_under": 3, "centipede_bridge": 12, "table_edge": 2}
+# turns over (L4 and R4 once each on the default run; on `table_tour`, round two edges, twice).
+MISS_LIMIT = {"thread_under": 3, "centipede_bridge": 12, "table_edge": 2, "table_tour": 4}
 
 
 # Each shipped scene's figures as recorded by scripts/record_figures.py, with their spread:
