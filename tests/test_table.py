@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from skitter.cli import run_scene
-from skitter.config.load import load_run
 from skitter.geometry import quat_up
+from support_load import assert_supports_carry_it
 
 UNDERSIDE_Z = 0.4  # the top's underside (table.toml)
 TOP_X = (-0.19, 1.31)  # the top's extent along x and y (about y = 0)
@@ -62,16 +62,7 @@ def test_table_hangs_under_the_top_and_the_supports_carry_it(table: tuple[dict, 
     )
     under &= (pos[:, 0] > TOP_X[0]) & (pos[:, 0] < TOP_X[1])
     assert under.sum() * dt >= 2.0, under.sum() * dt
-    # The weight ratio, recomputed: the supports' force along world up while walking.
-    run = load_run("table")
-    weight = metrics["creature_mass_kg"] * float(np.linalg.norm(run.scene.sim.gravity))
-    walking = a["walking"]
-    ratio = float((a["support_force"][walking] @ a["world_up"]).mean() / weight)
-    assert ratio == pytest.approx(metrics["weight_support_ratio"], rel=1e-9)
-    assert 0.9 <= ratio <= 1.1
-    on = a["foot_attached"]
-    gap = np.linalg.norm(a["foot_pos"] - a["anchor_pos"], axis=-1)
-    assert float(np.median(gap[on])) < 0.002
+    assert_supports_carry_it("table", metrics, a)
     # It climbed: up turned through the two edges, 180°, and more (measured: 215°, as it
     # rolls to and fro on the round leg).
     assert metrics["up_turn_deg"] > 150.0

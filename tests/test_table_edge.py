@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from skitter.cli import run_scene
-from skitter.config.load import load_run
 from skitter.geometry import quat_up
+from support_load import assert_supports_carry_it
 
 TOP_Z, UNDERSIDE_Z = 0.43, 0.4  # the top's upper face and its underside (table_edge.toml)
 TOP_X = (-0.19, 1.31)  # the top's extent along x and y (about y = 0)
@@ -72,16 +72,6 @@ def test_it_hangs_under_the_top_and_the_supports_carry_it(table_edge: tuple[dict
     )
     under &= (pos[:, 0] > TOP_X[0]) & (pos[:, 0] < TOP_X[1])
     assert under.sum() * dt >= 2.0, under.sum() * dt
-    run = load_run("table_edge")
-    weight = metrics["creature_mass_kg"] * float(np.linalg.norm(run.scene.sim.gravity))
-    walking = a["walking"]
-    ratio = float((a["support_force"][walking] @ a["world_up"]).mean() / weight)
-    assert ratio == pytest.approx(metrics["weight_support_ratio"], rel=1e-9)
-    assert 0.9 <= ratio <= 1.1
-    on = a["foot_attached"]
-    gap = np.linalg.norm(a["foot_pos"] - a["anchor_pos"], axis=-1)
-    slip = float(np.median(gap[on]))
-    assert slip == pytest.approx(metrics["foot_slip_m"]["median"], rel=1e-6, abs=1e-9)
-    assert slip < 0.002
+    assert_supports_carry_it("table_edge", metrics, a)
     # Up turned over the edge: 180° from the top to the underside, and a little more.
     assert metrics["up_turn_deg"] > 150.0

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from skitter.cli import run_scene
-from skitter.config.load import load_run
 from skitter.geometry import quat_up
+from support_load import assert_supports_carry_it
 
 UNDERSIDE_Z, TOP_Z = 0.4, 0.43  # the top's underside and its upper face (table_tour.toml)
 TOP_X = (-0.49, 1.31)  # the top's extent along x (and y in [-0.75, 0.75])
@@ -105,18 +105,7 @@ def test_it_hangs_under_the_top_stands_on_it_and_the_supports_carry_it(
     first_top = int(np.argmax(on_top & over))
     assert (under & over)[:first_top].sum() * dt >= 1.0
     assert (under & over)[first_top:].sum() * dt >= 0.5
-    # The weight ratio, recomputed: the supports' force along world up while walking.
-    run = load_run("table_tour")
-    weight = metrics["creature_mass_kg"] * float(np.linalg.norm(run.scene.sim.gravity))
-    walking = a["walking"]
-    ratio = float((a["support_force"][walking] @ a["world_up"]).mean() / weight)
-    assert ratio == pytest.approx(metrics["weight_support_ratio"], rel=1e-9)
-    assert 0.9 <= ratio <= 1.1
-    on = a["foot_attached"]
-    gap = np.linalg.norm(a["foot_pos"] - a["anchor_pos"], axis=-1)
-    slip = float(np.median(gap[on]))
-    assert slip == pytest.approx(metrics["foot_slip_m"]["median"], rel=1e-6, abs=1e-9)
-    assert slip < 0.002
+    assert_supports_carry_it("table_tour", metrics, a)
     # Up turned through the two concave edges (180°), round the two slab edges (360°),
     # and more (measured: 577°, as it rolls to and fro on the round leg).
     assert metrics["up_turn_deg"] > 450.0
