@@ -80,12 +80,11 @@ class SlabFold:
         planted = legs.planted
         if int(np.count_nonzero(planted)) < 3:
             return
-        bodies = legs.anchor_body[planted]
-        surfaces = self.backend.surfaces(
-            bodies, self.backend.to_world(bodies, legs.anchor_local[planted])
-        )
+        surfaces = legs.surface[planted]  # each planted foot's, found as it planted
         fold = self.folding
         if fold is None:
+            if (surfaces == surfaces[0]).all():
+                return  # one face underfoot, the usual case: no fold to start
             fold = self._start(surfaces)
             if fold is None:
                 return
