@@ -285,13 +285,15 @@ def test_resume_after_sigkill_redoes_nothing(tmp_path: Path) -> None:
     wait_for_rows(out, process, 3)
     process.kill()  # the sweep alone: its workers die with it
     process.communicate()
-    before = {r["run"]: r for r in journal(out)}
-    published = run_files(out)
-    assert 3 <= len(before) < 8 and set(before) <= set(published)
     deadline = time.monotonic() + 10
     while pool_of(out) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert pool_of(out) == []
+    # Read what was left only once the workers are gone: one may publish the run it was
+    # finishing in the moment between the sweep's death and its own.
+    before = {r["run"]: r for r in journal(out)}
+    published = run_files(out)
+    assert 3 <= len(before) < 8 and set(before) <= set(published)
     done = sweep(spec, out)
     assert done.returncode == 0, done.stderr
     rows = assert_unique_rows(out, 8)
