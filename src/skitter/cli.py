@@ -199,10 +199,11 @@ def _sweep(args: argparse.Namespace, watch: Callable[[], None]) -> int:
     """`skitter sweep`: exit 0 when every run ended (ok or not: a fall is a result), 1 when
     some crashed or timed out."""
     from skitter.sweep.runner import run_sweep
-    from skitter.sweep.summary import summary_lines
 
     out = args.out if args.out is not None else Path("out") / f"sweep-{args.spec.stem}"
     outcome = run_sweep(args.spec, out, args.workers, args.ray, args.run_timeout, watch)
+    from skitter.sweep.summary import summary_lines
+
     for line in summary_lines(outcome):
         print(line)
     failed = outcome.counts["crashed"] + outcome.counts["timeout"]
@@ -302,13 +303,13 @@ def _main(argv: list[str] | None, watch: Callable[[], None]) -> int:
             print("scenes:    " + ", ".join(packaged_names("scenes")))
             print("creatures: " + ", ".join(packaged_names("creatures")))
             return EXIT_OK
+        if args.command == "sweep":  # first: its pool starts before the loader's imports
+            return _sweep(args, watch)
         from skitter.config.load import parse_overrides
         from skitter.overlays import parse_overlays
 
         if args.command == "view":
             return _view(args)
-        if args.command == "sweep":
-            return _sweep(args, watch)
         if args.command == "export":
             from skitter.export import export_run
 

@@ -24,14 +24,15 @@ from typing import TYPE_CHECKING, Any, TextIO
 from skitter.errors import ConfigError
 from skitter.sweep.executor import Executor
 from skitter.sweep.job import FAULTS, job_of, scalar_metrics
-from skitter.sweep.journal import Journal
-from skitter.sweep.plan import PlannedRun, plan_runs
-from skitter.sweep.progress import SweepProgress
-from skitter.sweep.spec import SweepSpec, load_spec
-from skitter.sweep.table import make_row, write_csv
 
+# Planning and the table need numpy and the scene loader (0.2 s of imports): run_sweep
+# imports them once its pool is started, so that its fork server's warm-up starts at once.
 if TYPE_CHECKING:
+    from skitter.sweep.journal import Journal
     from skitter.sweep.local_pool import LocalPool
+    from skitter.sweep.plan import PlannedRun
+    from skitter.sweep.progress import SweepProgress
+    from skitter.sweep.spec import SweepSpec
 
 __all__ = ["SWEEP_MARKER", "SweepOutcome", "default_workers", "run_sweep"]
 
@@ -113,6 +114,8 @@ def _locked(out: Path) -> Iterator[None]:
 def _recovered(run: PlannedRun, out: Path) -> dict[str, Any] | None:
     """The row of a run whose folder was published but whose row was not written (the
     sweep was killed in between): from its metrics.json, so that it is not run again."""
+    from skitter.sweep.table import make_row
+
     metrics_file = out / "runs" / run.key / "metrics.json"
     try:
         metrics = json.loads(metrics_file.read_text(encoding="utf-8"))
@@ -149,6 +152,8 @@ def run_sweep(
     # The pool first: its fork server's warm-up (over a second) overlaps all the checks.
     pool = _local_pool(out, workers or default_workers()) if ray is None else None
     try:
+        from skitter.sweep.spec import load_spec
+
         spec = load_spec(spec_path)
         if ray is not None:
             from skitter.sweep.ray_pool import check_ray
@@ -172,7 +177,11 @@ def _sweep(
     stream: TextIO | None,
 ) -> SweepOutcome:
     """run_sweep's work, the local pool (if any) started."""
+    from skitter.sweep.journal import Journal
     from skitter.sweep.local_pool import remove_partials
+    from skitter.sweep.plan import plan_runs
+    from skitter.sweep.progress import SweepProgress
+    from skitter.sweep.table import write_csv
 
     runs = plan_runs(spec)
     faults = _faults(runs)
@@ -235,6 +244,8 @@ def _drive(
     watch: Callable[[], None] | None,
 ) -> None:
     """Run `todo` on `executor`, recording each row in `rows` and the journal."""
+    from skitter.sweep.table import make_row
+
     counts = Counter(r["status"] for r in rows.values())
     progress.update(counts, 0)
     if executor is None:

@@ -10,6 +10,7 @@ publishing it (the staged folder is removed)."""
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import faulthandler
 import json
@@ -39,22 +40,25 @@ def die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
-def warm_up() -> None:
-    """Import the engine and the controller and load the compiled kernels now, before the
-    first job (in the fork server, once for all its workers): a job's wall time, and its
-    time limit, are then the run's own."""
-    import skitter.simulation
-    import skitter.sweep.job  # noqa: F401
-    from skitter.backend import engine_class
-    from skitter.errors import ConfigError
-    from skitter.kernels import MODULES, kernel
+# The warm-up's run: the default scene, a few control ticks. It loads what every run of a
+# rigid-trunk creature uses: the engine, the controller and the dozen compiled kernels of
+# its path (a segmented trunk's own few load at its first run). Loading every kernel module
+# instead would cost a third of a second more, on a sweep's critical path.
+WARM_UP_SCENE = "flat"
+WARM_UP_SECONDS = 0.03
 
-    engine_class("mujoco")  # the default engine's module: a fifth of a first run's wall
-    try:
-        for module in MODULES:
-            kernel(module, "warm_up")
-    except ConfigError:
-        pass  # a run that needs them reports it as its error
+
+def warm_up() -> None:
+    """Import and load now what runs use, before the first job (in the fork server, once for
+    all its workers): a job's wall time, and its time limit, are then the run's own."""
+    import skitter.sweep.job  # noqa: F401
+    from skitter.config.load import load_run
+    from skitter.simulation import Simulation
+
+    # A fault here (a kernel that cannot build, say) is left to the first run that meets
+    # it: that run reports it as its error.
+    with contextlib.suppress(Exception):
+        Simulation(load_run(WARM_UP_SCENE)).execute(WARM_UP_SECONDS)
 
 
 def serve(runs_dir: Path) -> int:
