@@ -526,6 +526,40 @@ def test_compiled_drive_equals_numpy_on_every_tick(scene: str) -> None:
     assert len(ticks) > 250 and max(ticks) > 0.0
 
 
+@pytest.mark.parametrize("scene", ["thread", "branch"])
+def test_compiled_grip_equals_numpy_on_every_tick(scene: str) -> None:
+    """kernels/drive.py `grip_torque` against Grip.torque in numpy, on every tick of a 3 s
+    run on a line of footholds, from the same state: the torque within 1e-9 of its size
+    (to the bit where numpy's BLAS fuses its dot products, as it does here), and the grip
+    acting on most ticks."""
+    from skitter.control.drive import Grip
+
+    torque = Grip.torque
+    sizes = []
+
+    class Applied:
+        def apply_grip_torque(self, t: np.ndarray, held: np.ndarray) -> None:
+            pass
+
+    def both(self: Grip, backend: Any, posture: Any, weight: float, *rest: Any) -> np.ndarray:
+        before, gripping, compiled = self.prev_kin_up, self.gripping, self.compiled
+        assert compiled is not None
+        got = torque(self, Applied(), posture, weight, *rest)
+        self.prev_kin_up, self.gripping, self.compiled = before, gripping, None
+        want = torque(self, backend, posture, weight, *rest)
+        self.compiled = compiled
+        size = float(np.abs(want).max())
+        assert np.abs(got - want).max() <= TOLERANCE * max(size, 1e-300), (got, want)
+        sizes.append(size)
+        return want
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(Grip, "torque", both)
+        Simulation(load_run(scene)).execute(SECONDS)
+    assert len(sizes) == round(SECONDS * 100)
+    assert sum(size > 0.0 for size in sizes) > 0.8 * len(sizes)
+
+
 _WITHOUT_NUMBA = """
 import sys
 sys.modules["numba"] = None  # numba cannot be imported in this process

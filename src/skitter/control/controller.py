@@ -132,7 +132,9 @@ class HybridController:
             self.world_up,
             control.follow_vertical,
         )
-        self.grip = Grip(morphology.grip, mass, gravity, params.body_height, self.world_up)
+        self.grip = Grip(
+            morphology.grip, mass, gravity, params.body_height, self.world_up, self.compiled
+        )
         # Keeping the trunk's parts off the support under them (clearance.py): every
         # segment's on a trunk with legs behind the root, else the root's.
         self.clearance = Clearance(morphology, rigid=not self.segment_legs.active)

@@ -131,9 +131,12 @@ class Grip:
         gravity: float,
         body_height: float,
         world_up: np.ndarray,
+        compiled: bool = True,
     ) -> None:
         tipping = mass * gravity * body_height  # N·m: the weight's lever about the feet
         self.gains = gains.for_tipping(tipping)
+        # kernels/drive.py `grip_torque`, resolved once (None: the numpy below).
+        self.compiled = kernel("drive", "grip_torque") if compiled else None
         self.prev_kin_up = world_up
         self.gripping = False  # a grip torque is applied
 
@@ -158,14 +161,19 @@ class Grip:
                 backend.apply_grip_torque(_ZERO3, _NO_BODIES)
                 self.gripping = False
             return _ZERO3
-        dyn_up = state.root_up
-        axis = cross(dyn_up, up)
-        sin = math.sqrt(float(axis @ axis))
-        tilt = axis * (math.atan2(sin, float(dyn_up @ up)) / max(sin, 1e-12))
-        spin = state.root_angvel - cross(before, up) / dt  # relative to the kinematic up
-        spin = spin - float(spin @ dyn_up) * dyn_up
         kp, kd = self.gains
-        torque = line_weight * (kp * tilt - kd * spin)
+        if self.compiled is not None:
+            torque: np.ndarray = self.compiled(
+                state.root_up, up, before, state.root_angvel, dt, kp, kd, line_weight
+            )
+        else:
+            dyn_up = state.root_up
+            axis = cross(dyn_up, up)
+            sin = math.sqrt(float(axis @ axis))
+            tilt = axis * (math.atan2(sin, float(dyn_up @ up)) / max(sin, 1e-12))
+            spin = state.root_angvel - cross(before, up) / dt  # relative to the kinematic up
+            spin = spin - float(spin @ dyn_up) * dyn_up
+            torque = line_weight * (kp * tilt - kd * spin)
         backend.apply_grip_torque(torque, held)
         self.gripping = True
         return torque

@@ -1,18 +1,27 @@
 """The dynamic model driven after the kinematic one, compiled: the joint targets with their
-integral term (`JointDrive.drive`) and the body's PID force (`BodyFollow.force`).
+integral term (`JointDrive.drive`), the body's PID force (`BodyFollow.force`) and the grip's
+torque on a line of footholds (`Grip.torque`).
 
-The numpy references are those two in control/drive.py (filters.PID), which this mirrors
+The numpy references are those three in control/drive.py (filters.PID), which this mirrors
 operation for operation: the same clamped integrals, the same projection of the force's
-error, rate and integral onto the plane normal to up. Only rounding differs (numpy's dot
-products are BLAS's).
+error, rate and integral onto the plane normal to up. The joints and the force differ in
+rounding only (numpy's dot products are BLAS's); the grip takes its dot products as BLAS
+does on a 3-vector, a chain of fused multiply-adds, and so equals its reference to the bit
+on this machine's BLAS.
 """
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
+import math
+from collections.abc import Callable
+from typing import Any, cast
 
-__all__ = ["body_force", "joint_targets", "warm_up"]
+import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
+
+__all__ = ["body_force", "grip_torque", "joint_targets", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -74,13 +83,73 @@ def body_force(
     return force
 
 
+def _fma_codegen(typingctx: Any, x: Any, y: Any, z: Any) -> tuple[Any, Any]:
+    signature = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+        double = ir.DoubleType()
+        fnty = ir.FunctionType(double, [double, double, double])
+        return builder.call(builder.module.declare_intrinsic("llvm.fma", [double], fnty), args)
+
+    return signature, codegen
+
+
+# x × y + z rounded once (LLVM's fma), as BLAS's dot products round.
+_fma = cast(Callable[[float, float, float], float], intrinsic(_fma_codegen))
+
+
+@njit(cache=True, nogil=True)
+def _blas_dot(a: np.ndarray, b: np.ndarray) -> float:
+    """a · b (3,) as numpy's `a @ b` takes it (OpenBLAS's ddot: fused, in order)."""
+    return _fma(a[2], b[2], _fma(a[1], b[1], a[0] * b[0]))
+
+
+@njit(cache=True, nogil=True)
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.empty(3)
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def grip_torque(
+    dyn_up: np.ndarray,
+    kin_up: np.ndarray,
+    kin_up_before: np.ndarray,
+    angvel: np.ndarray,
+    dt: float,
+    kp: float,
+    kd: float,
+    line_weight: float,
+) -> np.ndarray:
+    """The grip's PD torque (3,) tipping the dynamic up `dyn_up` onto the kinematic up
+    `kin_up` (`kin_up_before` a tick ago), less the spin about `dyn_up`, × `line_weight`."""
+    axis = _cross(dyn_up, kin_up)
+    sin = math.sqrt(_blas_dot(axis, axis))
+    angle = math.atan2(sin, _blas_dot(dyn_up, kin_up)) / max(sin, 1e-12)
+    turn = _cross(kin_up_before, kin_up)
+    spin = np.empty(3)
+    for c in range(3):
+        spin[c] = angvel[c] - turn[c] / dt
+    along = _blas_dot(spin, dyn_up)
+    torque = np.empty(3)
+    for c in range(3):
+        torque[c] = line_weight * (kp * (axis[c] * angle) - kd * (spin[c] - along * dyn_up[c]))
+    return torque
+
+
 def warm_up(only: str | None = None) -> None:
-    """Build both for the argument types every call passes. Only `only` where it names one of
-    them (`kernels.kernel` asks for the one it hands out)."""
-    every = only not in ("joint_targets", "body_force")
+    """Build the three for the argument types every call passes. Only `only` where it names
+    one of them (`kernels.kernel` asks for the one it hands out)."""
+    every = only not in ("joint_targets", "body_force", "grip_torque")
     if every or only == "joint_targets":
         q = np.zeros((1, 1))
         joint_targets(q, q, q.copy(), q, 0.2, 0.01)
     if every or only == "body_force":
         v = np.zeros(3)
         body_force(v, v, v, v, v.copy(), np.ones(3), 1.0, np.array([0.0, 0.0, 1.0]), False, v, 0.01)
+    if every or only == "grip_torque":
+        up = np.array([0.0, 0.0, 1.0])
+        grip_torque(up, up, up, np.zeros(3), 0.01, 1.0, 0.1, 1.0)
