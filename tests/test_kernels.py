@@ -560,6 +560,67 @@ def test_compiled_grip_equals_numpy_on_every_tick(scene: str) -> None:
     assert sum(size > 0.0 for size in sizes) > 0.8 * len(sizes)
 
 
+def _grip_state(world: Any) -> tuple[np.ndarray, ...]:
+    return (
+        world._torques.copy(), world._gripped.copy(), np.array(world._n_gripped),
+        world._grip_held.copy(), world._grip_share.copy(),
+    )  # fmt: skip
+
+
+def _restore_grip(world: Any, state: tuple[np.ndarray, ...]) -> None:
+    world._torques[:] = state[0]
+    world._gripped[:], world._n_gripped = state[1], int(state[2])
+    world._grip_held[:], world._grip_share[:] = state[3], state[4]
+
+
+def test_compiled_grip_wrenches_equal_numpy_on_every_tick() -> None:
+    """kernels/drive.py `grip_wrenches` against MujocoBackend.grip's numpy, on every tick of
+    the thread, from the same state: the engine's applied torques and the grips kept, to
+    the bit; and with a second creature gripping the same support body, its share added."""
+    from skitter.backend.mujoco_backend import MujocoBackend
+
+    grip = MujocoBackend.grip
+    held_ticks = []
+
+    def both(self: MujocoBackend, root: int, torque: np.ndarray, index: int, b: Any) -> None:
+        before = _grip_state(self)
+        grip(self, root, torque, index, b)
+        got = _grip_state(self)
+        _restore_grip(self, before)
+        self.compiled = False
+        grip(self, root, torque, index, b)
+        self.compiled = True
+        want = _grip_state(self)
+        assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True))
+        held_ticks.append(int(self._n_gripped))
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(MujocoBackend, "grip", both)
+        sim = Simulation(load_run("thread"))
+        sim.execute(SECONDS)
+    assert sum(n > 0 for n in held_ticks) > 0.8 * len(held_ticks)
+    # Two creatures on one body: the world of the thread, given a second grip's rows.
+    world = sim.backend
+    body = int(world._gripped[0])
+    world._grip_held = np.vstack([world._grip_held, np.full_like(world._grip_held[:1], -1)])
+    world._grip_share = np.vstack([world._grip_share, np.zeros((1, 3))])
+    torque, bodies = np.array([1e-3, -2e-3, 5e-4]), np.array([body, 0, body])
+    results = []
+    for compiled in (True, False):
+        before = _grip_state(world)
+        world.compiled = compiled
+        grip(world, 0, torque, 1, bodies)
+        results.append(_grip_state(world))
+        _restore_grip(world, before)
+    world.compiled = True
+    assert all(np.array_equal(g, w) for g, w in zip(*results, strict=True))
+    # The thread's own creature's share, as often as its feet hold the body, and the
+    # second's twice (two of its three feet), a third of its torque each.
+    own = int((before[3][0] == body).sum())
+    want = own * before[4][0] + 2 * (-torque / 3)
+    assert np.allclose(results[0][0][body], want, rtol=0, atol=1e-15)
+
+
 _WITHOUT_NUMBA = """
 import sys
 sys.modules["numba"] = None  # numba cannot be imported in this process

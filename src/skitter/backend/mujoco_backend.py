@@ -472,10 +472,8 @@ class MujocoCreature:
         self.data.xfrc_applied[self.handle.root_body, :3] = force
 
     def apply_grip_torque(self, torque: np.ndarray, bodies: np.ndarray) -> None:
-        held = bodies[bodies > 0]
         # Creatures may grip the same support: the world sums every creature's reactions.
-        reaction = -torque / len(bodies) if len(held) else torque
-        self.world.grip(self.handle.root_body, torque, self.index, held, reaction)
+        self.world.grip(self.handle.root_body, torque, self.index, bodies)
 
     def _per_leg(self, values: np.ndarray) -> np.ndarray:
         """Values read at joint indices, as (L, J) (zero where a leg has fewer joints)."""
@@ -724,9 +722,14 @@ class MujocoBackend:
                 name = f"{mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, body)}#{j - first}"
             self._support_joints[name] = j
         self._warnings_seen = np.zeros(len(_BAD_WARNINGS), dtype=np.int64)
-        self._gripped = np.zeros(0, dtype=int)  # support bodies holding a grip's reaction
-        # Each creature's grip reaction: the support bodies holding it and its share each.
-        self._reactions = [(self._gripped, np.zeros(3)) for _ in self.creatures]
+        # The grips' reactions (kernels/drive.py `grip_wrenches`): the support bodies
+        # torqued now (the first `_n_gripped`), and each creature's, -1 after its last,
+        # with the share each takes.
+        self._gripped = np.zeros(m.nbody, dtype=np.int64)
+        self._n_gripped = 0
+        feet = max((len(h.foot_sites) for h in handles), default=0)
+        self._grip_held = np.full((len(self.creatures), feet), -1, dtype=np.int64)
+        self._grip_share = np.zeros((len(self.creatures), 3))
         self._geom_body = m.geom_bodyid.copy()
         seen = _ray_geoms(m).astype(np.int64)
         # The compiled caster (kernels/rays.py) takes the primitive shapes; a support of
@@ -740,6 +743,8 @@ class MujocoBackend:
         self._site_xpos, self._xpos, self._xmat = d.site_xpos, d.xpos, d.xmat
         self._warning_counts = d.warning.number  # a view: the engine's own counts
         self._qpos = d.qpos
+        self._torques = d.xfrc_applied[:, 3:]
+        self._grip_kernel: Callable[..., int] | None = None
         # Each creature's free joint: its position and w-first quaternion, one take for all.
         self._root_columns = np.array(
             [h.root_qpos + k for h in handles for k in range(7)], dtype=np.int64
@@ -1178,27 +1183,42 @@ class MujocoBackend:
         return self.creatures[0].penetration_at(part, support, flex, depth, allowed)
 
     # -- grips shared by the creatures -----------------------------------------------------
-    def grip(
-        self, root: int, torque: np.ndarray, index: int, held: np.ndarray, reaction: np.ndarray
-    ) -> None:
-        """Creature `index` torques its root `root` by `torque`, and the support bodies
-        `held` each by `reaction`, replacing its previous grip; the supports' torques are
-        the sum over the creatures gripping them."""
-        torques = self.data.xfrc_applied[:, 3:]
-        torques[self._gripped] = 0.0
+    def grip(self, root: int, torque: np.ndarray, index: int, bodies: np.ndarray) -> None:
+        """Creature `index` torques its root `root` by `torque`, and the support bodies of
+        `bodies` (its planted feet's; the world's own, 0, takes nothing) each by an equal
+        share of the reaction, replacing its previous grip; the supports' torques are the
+        sum over the creatures gripping them. In one compiled call with the kernels on."""
+        if self.compiled:
+            if self._grip_kernel is None:
+                self._grip_kernel = kernel("drive", "grip_wrenches")
+            self._n_gripped = self._grip_kernel(
+                self._torques, self._gripped, self._n_gripped, root, torque, index, bodies,
+                self._grip_held, self._grip_share,
+            )  # fmt: skip
+            return
+        # The kernel's numpy reference.
+        held = bodies[bodies > 0]
+        self._grip_share[index] = -torque / len(bodies) if len(held) else torque
+        self._grip_held[index] = -1
+        self._grip_held[index, : len(held)] = held
+        torques = self._torques
+        torques[self._gripped[: self._n_gripped]] = 0.0
         torques[root] = torque
-        self._reactions[index] = (held, reaction)
-        gripped = [bodies for bodies, _ in self._reactions if len(bodies)]
-        for bodies, share in self._reactions:
-            if len(bodies):
-                # np.add.at: two feet may grip the same body.
-                np.add.at(torques, bodies, share)
-        self._gripped = np.concatenate([self._gripped[:0], *gripped])
+        n = 0
+        for mine, share in zip(self._grip_held, self._grip_share, strict=True):
+            mine = mine[mine >= 0]
+            np.add.at(torques, mine, share)  # np.add.at: two feet may grip the same body
+            self._gripped[n : n + len(mine)] = mine
+            n += len(mine)
+        self._n_gripped = n
 
     def gripped_as_loaded(self, torqued: np.ndarray) -> None:
         """After `load_inputs`: the support bodies torqued now hold the grips' reactions."""
-        self._gripped = torqued[~self._in_any_creature[torqued]]
-        self._reactions = [(self._gripped[:0], np.zeros(3)) for _ in self.creatures]
+        gripped = torqued[~self._in_any_creature[torqued]]
+        self._gripped[: len(gripped)] = gripped
+        self._n_gripped = len(gripped)
+        self._grip_held[:] = -1
+        self._grip_share[:] = 0.0
 
     def instability(self) -> str | None:
         """The engine's newest instability warning since the last call, or a non-finite

@@ -1,6 +1,7 @@
 """The dynamic model driven after the kinematic one, compiled: the joint targets with their
-integral term (`JointDrive.drive`), the body's PID force (`BodyFollow.force`) and the grip's
-torque on a line of footholds (`Grip.torque`).
+integral term (`JointDrive.drive`), the body's PID force (`BodyFollow.force`), the grip's
+torque on a line of footholds (`Grip.torque`) and its wrenches on the engine's bodies
+(`MujocoBackend.grip`).
 
 The numpy references are those three in control/drive.py (filters.PID), which this mirrors
 operation for operation: the same clamped integrals, the same projection of the force's
@@ -21,7 +22,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-__all__ = ["body_force", "grip_torque", "joint_targets", "warm_up"]
+__all__ = ["body_force", "grip_torque", "grip_wrenches", "joint_targets", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -140,10 +141,54 @@ def grip_torque(
     return torque
 
 
+@njit(cache=True, nogil=True)
+def grip_wrenches(
+    torques: np.ndarray,
+    gripped: np.ndarray,
+    n_gripped: int,
+    root: int,
+    torque: np.ndarray,
+    index: int,
+    bodies: np.ndarray,
+    held: np.ndarray,
+    share: np.ndarray,
+) -> int:
+    """Write creature `index`'s grip into the engine's applied torques (B, 3): `torque` on
+    its root body, and on each support body of `bodies` (0, the world's, takes none) an
+    equal share of the reaction, with every creature's share summed where they grip the
+    same body. `gripped[:n_gripped]` are the bodies torqued before (zeroed first); `held`
+    (C, F: -1 after each creature's last) and `share` (C, 3) keep each creature's grip.
+    Returns how many of `gripped` are torqued now (`MujocoBackend.grip`'s reference)."""
+    for i in range(n_gripped):
+        for c in range(3):
+            torques[gripped[i], c] = 0.0
+    for c in range(3):
+        torques[root, c] = torque[c]
+    count = 0
+    for b in bodies:
+        if b > 0:
+            held[index, count] = b
+            count += 1
+    held[index, count:] = -1
+    for c in range(3):
+        share[index, c] = -torque[c] / bodies.shape[0] if count else torque[c]
+    n = 0
+    for creature in range(held.shape[0]):
+        for k in range(held.shape[1]):
+            b = held[creature, k]
+            if b < 0:
+                break
+            for c in range(3):
+                torques[b, c] += share[creature, c]
+            gripped[n] = b
+            n += 1
+    return n
+
+
 def warm_up(only: str | None = None) -> None:
     """Build the three for the argument types every call passes. Only `only` where it names
     one of them (`kernels.kernel` asks for the one it hands out)."""
-    every = only not in ("joint_targets", "body_force", "grip_torque")
+    every = only not in ("joint_targets", "body_force", "grip_torque", "grip_wrenches")
     if every or only == "joint_targets":
         q = np.zeros((1, 1))
         joint_targets(q, q, q.copy(), q, 0.2, 0.01)
@@ -153,3 +198,8 @@ def warm_up(only: str | None = None) -> None:
     if every or only == "grip_torque":
         up = np.array([0.0, 0.0, 1.0])
         grip_torque(up, up, up, np.zeros(3), 0.01, 1.0, 0.1, 1.0)
+    if every or only == "grip_wrenches":
+        torques = np.zeros((3, 6))[:, 3:]  # strided, as the engine's xfrc_applied[:, 3:]
+        held = np.full((1, 2), -1, dtype=np.int64)
+        bodies, gripped = np.array([0, 2], dtype=np.int64), np.zeros(3, dtype=np.int64)
+        grip_wrenches(torques, gripped, 0, 1, np.ones(3), 0, bodies, held, np.zeros((1, 3)))
