@@ -7,11 +7,13 @@ runs are the bridge as shipped (its 9 s, about 1-1.3 s of wall each); the sweep'
 is 1.3-1.8 s whatever its workers (one warm-up, in the fork server, overlapping the plan).
 Since that cost is paid once on 1 worker and on 2 alike, the ratio is
 (F + 16 r) / (F + 8 r), at or over 1.8 only while F < 2 r: with the 5 s runs the case once
-used (r about 0.5-0.7 s) it cannot be. The pair (1 worker, then 2) is timed ROUNDS times and
-the round with the median ratio reported: on this shared machine one pair's ratio moves by
-0.2. `make bench` pins itself
-to one core; the sweep is given every core this machine has (it is the one case about
-using more than one)."""
+used (r about 0.5-0.7 s) it cannot be. The pair (1 worker, then 2) is timed ROUNDS times. As
+for every other case of the bench, each side's best sample (its fastest round: the machine
+at its least busy) gives the throughput, and the ratio is theirs; the median of the rounds'
+own ratios is reported beside it. On this shared machine (two vCPUs of a busy host) a
+round's 2 workers get anywhere from 1 to 1.9 cores, and one pair's ratio moves by 0.2 to
+0.6 with them: `cores_used_*` show it. `make bench` pins itself to one core; the sweep is
+given every core this machine has (it is the one case about using more than one)."""
 
 from __future__ import annotations
 
@@ -67,8 +69,8 @@ def _sweep_seconds(spec: Path, out: Path, workers: int) -> tuple[float, float, f
 
 def sweep_scaling() -> dict:
     """Wall seconds and runs per second of the 16-run sweep at 1 and at 2 workers, each into
-    a fresh folder (nothing resumed), and their throughput ratio: of the median of ROUNDS
-    rounds. `cores_used_*` (CPU
+    a fresh folder (nothing resumed), and their throughput ratio: of each side's fastest of
+    ROUNDS rounds (and the median round's, beside it). `cores_used_*` (CPU
     seconds over wall seconds) tell a busy machine from a pool that does not scale: on a
     machine whose cores others keep busy, 2 workers get no more CPU than 1 (Linux shares
     the CPU between sessions first, then between a session's processes: sched_autogroup),
@@ -81,21 +83,24 @@ def sweep_scaling() -> dict:
             for r in range(ROUNDS)
         ]
     ratios = [r[1][0] / r[2][0] for r in rounds]
-    timed = rounds[ratios.index(sorted(ratios)[len(ratios) // 2])]
-    seconds = {n: wall for n, (wall, *_) in timed.items()}
+    median = sorted(ratios)[len(ratios) // 2]
+    best = {n: min((r[n] for r in rounds), key=lambda sample: sample[0]) for n in (1, 2)}
+    seconds = {n: wall for n, (wall, *_) in best.items()}
     runs = 16
     return {
         "rounds": ROUNDS,
         "round_ratios": ratios,
-        "cores_used_1_worker": timed[1][1] / timed[1][0],
-        "cores_used_2_workers": timed[2][1] / timed[2][0],
+        "round_walls_s": [{str(n): r[n][0] for n in (1, 2)} for r in rounds],
+        "throughput_ratio_median_round": median,
+        "cores_used_1_worker": best[1][1] / best[1][0],
+        "cores_used_2_workers": best[2][1] / best[2][0],
         "runs": runs,
-        "run_sim_seconds": round(timed[1][3], 6),
+        "run_sim_seconds": round(best[1][3], 6),
         # F and r of the docstring: a run's mean wall, and the rest of the sweep's wall.
-        "run_wall_s_1_worker": timed[1][2] / runs,
-        "run_wall_s_2_workers": timed[2][2] / runs,
-        "fixed_s_1_worker": seconds[1] - timed[1][2],
-        "fixed_s_2_workers": seconds[2] - timed[2][2] / 2,
+        "run_wall_s_1_worker": best[1][2] / runs,
+        "run_wall_s_2_workers": best[2][2] / runs,
+        "fixed_s_1_worker": seconds[1] - best[1][2],
+        "fixed_s_2_workers": seconds[2] - best[2][2] / 2,
         "cpus": os.cpu_count(),
         "wall_s_1_worker": seconds[1],
         "wall_s_2_workers": seconds[2],

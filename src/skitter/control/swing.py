@@ -27,6 +27,9 @@ class Swings:
         self.backend = backend
         self.params = params
         self.landing = landing
+        if backend.compiled:  # loaded with the model, not at the first touch-down mid-walk
+            kernel("swing", "arc_points")
+            kernel("swing", "clear_moves")
 
     def foot_targets(
         self,
