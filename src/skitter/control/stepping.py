@@ -170,7 +170,10 @@ class Stepper:
                 self._plant(
                     legs, ending[on], legs.hold_body[ending[on]], legs.hold_point[ending[on]]
                 )
-                which = which[~np.isin(which, ending[on])]
+                # `which` less those planted (np.isin costs ~100 µs here, a mask ~2)
+                left = np.ones(len(legs.mode), dtype=bool)
+                left[ending[on]] = False
+                which = which[left[which]]
                 if not len(which):
                     return
             if not on.all():
