@@ -595,7 +595,7 @@ class MujocoCreature:
     def creature_momentum(self) -> np.ndarray:
         """Linear momentum (3,) of the whole creature: mass × centre-of-mass velocity."""
         self.world.subtree_velocities()
-        return self.creature_mass * self.data.subtree_linvel[self.handle.root_body].copy()
+        return self.creature_mass * self.world.subtree_linvel[self.handle.root_body]
 
     def penetration(self) -> Penetration | None:
         """The creature part sunk deepest into a support relative to its allowed depth
@@ -741,6 +741,8 @@ class MujocoBackend:
         d = self.data
         self._geom_xpos, self._geom_xmat = d.geom_xpos, d.geom_xmat
         self._site_xpos, self._xpos, self._xmat = d.site_xpos, d.xpos, d.xmat
+        self._xquat = d.xquat
+        self.subtree_linvel = d.subtree_linvel  # filled by subtree_velocities
         self._warning_counts = d.warning.number  # a view: the engine's own counts
         self._qpos = d.qpos
         self._torques = d.xfrc_applied[:, 3:]
@@ -1056,11 +1058,11 @@ class MujocoBackend:
     # -- whole poses, for exporters ------------------------------------------------------
     def support_quats(self) -> np.ndarray:
         """(S, 4) w-first: the orientation of each support body (`support_names`)."""
-        return self.data.xquat[self._support_body_ids]
+        return self._xquat.take(self._support_body_ids, axis=0)
 
     def scenery_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """(M, 3), (M, 4): every moving scene body's pose (`scenery_names`)."""
-        return self.data.xpos[self._scenery], self.data.xquat[self._scenery]
+        return self._xpos.take(self._scenery, axis=0), self._xquat.take(self._scenery, axis=0)
 
     def cloth_nodes(self) -> np.ndarray:
         """(N, 3): every cloth node's position, the flexes' vertices in order."""
