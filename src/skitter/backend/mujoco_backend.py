@@ -469,7 +469,7 @@ class MujocoCreature:
         self.data.eq_active[self.handle.foot_eqs[legs]] = 0
 
     def apply_root_force(self, force: np.ndarray) -> None:
-        self.data.xfrc_applied[self.handle.root_body, :3] = force
+        self.world.forces[self.handle.root_body] = force
 
     def apply_grip_torque(self, torque: np.ndarray, bodies: np.ndarray) -> None:
         # Creatures may grip the same support: the world sums every creature's reactions.
@@ -488,7 +488,7 @@ class MujocoCreature:
         return per_leg if self.handle.joint_mask is None else per_leg[self.handle.joint_mask]
 
     def set_joint_targets(self, q: np.ndarray) -> None:
-        self.data.ctrl[self.handle.actuators] = self._real(q)
+        self.world.ctrl[self.handle.actuators] = self._real(q)
 
     def set_appendage_targets(self, q: np.ndarray) -> None:
         self.data.ctrl[self.handle.app_actuators] = q
@@ -745,7 +745,9 @@ class MujocoBackend:
         self.subtree_linvel = d.subtree_linvel  # filled by subtree_velocities
         self._warning_counts = d.warning.number  # a view: the engine's own counts
         self._qpos = d.qpos
-        self._torques = d.xfrc_applied[:, 3:]
+        # The inputs the controllers write each tick, as views (the buffers stay put).
+        self.forces, self._torques = d.xfrc_applied[:, :3], d.xfrc_applied[:, 3:]
+        self.ctrl = d.ctrl
         self._grip_kernel: Callable[..., int] | None = None
         # Each creature's free joint: its position and w-first quaternion, one take for all.
         self._root_columns = np.array(
