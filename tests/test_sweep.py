@@ -602,3 +602,50 @@ def test_the_pool_kills_a_worker_deaf_to_sigterm_after_its_grace(
     time.sleep(0.2)
     with pytest.raises(ProcessLookupError):
         os.kill(worker.pid, 0)
+
+
+def test_a_worker_dead_while_the_pool_was_busy_is_reported_not_waited_on(
+    tmp_path: Path,
+) -> None:
+    """A worker that dies while the pool is not looking (a busy sweep on a loaded machine):
+    its stdout's end and the server's word of its exit both wait for the next `wait`, in
+    that order. Reading its exit code takes the server's message; the selector's word that
+    the server has spoken must then not block the pool. (It hung CI: the sweep stuck in a
+    socket read for good, and so its hung job never timed out.)"""
+    import skitter.sweep.local_pool as local_pool
+
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    pool = local_pool.LocalPool(runs, 1)
+    pool.start()
+    try:
+        job = {"index": 0, "key": "k", "scene": "flat", "creature": None, "overrides": {},
+               "seconds": 1.0, "attempt": 1, "fault": "hang"}  # fmt: skip
+        pool.submit(job)
+        deadline = time.monotonic() + 120
+        while not pool.started():
+            assert time.monotonic() < deadline, "the job never started"
+            pool.wait(0.1)
+        worker = pool.workers[0]
+        assert pool.server is not None and pool.server.until(lambda: worker.pid is not None)
+        assert worker.pid is not None
+        os.kill(worker.pid, signal.SIGKILL)
+        time.sleep(1.0)  # the pool does not look; the server tells of the death meanwhile
+        finished = _wait_or_fail(pool)
+    finally:
+        pool.close()
+    assert [f.key for f in finished] == ["k"]
+    assert finished[0].outcome["status"] == "crashed"
+    assert "SIGKILL" in finished[0].outcome["error"]
+
+
+def _wait_or_fail(pool: Any) -> list[Any]:
+    """`pool.wait` once, failing the test rather than hanging it if it blocks."""
+    import threading
+
+    got: list[Any] = []
+    thread = threading.Thread(target=lambda: got.extend(pool.wait(1.0)), daemon=True)
+    thread.start()
+    thread.join(20)
+    assert not thread.is_alive(), "the pool blocked in wait()"
+    return got

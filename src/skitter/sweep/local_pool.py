@@ -118,12 +118,16 @@ class _ForkServer:
         worker.server = self
         self.unanswered.append(worker)
 
-    def read(self) -> None:
-        """One message: a worker's pid, or a worker's end; or the server's own end."""
+    def read(self, block: bool = True) -> None:
+        """One message: a worker's pid, or a worker's end; or the server's own end. Without
+        `block`, none if none is waiting: a message the selector saw may have been read
+        since, by `until` (a dead worker's exit code, read in the same round of events)."""
         try:
-            message = self.control.recv(MAX_MESSAGE)
+            message = self.control.recv(MAX_MESSAGE, 0 if block else socket.MSG_DONTWAIT)
         except TimeoutError:
             raise  # a wait's time limit (`until`), not the server's end
+        except BlockingIOError:
+            return
         except OSError:
             message = b""
         if not message:
@@ -238,7 +242,7 @@ class LocalPool:
                 worker: _Worker | None = ready.data
                 if worker is None:
                     assert self.server is not None
-                    self.server.read()
+                    self.server.read(block=False)
                     continue
                 chunk = os.read(worker.messages.fileno(), 1 << 16)
                 if not chunk:
