@@ -573,12 +573,12 @@ def test_the_progress_bar_counts_by_status_on_a_terminal_only() -> None:
     assert quiet.getvalue() == ""
 
 
-def test_the_pool_kills_a_worker_deaf_to_sigterm_after_its_grace(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+@contextlib.contextmanager
+def _hung_worker(tmp_path: Path) -> Iterator[tuple[Any, int]]:
+    """A one-worker local pool whose worker runs a job that hangs, started; and the
+    worker's pid. The pool is closed after."""
     import skitter.sweep.local_pool as local_pool
 
-    monkeypatch.setattr(local_pool, "STOP_GRACE_S", 1.0)
     runs = tmp_path / "runs"
     runs.mkdir()
     pool = local_pool.LocalPool(runs, 1)
@@ -594,14 +594,24 @@ def test_the_pool_kills_a_worker_deaf_to_sigterm_after_its_grace(
         worker = pool.workers[0]
         assert pool.server is not None and pool.server.until(lambda: worker.pid is not None)
         assert worker.pid is not None
-        os.kill(worker.pid, signal.SIGSTOP)  # deaf to SIGTERM, as a worker stuck in C
-        start = time.monotonic()
+        yield pool, worker.pid
     finally:
         pool.close()
+
+
+def test_the_pool_kills_a_worker_deaf_to_sigterm_after_its_grace(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import skitter.sweep.local_pool as local_pool
+
+    monkeypatch.setattr(local_pool, "STOP_GRACE_S", 1.0)
+    with _hung_worker(tmp_path) as (_, pid):
+        os.kill(pid, signal.SIGSTOP)  # deaf to SIGTERM, as a worker stuck in C
+        start = time.monotonic()
     assert 0.9 <= time.monotonic() - start < 10.0
     time.sleep(0.2)
     with pytest.raises(ProcessLookupError):
-        os.kill(worker.pid, 0)
+        os.kill(pid, 0)
 
 
 def test_a_worker_dead_while_the_pool_was_busy_is_reported_not_waited_on(
@@ -612,28 +622,10 @@ def test_a_worker_dead_while_the_pool_was_busy_is_reported_not_waited_on(
     that order. Reading its exit code takes the server's message; the selector's word that
     the server has spoken must then not block the pool. (It hung CI: the sweep stuck in a
     socket read for good, and so its hung job never timed out.)"""
-    import skitter.sweep.local_pool as local_pool
-
-    runs = tmp_path / "runs"
-    runs.mkdir()
-    pool = local_pool.LocalPool(runs, 1)
-    pool.start()
-    try:
-        job = {"index": 0, "key": "k", "scene": "flat", "creature": None, "overrides": {},
-               "seconds": 1.0, "attempt": 1, "fault": "hang"}  # fmt: skip
-        pool.submit(job)
-        deadline = time.monotonic() + 120
-        while not pool.started():
-            assert time.monotonic() < deadline, "the job never started"
-            pool.wait(0.1)
-        worker = pool.workers[0]
-        assert pool.server is not None and pool.server.until(lambda: worker.pid is not None)
-        assert worker.pid is not None
-        os.kill(worker.pid, signal.SIGKILL)
+    with _hung_worker(tmp_path) as (pool, pid):
+        os.kill(pid, signal.SIGKILL)
         time.sleep(1.0)  # the pool does not look; the server tells of the death meanwhile
         finished = _wait_or_fail(pool)
-    finally:
-        pool.close()
     assert [f.key for f in finished] == ["k"]
     assert finished[0].outcome["status"] == "crashed"
     assert "SIGKILL" in finished[0].outcome["error"]
