@@ -491,7 +491,7 @@ class MujocoCreature:
         self.world.ctrl[self.handle.actuators] = self._real(q)
 
     def set_appendage_targets(self, q: np.ndarray) -> None:
-        self.data.ctrl[self.handle.app_actuators] = q
+        self.world.ctrl[self.handle.app_actuators] = q
 
     def inputs(self) -> EngineInputs:
         d, eqs = self.data, self.handle.foot_eqs
@@ -557,10 +557,10 @@ class MujocoCreature:
         d.mocap_quat[self.handle.kin_appendages] = segment_quat
 
     def set_trunk_targets(self, q: np.ndarray) -> None:
-        self.data.ctrl[self.handle.trunk_actuators] = q
+        self.world.ctrl[self.handle.trunk_actuators] = q
 
     def apply_segment_forces(self, forces: np.ndarray) -> None:
-        self.data.xfrc_applied[self.handle.seg_bodies, :3] = forces
+        self.world.forces[self.handle.seg_bodies] = forces
 
     def set_kinematic_trunk(self, pos: np.ndarray, quat: np.ndarray) -> None:
         d = self.data
