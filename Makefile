@@ -11,7 +11,7 @@ BLENDER_STAMP := $(BLENDER_VENV)/.installed
 PYTHON313 ?= $(shell for p in python3.13 $(wildcard $(HOME)/.pyenv/versions/3.13*/bin/python3.13) \
 	/usr/local/bin/python3.13 /usr/bin/python3.13; do $$p -c '' >/dev/null 2>&1 && { echo $$p; break; }; done)
 
-.PHONY: setup blender demo test lint bench soak clean
+.PHONY: setup kernels blender demo test lint bench soak clean
 
 setup: $(STAMP)
 
@@ -30,6 +30,11 @@ $(STAMP): pyproject.toml constraints.txt scripts/system-deps.sh package.json pac
 		--legal-comments=none --log-level=warning --outfile=build/viewer.bundle.js
 	touch $(STAMP)
 
+# The kernels built ahead of time follow the kernel sources (kernels/aot.py): after an edit
+# there this builds them again (a minute and a half); otherwise it only checks (a second).
+kernels: $(STAMP)
+	$(BIN)/python -m skitter.kernels
+
 blender: $(BLENDER_STAMP)
 
 $(BLENDER_STAMP): tests/blender/requirements.txt scripts/system-deps.sh
@@ -39,10 +44,10 @@ $(BLENDER_STAMP): tests/blender/requirements.txt scripts/system-deps.sh
 	$(BLENDER_VENV)/bin/pip install --quiet -r tests/blender/requirements.txt
 	touch $(BLENDER_STAMP)
 
-demo: setup
+demo: kernels
 	$(BIN)/skitter run bridge --out out/bridge
 
-lint: setup
+lint: kernels
 	$(BIN)/ruff check src tests bench scripts
 	$(BIN)/ruff format --check src tests bench scripts
 	$(BIN)/mypy src
@@ -50,12 +55,12 @@ lint: setup
 test: lint $(BLENDER_STAMP)
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
-bench: setup
+bench: kernels
 	taskset -c 0 $(BIN)/python bench/run.py
 
 # The long robustness checks (README "Robustness"): 600 simulated seconds of walking, and
 # push survival against impulse (100 pushes at each of five impulses, on 2 workers).
-soak: setup
+soak: kernels
 	$(BIN)/python scripts/soak.py --seconds 600 --out out/soak
 	$(BIN)/python scripts/push_survival.py --runs 100 --workers 2 --out out/push_survival
 

@@ -214,13 +214,16 @@ def test_kernel_warm_start_on_target_runs_no_sweep(chains: LegChains) -> None:
 def test_kernel_that_cannot_be_built_stops_the_run_in_one_line(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
-    """No silent fall-back to numpy: numba missing (or failing) is one line and exit 2; the
-    numpy references (`sim.kernels = "numpy"`) still run without it."""
+    """No silent fall-back to numpy: numba missing (or failing), with no kernels built ahead
+    of time, is one line and exit 2; the numpy references (`sim.kernels = "numpy"`) still
+    run without it."""
     import sys
 
     from skitter.cli import main
-    from skitter.kernels import kernel
+    from skitter.kernels import aot, kernel
 
+    monkeypatch.setenv(aot.AOT_ENV, "0")
+    aot.library.cache_clear()
     kernel.cache_clear()
     monkeypatch.setitem(sys.modules, "numba", None)
     for name in ("ccd", "posture", "rays", "paths"):
@@ -235,6 +238,8 @@ def test_kernel_that_cannot_be_built_stops_the_run_in_one_line(
         assert main([*run, str(tmp_path / "numpy"), "--set", 'sim.kernels="numpy"']) == 0
         assert (tmp_path / "numpy" / "metrics.json").exists()
     finally:
+        monkeypatch.undo()
+        aot.library.cache_clear()
         kernel.cache_clear()  # the real kernels again, once numba is back
 
 
@@ -634,13 +639,18 @@ sys.exit(main(run + sys.argv[3:]))
 def test_the_numpy_references_run_in_a_process_without_numba(scene: str, tmp_path: Path) -> None:
     """In a fresh process where numba cannot be imported at all, a creature with
     appendages and trunk segments (the ant, the scorpion) runs on the numpy references
-    (`sim.kernels = "numpy"`), and the compiled default stops in one line, exit 2."""
+    (`sim.kernels = "numpy"`), and the compiled default, without the kernels built ahead
+    of time (SKITTER_KERNELS_AOT=0; with them it runs: test_aot.py), stops in one line,
+    exit 2."""
+    import os
     import subprocess
     import sys
 
+    env = {**os.environ, "SKITTER_KERNELS_AOT": "0"}
+
     def run(out: str, *extra: str) -> subprocess.CompletedProcess[str]:
         command = [sys.executable, "-c", _WITHOUT_NUMBA, scene, str(tmp_path / out), *extra]
-        return subprocess.run(command, capture_output=True, text=True, timeout=300)
+        return subprocess.run(command, capture_output=True, text=True, timeout=300, env=env)
 
     done = run("numpy", "--set", 'sim.kernels="numpy"')
     assert done.returncode == 0, done.stderr
@@ -653,7 +663,7 @@ def test_the_numpy_references_run_in_a_process_without_numba(scene: str, tmp_pat
 
 def test_every_kernel_builds_from_the_command_line() -> None:
     """`python -m skitter.kernels` (run by `make setup`) builds every kernel module, so a
-    first run compiles nothing more."""
+    first run compiles nothing more, and then the module of them all built ahead of time."""
     import subprocess
     import sys
 
@@ -665,7 +675,9 @@ def test_every_kernel_builds_from_the_command_line() -> None:
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith("skitter: compiled kernels ready")
     names = {p.stem for p in (Path(__file__).parents[1] / "src/skitter/kernels").glob("*.py")}
-    assert set(MODULES) == names - {"__init__", "__main__"}
+    assert set(MODULES) == names - {"__init__", "__main__", "aot", "aot_build"}
+    aot_line = done.stdout.splitlines()[1]
+    assert aot_line.startswith("skitter: ahead-of-time kernels ") and "not built" not in aot_line
 
 
 @pytest.mark.parametrize("scene", ["bridge", "thread", "steps"])

@@ -49,8 +49,18 @@ def kernel(module: str, name: str) -> Callable[..., Any]:
     numba's cache) and run once on the module's `warm_up` inputs for it (`name`
     "warm_up": every kernel of the module, as `python -m skitter.kernels` builds them).
 
+    Where the kernels are built ahead of time for the present sources and machine
+    (kernels/aot.py), it is that module's function: the same code, loaded without numba.
+
     Raises ConfigError in one line when numba is missing or cannot build it: a run stops
     rather than fall back to numpy unannounced."""
+    if name != "warm_up":
+        from skitter.kernels.aot import export_name, library
+
+        built = library()
+        if built is not None and hasattr(built, export_name(module, name)):
+            compiled: Callable[..., Any] = getattr(built, export_name(module, name))
+            return compiled
     try:
         numba_version = metadata.version("numba")
     except metadata.PackageNotFoundError:

@@ -1,5 +1,6 @@
 """`python -m skitter.kernels`: build every compiled kernel into numba's cache now (a first
-run would otherwise spend about half a minute on it), and say how long that took."""
+run would otherwise spend about half a minute on it), then into the ahead-of-time module
+(kernels/aot.py: about a second off every run's start), and say how long each took."""
 
 from __future__ import annotations
 
@@ -19,6 +20,19 @@ def main() -> int:
         sys.stderr.write(f"skitter: error: {exc}\n")
         return 2
     print(f"skitter: compiled kernels ready ({time.perf_counter() - start:.1f} s)")
+    from skitter.kernels.aot_build import build
+
+    try:
+        path, count, left_out, seconds = build(MODULES)
+    except Exception as exc:  # runs still have the JIT kernels: say so, and go on
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        print(f"skitter: ahead-of-time kernels not built ({reason}); runs load the JIT ones")
+        return 0
+    if count < 0:
+        print(f"skitter: ahead-of-time kernels ready ({path.name})")
+        return 0
+    kept = f"; left JIT: {', '.join(left_out)}" if left_out else ""
+    print(f"skitter: ahead-of-time kernels built ({count} kernels, {seconds:.1f} s{kept})")
     return 0
 
 
