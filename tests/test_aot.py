@@ -27,7 +27,8 @@ sys.modules["numba"] = None  # numba cannot be imported in this process
 from skitter.cli import main
 run = ["run", sys.argv[1], "--seconds", "0.5", "--no-video", "--out", sys.argv[2]]
 code = main(run)
-loaded = [m for m, v in sys.modules.items() if v is not None and m.split(".")[0] in ("numba", "llvmlite")]
+compilers = ("numba", "llvmlite")
+loaded = [m for m, v in sys.modules.items() if v is not None and m.split(".")[0] in compilers]
 print(json.dumps(loaded))
 sys.exit(code)
 """

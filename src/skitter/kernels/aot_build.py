@@ -141,8 +141,8 @@ def _one_signature(signatures: list[tuple[Any, ...]]) -> tuple[Any, ...] | None:
 
 
 def _exports(modules: tuple[str, ...]) -> tuple[dict[str, Any], list[str]]:
-    """{export name: (python function, full signature)} of every kernel that `modules`'
-    warm-ups build, each for any layout of its arrays, and the kernels left out (those
+    """{export name: (python function, its arguments' types)} of every kernel that
+    `modules`' warm-ups build, each for any layout of its arrays, and the kernels left out (those
     whose calls' types do not unify: they stay JIT)."""
     from numba.core.registry import CPUDispatcher
 
@@ -159,9 +159,8 @@ def _exports(modules: tuple[str, ...]) -> tuple[dict[str, Any], list[str]]:
             if args is None:
                 left_out.append(f"{module}.{name}")
                 continue
-            dispatcher.compile(args)  # to learn the return type for these arguments
-            signature = dispatcher.overloads[args].signature  # type: ignore[attr-defined]
-            exports[export_name(module, name)] = (dispatcher.py_func, signature)
+            # The arguments alone: pycc infers the return type, as the JIT does.
+            exports[export_name(module, name)] = (dispatcher.py_func, args)
     return exports, left_out
 
 
