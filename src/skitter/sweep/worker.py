@@ -40,10 +40,10 @@ def die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
-# The warm-up's run: the default scene, a few control ticks. It loads what every run of a
-# rigid-trunk creature uses: the engine, the controller and the dozen compiled kernels of
-# its path (a segmented trunk's own few load at its first run). Loading every kernel module
-# instead would cost a third of a second more, on a sweep's critical path.
+# The warm-up's run: the default scene, a few control ticks. It loads what every run uses:
+# the engine, the controller and the kernels, from their module built ahead of time (under a
+# millisecond; without it numba and the dozen cached kernels of a rigid trunk's path, about
+# a second, on a sweep's critical path).
 WARM_UP_SCENE = "flat"
 WARM_UP_SECONDS = 0.03
 
