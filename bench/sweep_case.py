@@ -4,10 +4,11 @@ must reach at least 1.8 times the throughput of 1).
 Throughput is runs over the whole command's wall time (planning, the fork server's start
 and warm-up, the runs, the table), so that what a user waits for is what is measured. The
 runs are the bridge as shipped (its 9 s, about 1-1.3 s of wall each); the sweep's fixed cost
-is 1.3-1.8 s whatever its workers (one warm-up, in the fork server, overlapping the plan).
-Since that cost is paid once on 1 worker and on 2 alike, the ratio is
-(F + 16 r) / (F + 8 r), at or over 1.8 only while F < 2 r: with the 5 s runs the case once
-used (r about 0.5-0.7 s) it cannot be. The pair (1 worker, then 2) is timed ROUNDS times. As
+is 0.8-0.9 s whatever its workers (one warm-up, in the fork server, overlapping the plan;
+1.3-1.8 s while the kernels were numba's JIT ones, before kernels/aot.py). Since that cost
+is paid once on 1 worker and on 2 alike, the ratio is (F + 16 r) / (F + 8 r), at or over
+1.8 only while F < 2 r: with the 5 s runs the case once used (r about 0.5-0.7 s) it could
+not be. The pair (1 worker, then 2) is timed ROUNDS times. As
 for every other case of the bench, each side's best sample (its fastest round: the machine
 at its least busy) gives the throughput, and the ratio is theirs; the median of the rounds'
 own ratios is reported beside it. On this shared machine (two vCPUs of a busy host) a
