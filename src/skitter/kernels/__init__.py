@@ -1,8 +1,8 @@
 """Compiled kernels (numba) for the controller's hot loops.
 
 Each kernel mirrors a numpy reference kept next to its caller, and the tests hold the two
-equal. Kernels are loaded, and compiled or read from numba's cache, at first use
-(`kernel`).
+equal. Kernels are loaded at first use (`kernel`): from their module built ahead of time
+(aot.py) where it matches the sources, else compiled or read from numba's cache.
 """
 
 from __future__ import annotations

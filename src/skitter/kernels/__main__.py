@@ -1,6 +1,7 @@
 """`python -m skitter.kernels`: build every compiled kernel into numba's cache now (a first
-run would otherwise spend about half a minute on it), then into the ahead-of-time module
-(kernels/aot.py: about a second off every run's start), and say how long each took."""
+run would otherwise spend about two minutes on it), then into the module built ahead of
+time (aot_build.py: about a second off every run's start; nothing to do when it is built
+for the present sources), and say how long each took."""
 
 from __future__ import annotations
 
