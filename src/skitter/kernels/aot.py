@@ -73,6 +73,7 @@ def fingerprint(kernels_dir: Path = KERNELS_DIR) -> str:
 
 
 def module_name(key: str) -> str:
+    """The extension module's name for fingerprint `key` (its file and its init function)."""
     return f"skitter_kernels_{key}"
 
 
