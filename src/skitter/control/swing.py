@@ -27,9 +27,10 @@ class Swings:
         self.backend = backend
         self.params = params
         self.landing = landing
-        if backend.compiled:  # loaded with the model, not at the first touch-down mid-walk
-            kernel("swing", "arc_points")
-            kernel("swing", "clear_moves")
+        # The compiled kernels (kernels/swing.py; None: the numpy references), resolved with
+        # the model, not at the first touch-down mid-walk.
+        self.compiled_arcs = kernel("swing", "arc_points") if backend.compiled else None
+        self.compiled_clear = kernel("swing", "clear_moves") if backend.compiled else None
 
     def foot_targets(
         self,
@@ -69,8 +70,8 @@ class Swings:
         R = p.rotation
         u = clamp(u, 0.0, 1.0)
         self.aim_late(legs, which, u, p, tick)
-        if self.backend.compiled:  # the compiled kernel (kernels/swing.py)
-            points: np.ndarray = kernel("swing", "arc_points")(
+        if self.compiled_arcs is not None:
+            points: np.ndarray = self.compiled_arcs(
                 p.position, R, np.ascontiguousarray(which, np.int64), u, self.params.footholds,
                 legs.stride, legs.direction, self.params.step_height, legs.liftoff_offset,
                 legs.touch_adjust,
@@ -136,9 +137,9 @@ class Swings:
         """
         slack, clearance = self.params.touch_slack, self.params.clearance
         start = legs.free_feet[which]
-        tables = self.backend.ray_tables(cloth=False)
-        if tables is not None:  # the compiled kernel (kernels/swing.py)
-            out, free = kernel("swing", "clear_moves")(
+        tables, clear = self.backend.ray_tables(cloth=False), self.compiled_clear
+        if tables is not None and clear is not None:  # tables only with the kernels on
+            out, free = clear(
                 start, np.ascontiguousarray(targets, np.float64), slack, clearance, tables
             )
             legs.free_feet[which[free]] = out[free]

@@ -58,8 +58,8 @@ def kernel(module: str, name: str) -> Callable[..., Any]:
         from skitter.kernels.aot import export_name, library
 
         built = library()
-        if built is not None and hasattr(built, export_name(module, name)):
-            compiled: Callable[..., Any] = getattr(built, export_name(module, name))
+        compiled: Callable[..., Any] | None = getattr(built, export_name(module, name), None)
+        if compiled is not None:
             return compiled
     try:
         numba_version = metadata.version("numba")
