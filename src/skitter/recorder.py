@@ -8,6 +8,7 @@ import numpy as np
 
 from skitter.backend.interface import DynamicState
 from skitter.controller import Tick
+from skitter.kernels import kernel
 
 if TYPE_CHECKING:
     from skitter.simulation import Simulation
@@ -75,12 +76,26 @@ _POSES = (
 )
 
 
+# The fields one compiled call writes each tick (kernels/record.py `record_row`), in its
+# order: all but the creature's part poses (display.py writes those).
+ROW_FIELDS = (
+    "t", "body_pos", "body_quat", "kin_body_pos", "foot_pos", "kin_foot_pos", "foot_attached",
+    "foot_surface", "anchor_pos", "support_pos", "momentum", "root_force", "grip_torque",
+    "walking", "command", "kin_forward", "kin_q", "q", "appendage_q", "trunk_pos",
+    "support_quat", "scenery_pos", "scenery_quat", "cloth_pos",
+)  # fmt: skip
+
+
 _FIRST_CHUNK = 1024  # ticks; the record doubles when full, so long runs cost what they use
 
 
 class Recorder:
     """Per-tick arrays that grow as the run goes (doubling), so a run's memory is what it
-    has recorded, not what it might."""
+    has recorded, not what it might.
+
+    Given the engine's `tables` (`World.record_tables`, then the creature's
+    `Backend.momentum_tables`), each tick's row is written in one compiled call
+    (kernels/record.py); without, by `add` in numpy, its reference."""
 
     def __init__(
         self,
@@ -93,12 +108,16 @@ class Recorder:
         parts: int = 0,
         scenery: int = 0,
         cloth_nodes: int = 0,
+        tables: tuple[np.ndarray | int, ...] | None = None,
     ) -> None:
         self.n = 0
         self._fields = _fields(
             legs, supports, joints, appendage_joints, segments, parts, scenery, cloth_nodes
         )
         self._rows: dict[str, np.ndarray] = {}  # field name -> (capacity, *shape)
+        self._row_arrays: tuple[np.ndarray, ...] = ()  # ROW_FIELDS' rows, for the kernel
+        self._tables = tables or ()
+        self._write_row = kernel("record", "record_row") if tables is not None else None
         self._allocate(min(max(ticks, 1), _FIRST_CHUNK) + 1)
 
     @staticmethod
@@ -128,6 +147,7 @@ class Recorder:
                 grown[: self.n + 1] = self._rows[name][: self.n + 1]
             self._rows[name] = grown
         self.capacity = capacity
+        self._row_arrays = tuple(self._rows[name] for name in ROW_FIELDS)
 
     def observe(self, sim: Simulation, state: DynamicState, tick: Tick, walking: bool) -> None:
         """Record a control tick of the creature ticking (`Simulation.ticking`): a
@@ -135,13 +155,26 @@ class Recorder:
         kinematic copy's as the kinematic model stands (the engine's copy is not posed for
         it: it is only seen).
 
-        The poses go in the row `add` fills next."""
+        The row is written in one compiled call where the recorder has the engine's
+        tables, else by `add`; the part poses first, in the row it fills."""
         w = sim.ticking
         r, i = self._rows, self.n
         if r["part_pos"].size:
             w.controller.record_poses(
                 r["part_pos"][i], r["part_quat"][i], r["kin_part_pos"][i], r["kin_part_quat"][i]
             )
+        if self._write_row is not None:
+            if i + 1 >= self.capacity:  # momentum keeps one row more than the ticks
+                self._allocate(2 * self.capacity)
+            self._write_row(
+                self._row_arrays, i, state.time, walking, state.root_pos, state.root_quat,
+                state.foot_pos, state.support_pos, state.joint_q, state.segment_pos,
+                tick.kin_root_pos, tick.kin_root_rot, tick.kin_feet, tick.planted,
+                tick.anchors, tick.surface, tick.root_force, tick.grip_torque, tick.command,
+                tick.kin_q, tick.appendage_q, *self._tables,
+            )  # fmt: skip
+            self.n += 1
+            return
         world = sim.backend
         if r["support_quat"].size:
             r["support_quat"][i] = world.support_quats()

@@ -401,6 +401,13 @@ class Simulation:
             self.backend.cloth_node_count,
         )
 
+    def _record_tables(self, w: Walker) -> tuple[np.ndarray | int, ...] | None:
+        """The engine's tables a creature's rows are recorded from in one compiled call
+        (recorder.py); None with the kernels off (the recorder's numpy then)."""
+        if not self.backend.compiled:
+            return None
+        return (*self.backend.record_tables(), *w.backend.momentum_tables())
+
     def camera(self, lookat: np.ndarray) -> Camera:
         v = self.run.scene.video
         heading = np.degrees(np.arctan2(self.walk_dir[1], self.walk_dir[0]))
@@ -414,7 +421,10 @@ class Simulation:
     ) -> RunResult:
         scene = self.scene
         ticks = round(seconds * scene.sim.control_hz)
-        recorders = {id(w): Recorder(ticks, *self._record_shape(w)) for w in self.walkers}
+        recorders = {
+            id(w): Recorder(ticks, *self._record_shape(w), tables=self._record_tables(w))
+            for w in self.walkers
+        }
 
         def record(sim: Simulation, state: DynamicState, tick: Tick, walking: bool) -> None:
             start = time.perf_counter()

@@ -309,6 +309,15 @@ class Backend(Protocol):
 
     def creature_momentum(self) -> np.ndarray: ...
 
+    def momentum_tables(
+        self,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+        """What the creature's momentum is computed from (kernels/record.py `momentum`):
+        the engine's com-based body velocities (nbody, 6), centres of mass (nbody, 3), trees'
+        centres of mass (nbody, 3) and masses (nbody,), views it keeps current; the
+        creature's bodies, and the body whose tree's centre the velocities are taken at."""
+        ...
+
     def instability(self) -> str | None: ...
 
     def engine_checks(self) -> EngineChecks:
@@ -371,6 +380,12 @@ class World(Backend, Protocol):
 
     def cloth_nodes(self) -> np.ndarray:
         """(N, 3): every cloth node's position."""
+        ...
+
+    def record_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Every body's world position (nbody, 3) and w-first quaternion (nbody, 4) and the
+        cloth's nodes (N, 3), views the engine keeps current; the support bodies' rows in
+        them (S,: `support_quats`) and the moving scenery's (M,: `scenery_poses`)."""
         ...
 
     def root_poses(self) -> np.ndarray:

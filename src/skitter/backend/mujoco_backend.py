@@ -324,6 +324,11 @@ class MujocoCreature:
         self._qpos, self._qvel, self._xmat = d.qpos, d.qvel, d.xmat
         self._site_xpos, self._xpos = d.site_xpos, d.xpos
         self._root_frame = d.xmat[handle.root_body].reshape(3, 3)  # a view, kept current
+        self._momentum_tables = (
+            d.cvel, d.xipos, d.subtree_com, self.model.body_mass,
+            np.flatnonzero(handle.in_creature).astype(np.int64),
+            int(self.model.body_rootid[handle.root_body]),
+        )  # fmt: skip
         # Each leg's joint slots' qpos columns (L, J), -1 in a slot it does not have.
         slots = np.full(handle.actuators.shape if handle.joint_mask is None
                         else handle.joint_mask.shape, -1, dtype=np.int64)  # fmt: skip
@@ -593,9 +598,18 @@ class MujocoCreature:
         return total
 
     def creature_momentum(self) -> np.ndarray:
-        """Linear momentum (3,) of the whole creature: mass × centre-of-mass velocity."""
+        """Linear momentum (3,) of the whole creature: mass × centre-of-mass velocity; in one
+        compiled call with the kernels on (kernels/record.py), else by the engine's subtree
+        velocities."""
+        if self.world.compiled:
+            return kernel("record", "momentum")(*self.momentum_tables())
         self.world.subtree_velocities()
         return self.creature_mass * self.world.subtree_linvel[self.handle.root_body]
+
+    def momentum_tables(
+        self,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+        return self._momentum_tables
 
     def penetration(self) -> Penetration | None:
         """The creature part sunk deepest into a support relative to its allowed depth
@@ -1070,6 +1084,13 @@ class MujocoBackend:
         """(N, 3): every cloth node's position, the flexes' vertices in order."""
         return self.data.flexvert_xpos
 
+    def record_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Every body's world position (nbody, 3) and w-first quaternion (nbody, 4) and the
+        cloth's nodes (N, 3), views the engine keeps current; the support bodies' rows in
+        them (S,: `support_quats`) and the moving scenery's (M,: `scenery_poses`)."""
+        d = self.data
+        return d.xpos, d.xquat, self._support_body_ids, self._scenery, d.flexvert_xpos
+
     @property
     def surface_names(self) -> tuple[str, ...]:
         return self._surfaces.names
@@ -1170,6 +1191,11 @@ class MujocoBackend:
 
     def creature_momentum(self) -> np.ndarray:
         return self.creatures[0].creature_momentum()
+
+    def momentum_tables(
+        self,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+        return self.creatures[0].momentum_tables()
 
     def root_poses(self) -> np.ndarray:
         """(C, 7): each creature's root position and w-first quaternion, in one read."""

@@ -40,6 +40,7 @@ MODULES = (
     "trunk",
     "surfaces",
     "state",
+    "record",
 )
 
 
