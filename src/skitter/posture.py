@@ -4,13 +4,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
 from skitter.geometry import cross, frame_from_forward_up, unit
 
 __all__ = ["FootLayout", "Posture", "PostureFilter", "posture_from_feet", "ring_order"]
+
+
+class _KeptFrame:
+    """`Posture.rotation`: made at its first read and kept in the posture's `__dict__`, as
+    `functools.cached_property` does but without the lock Python 3.11's takes at every
+    first read (postures are made, and read, every tick)."""
+
+    def __get__(self, posture: Posture, owner: type | None = None) -> np.ndarray:
+        frame = posture.frame
+        if frame is None:
+            frame = frame_from_forward_up(posture.forward, posture.up)
+        posture.__dict__["rotation"] = frame  # read from there from now on
+        return frame
 
 
 @dataclass(frozen=True)
@@ -22,12 +34,7 @@ class Posture:
     line_weight: float = 0.0
     frame: np.ndarray | None = None  # `rotation`, where the maker already has it
 
-    @cached_property
-    def rotation(self) -> np.ndarray:
-        """(3, 3), columns forward, left, up."""
-        if self.frame is not None:
-            return self.frame
-        return frame_from_forward_up(self.forward, self.up)
+    rotation = _KeptFrame()  # (3, 3), columns forward, left, up: `frame`, or made from these
 
 
 def ring_order(side: np.ndarray, pair: np.ndarray) -> np.ndarray:

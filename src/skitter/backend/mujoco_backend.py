@@ -322,7 +322,7 @@ class MujocoCreature:
         self.raw_step_rate = world.raw_step_rate
         d = self.data
         self._qpos, self._qvel, self._xmat = d.qpos, d.qvel, d.xmat
-        self._site_xpos, self._xpos = d.site_xpos, d.xpos
+        self._site_xpos, self._xpos, self._xquat = d.site_xpos, d.xpos, d.xquat
         self._root_frame = d.xmat[handle.root_body].reshape(3, 3)  # a view, kept current
         self._momentum_tables = (
             d.cvel, d.xipos, d.subtree_com, self.model.body_mass,
@@ -400,7 +400,7 @@ class MujocoCreature:
         return self._copy_part_rows
 
     def part_pose_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return self._xpos, self.data.xquat, self._part_ids
+        return self._xpos, self._xquat, self._part_ids
 
     @property
     def compiled(self) -> bool:

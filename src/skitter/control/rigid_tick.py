@@ -97,7 +97,7 @@ class RigidTick:
                 legs.anchor_body, legs.held_by_distance, legs.hold_found, legs.hold_point,
                 legs.hold_body, legs.touch_adjust, FAN_COS_SIN, *geometry,
             )  # fmt: skip
-            if lost.any() or landing.over_edges:  # a gap, or an edge: numpy's (landing.py)
+            if np.count_nonzero(lost) or landing.over_edges:  # a gap, an edge: landing.py
                 landing.settle(legs, which, ends, target, found, point, lost)
         else:
             swing = np.flatnonzero(legs.mode == SWING)
