@@ -834,7 +834,8 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
     searched = []
 
     def both(*args: Any) -> Any:
-        progress, tick = args[1], args[2]
+        swing_start, cycles, span, tick = args[1:5]
+        progress = (cycles - swing_start) / span  # stepping.swing_progress
         target = c._placed().target
         saved = _aimed(legs)
         which, ends, found, point, lost = compiled(*args)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
+from skitter.backend.interface import DynamicState
 from skitter.config.dump import dump_toml
 from skitter.config.load import load_run
 from skitter.metrics import compute_metrics, foot_slip
@@ -65,9 +65,10 @@ def test_legs_of_three_and_four_joints_walk_together(tmp_path: Path) -> None:
     assert float(np.abs(state.joint_q[[0, 4], :3] - q[[0, 4], :3]).max()) < np.radians(15.0)
 
 
-def _same_state(a: tuple[Any, ...], b: tuple[Any, ...]) -> None:
+def _same_state(a: DynamicState, b: DynamicState) -> None:
     for x, y in zip(a, b, strict=True):
         assert np.array_equal(np.asarray(x), np.asarray(y))
+    assert np.array_equal(a.root_angvel, b.root_angvel)  # made when read, from those
 
 
 def test_compiled_state_read_equals_its_reference(tmp_path: Path) -> None:

@@ -70,7 +70,9 @@ def _differences(backend: Any, got: dict[str, Any], want: dict[str, Any]) -> lis
             if len(body_differences(backend, a, b, got["legs.hold_point"])):
                 bad.append(key)
         elif a.dtype.kind == "f":
-            if a.shape != b.shape or not np.allclose(a, b, rtol=0.0, atol=TOLERANCE):
+            if a.shape != b.shape or not np.allclose(
+                a, b, rtol=0.0, atol=TOLERANCE, equal_nan=True
+            ):
                 bad.append(key)
         elif not np.array_equal(a, b):
             bad.append(key)
@@ -85,11 +87,12 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
     compiled_run = c.rigid.run
     compared: list[int] = []
 
-    def both(body: Any, legs: Any, progress: np.ndarray, state: Any, tick: int) -> Any:
+    def both(body: Any, legs: Any, cycles: float, state: Any, tick: int) -> Any:
         before, kept = _state(c), replace(body)
-        reached, force = compiled_run(body, legs, progress, state, tick)
+        reached, force, anchors, surface = compiled_run(body, legs, cycles, state, tick)
         got = _state(c)
         got["reached"], got["force"] = reached, force
+        got["anchors"], got["surface"] = anchors, surface
         _restore(c, before, replace(kept))
         chains, backend = c.chains, c.backend
         c.compiled, backend.compiled = False, False
@@ -100,6 +103,9 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
             c.compiled, backend.compiled, c.chains = True, True, chains
         want = _state(c)
         want["reached"], want["force"] = want_reached, want_force
+        planted = c.legs.planted  # the record's, as `HybridController.tick` takes them
+        want["anchors"] = np.where(planted[:, None], c.legs.feet, np.nan)
+        want["surface"] = np.where(planted, c.legs.surface, -1)
         bad = _differences(c.backend, got, want)
         shown = " ".join(f"{k}: {got[k]} vs {want[k]}" for k in bad)
         assert not bad, f"{scene} tick {tick}: {shown}"
@@ -108,7 +114,7 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
         _restore(c, got, body)
         c.backend.set_joint_targets(got["joint_targets"])
         c.backend.apply_root_force(force)
-        return reached, force
+        return reached, force, anchors, surface
 
     c.rigid.run = both  # type: ignore[method-assign]
     result = sim.execute(SECONDS)

@@ -335,7 +335,7 @@ def test_a_signal_inside_a_compiled_kernel_is_still_that_signal(
     from skitter.cli import main
     from skitter.control import controller
 
-    real = controller.swing_progress  # called every tick
+    real = controller.Tick  # made every tick
 
     def caught_in_c(*args: object) -> object:
         try:
@@ -345,7 +345,7 @@ def test_a_signal_inside_a_compiled_kernel_is_still_that_signal(
         return real(*args)  # type: ignore[arg-type]
 
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(controller, "swing_progress", caught_in_c)
+        patch.setattr(controller, "Tick", caught_in_c)
         out = tmp_path / "run"
         assert main(["run", "flat", "--seconds", "1", "--no-video", "--out", str(out)]) == code
     err = capsys.readouterr().err.splitlines()

@@ -571,14 +571,17 @@ class Simulation:
         """The run's status after a control period's steps: the engine's instability, else
         the first creature's that failed (the reason names it, where the scene names its
         creatures), else `arrived` once every creature has, else ok."""
-        kin_roots, kin_ups = self._kin_roots, self._kin_ups  # (W, 3), filled in place
-        for i, w in enumerate(self.walkers):
-            assert w.tick is not None  # every creature ticked before the steps
-            kin_roots[i] = w.tick.kin_root_pos
-            kin_ups[i] = w.tick.kin_root_rot[:, 2]
-        problem, verdicts = self.watch.after_period(
-            kin_roots, kin_ups, self.backend.time, self.control_dt
-        )
+        if len(self.walkers) == 1:  # views of its tick's: nothing copied
+            tick = self.walkers[0].tick
+            assert tick is not None  # it ticked before the steps
+            kin_roots, kin_ups = tick.kin_root_pos[None], tick.kin_root_rot[None, :, 2]
+        else:
+            kin_roots, kin_ups = self._kin_roots, self._kin_ups  # (W, 3), filled in place
+            for i, w in enumerate(self.walkers):
+                assert w.tick is not None  # every creature ticked before the steps
+                kin_roots[i] = w.tick.kin_root_pos
+                kin_ups[i] = w.tick.kin_root_rot[:, 2]
+        problem, verdicts = self.watch.after_period(kin_roots, kin_ups, self.control_dt)
         if problem:
             for w in self.walkers:
                 w.status, w.reason = "diverged", problem

@@ -82,17 +82,19 @@ class RunWatch:
         self.all_ok: list[tuple[str, str]] = [("ok", "")] * n
 
     def after_period(
-        self, kin_roots: np.ndarray, kin_ups: np.ndarray, time_s: float, dt: float
+        self, kin_roots: np.ndarray, kin_ups: np.ndarray, dt: float
     ) -> tuple[str | None, list[tuple[str, str]]]:
         """The engine's instability (a sentence; None while it holds), else each creature's
         status and reason now ("ok", "" while it holds), from the engine's state and the
-        kinematic roots and ups (W, 3), at time `time_s`, `dt` after the last check: in
+        kinematic roots and ups (W, 3), now (the engine's time, read only for a verdict's
+        sentence), `dt` after the last check: in
         one compiled call where the kernels see every support."""
         tables = self.world.ray_tables()
         if tables is None or self._run_kernel is None:
             problem = self.world.instability()
             if problem:
                 return problem, []
+            time_s = self.world.time
             return None, self.check(self.world.root_poses(), kin_roots, kin_ups, time_s, dt)
         holds, grew, finite, worst, code, value, point = self._run_kernel(
             self._engine_views, self.world.contacts(), self._root_columns, self.last,
@@ -116,7 +118,7 @@ class RunWatch:
             )
             for i, view in enumerate(self.views)
         ]
-        return None, self._verdicts(code, value, point, None, sunk, time_s, dt)
+        return None, self._verdicts(code, value, point, None, sunk, self.world.time, dt)
 
     def check(
         self,

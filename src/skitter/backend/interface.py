@@ -37,12 +37,19 @@ class DynamicState(NamedTuple):
     root_pos: np.ndarray  # (3,)
     root_quat: np.ndarray  # (4,) w-first
     root_vel: np.ndarray  # (3,) linear velocity, world frame
-    root_angvel: np.ndarray  # (3,) angular velocity, world frame
     root_up: np.ndarray  # (3,) the root's local z axis in the world
+    root_frame: np.ndarray  # (3, 3) the root's axes in the world, as columns
+    root_spin: np.ndarray  # (3,) angular velocity in the root's frame (the free joint's)
     joint_q: np.ndarray  # (L, J)
     foot_pos: np.ndarray  # (L, 3) dynamic foot tips
     support_pos: np.ndarray  # (S, 3) reference point of each moving support body
     segment_pos: np.ndarray  # (B-1, 3) the joint of each trunk segment behind the root
+
+    @property
+    def root_angvel(self) -> np.ndarray:
+        """(3,) angular velocity, world frame: made when read (only the grip reads it), as
+        the product costs a cold BLAS call, about 10 µs a tick, in the loop."""
+        return self.root_frame @ self.root_spin
 
 
 @dataclass(frozen=True)

@@ -425,14 +425,13 @@ class MujocoCreature:
         if self._read_kernel is None:
             self._read_kernel = kernel("state", "read_state")
         h = self.handle
-        pos, quat, vel, up, joint_q, feet, supports, segments = self._read_kernel(
-            self._qpos, self._qvel, self._xpos, self._site_xpos, h.root_qpos, h.root_dof,
-            self._joint_slots, h.foot_sites, *self._support_points, h.seg_bodies,
-        )  # fmt: skip
-        v = h.root_dof + 3
         return DynamicState(
-            float(self.data.time), pos, quat, vel, self._root_frame @ self._qvel[v : v + 3],
-            up, joint_q, feet, supports, segments,
+            float(self.data.time),
+            *self._read_kernel(
+                self._qpos, self._qvel, self._xpos, self._xmat, self._site_xpos, h.root_body,
+                h.root_qpos, h.root_dof, self._joint_slots, h.foot_sites, *self._support_points,
+                h.seg_bodies,
+            ),
         )  # fmt: skip
 
     def read_state_reference(self) -> DynamicState:
@@ -444,9 +443,10 @@ class MujocoCreature:
             root_pos=qpos[r : r + 3].copy(),
             root_quat=qpos[r + 3 : r + 7].copy(),
             root_vel=qvel[v : v + 3].copy(),
-            # A free joint's angular velocity is in the body frame.
-            root_angvel=self._root_frame @ qvel[v + 3 : v + 6],
             root_up=self.root_up(),
+            root_frame=self._root_frame.copy(),
+            # A free joint's angular velocity is in the body frame.
+            root_spin=qvel[v + 3 : v + 6].copy(),
             joint_q=self._per_leg(qpos[h.joint_qpos]),
             foot_pos=self._site_xpos[h.foot_sites],
             support_pos=self.world.support_positions(),

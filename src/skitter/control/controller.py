@@ -193,11 +193,14 @@ class HybridController:
         planted = legs.planted  # the touch-downs and lift-offs of this tick are done
         # 3-6. Foot targets, posture, IK and drive: in one compiled call on a rigid trunk.
         if self.rigid is not None:
-            progress = swing_progress(legs, self.clock, self.clock.cycles)
-            kin_feet, force = self.rigid.run(body, legs, progress, state, self._ticks)
+            kin_feet, force, anchors, surface = self.rigid.run(
+                body, legs, self.clock.cycles, state, self._ticks
+            )
             self.trunk.update(body.posture)
         else:
             kin_feet, force = self.step_by_step(body, state, walking, planted)
+            anchors = np.where(planted[:, None], legs.feet, np.nan)
+            surface = np.where(planted, legs.surface, -1)
         if self.fold is not None:
             self.fold.follow(self.legs, body)
         if self.control.over_edges and body.target.line_weight == 0.0:
@@ -210,7 +213,7 @@ class HybridController:
             self.walk.halt()
         elif self.edge.drop is not None:  # standing at one: does the support go on now?
             self.edge.recheck(state.time, body.posture)
-        return self._finish(body, state, kin_feet, planted, force)
+        return self._finish(body, state, kin_feet, planted, force, anchors, surface)
 
     def step_by_step(
         self, body: KinematicBody, state: DynamicState, walking: bool, planted: np.ndarray
@@ -282,9 +285,12 @@ class HybridController:
         kin_feet: np.ndarray,
         planted: np.ndarray,
         force: np.ndarray,
+        anchors: np.ndarray,
+        surface: np.ndarray,
     ) -> Tick:
         """The end of a tick, the joints driven and the body force applied: the trunk's
-        segments, the appendages and the grip driven; what the tick decided."""
+        segments, the appendages and the grip driven; what the tick decided (`anchors`:
+        the planted feet, NaN elsewhere; `surface`: under each planted foot, -1 elsewhere)."""
         legs, params, backend = self.legs, self.params, self.backend
         self.display.stale = True
         self.appendages.drive(state.time)
@@ -300,13 +306,13 @@ class HybridController:
             body.posture.rotation,
             kin_feet,
             planted,
-            np.where(planted[:, None], legs.feet, np.nan),
+            anchors,
             force,
             torque,
             self.walk.value.copy(),
             body.q,
             self.appendages.q,
-            np.where(planted, legs.surface, -1),
+            surface,
         )
 
     def _stand_on(self, feet: np.ndarray, forward: np.ndarray, up: np.ndarray) -> Posture:

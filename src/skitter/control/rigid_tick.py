@@ -46,6 +46,7 @@ class RigidTick:
     ) -> None:
         self.backend = backend
         self.params = params
+        self.span = 1.0 - params.duty  # a swing's length in gait cycles (swing_progress)
         self.swings = swings
         self.smoothing = smoothing
         self.joints = joints
@@ -80,18 +81,22 @@ class RigidTick:
         self,
         body: KinematicBody,
         legs: LegState,
-        progress: np.ndarray,
+        cycles: float,
         state: DynamicState,
         tick: int,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """The tick's steps 3-6, from the last tick's target pose; returns the feet the
-        kinematic legs reach (L, 3) and the body force (3,), both applied to the engine."""
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The tick's steps 3-6, from the last tick's target pose, at the gait's `cycles`
+        (the swings' progress is taken in the kernels, as `swing_progress`); returns the feet the
+        kinematic legs reach (L, 3) and the body force (3,), both applied to the engine;
+        and for the tick's record the planted feet (L, 3, NaN elsewhere) and the surface
+        under each (L,, -1 elsewhere)."""
         target = body.target
         geometry, tables = self.foothold_tables, self.ray_tables
         if geometry is not None:  # the late searches in one compiled call too
             landing, p = self.swings.landing, self.params
             which, ends, found, point, lost = self.aim_late(
-                legs.mode, progress, tick, target.position, target.rotation, target.up,
+                legs.mode, legs.swing_start, cycles, self.span, tick, target.position,
+                target.rotation, target.up,
                 p.footholds, legs.stride, legs.direction, landing.chains.attach,
                 landing.side, landing.reach, p.step_height, p.search_depth, p.clearance,
                 legs.anchor_body, legs.held_by_distance, legs.hold_found, legs.hold_point,
@@ -102,15 +107,17 @@ class RigidTick:
         else:
             swing = np.flatnonzero(legs.mode == SWING)
             if len(swing):
-                u = clamp(progress[swing], 0.0, 1.0)
+                u = clamp((cycles - legs.swing_start[swing]) / self.span, 0.0, 1.0)
                 self.swings.aim_late(legs, swing, u, target, tick)
         joints, follow = self.joints.integral, self.follow
         (
             feet, position, forward, up, line, frame, k_pos, k_fwd, k_up, k_frame,
-            q, points, joint_axes, base_pos, base_rot, reached, joint_targets, force,
+            q, points, joint_axes, base_pos, base_rot, reached, joint_targets, force, anchors,
+            surface,
         ) = self.run_kernel(
             target.position, target.rotation, legs.mode, legs.feet, legs.free_feet,
-            legs.anchor_body, legs.anchor_local, legs.hold_rel, progress, legs.stride,
+            legs.anchor_body, legs.anchor_local, legs.hold_rel, legs.swing_start, cycles,
+            self.span, legs.stride,
             legs.direction, legs.liftoff_offset, legs.touch_adjust, legs.search_left,
             *self.swing_constants, tables, self.xpos, self.xmat, *self.layout,
             target.forward, body.start_up, self.smoothing.state, self.smoothing.factor,
@@ -119,7 +126,7 @@ class RigidTick:
             self.params.dt, follow.prev_kin_pos, state.root_pos, state.root_vel,
             follow.pid.integral, follow.gains, follow.pid.limit, follow.world_up,
             follow.vertical, follow.weight_feedforward, body.posture.position,
-            body.posture.rotation, *self.clear,
+            body.posture.rotation, *self.clear, legs.surface,
         )  # fmt: skip
         legs.feet = feet
         body.target = Posture(position, forward, up, line, frame)
@@ -128,4 +135,4 @@ class RigidTick:
         body.base_pos, body.base_rot = base_pos, base_rot
         self.backend.set_joint_targets(joint_targets)
         self.backend.apply_root_force(force)
-        return reached, force
+        return reached, force, anchors, surface

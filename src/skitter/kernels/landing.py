@@ -118,7 +118,9 @@ def aim(
 @njit(cache=True, nogil=True)
 def aim_late(
     mode: np.ndarray,
-    progress: np.ndarray,
+    swing_start: np.ndarray,
+    cycles: float,
+    span: float,
     tick: int,
     position: np.ndarray,
     rotation: np.ndarray,
@@ -143,7 +145,9 @@ def aim_late(
     narrow: Narrow,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """`Swings.aim_late` on a rigid trunk: the swinging legs (`mode` 2) late in their
-    swings at `progress` (every third tick past half way, every tick over the last 15%)
+    swings (their progress at the gait's `cycles`, from `swing_start` over swings of `span`
+    cycles, as `stepping.swing_progress`: every third tick past half way, every tick over
+    the last 15%)
     search again near their nominal ends (`Swings.end`), by `aim`. Where none is lost, each
     swing's bend toward its foothold (`touch_adjust`) is written as `Landing.aim` writes it;
     where some are, nothing is, and the caller settles them (`Landing.settle`). Returns the
@@ -153,7 +157,7 @@ def aim_late(
     late = np.zeros(L, dtype=np.bool_)
     for leg in range(L):
         if mode[leg] == 2:
-            u = min(max(progress[leg], 0.0), 1.0)
+            u = min(max((cycles - swing_start[leg]) / span, 0.0), 1.0)
             late[leg] = u >= 0.85 or (u >= 0.5 and tick % 3 == 0)
             count += late[leg]
     which = np.empty(count, dtype=np.int64)
@@ -217,7 +221,8 @@ def warm_up(only: str | None = None) -> None:
     if every or only == "aim_late":
         v = np.zeros((1, 3))
         aim_late(
-            np.full(1, 2, dtype=np.int64), np.ones(1), 0, np.array([0.0, 0.0, 0.2]), np.eye(3),
+            np.full(1, 2, dtype=np.int64), np.zeros(1), 0.5, 0.5, 0, np.array([0.0, 0.0, 0.2]),
+            np.eye(3),
             np.array([0.0, 0.0, 1.0]), v, np.ones(1), v, v, np.ones(1), np.full(1, 0.3), 0.02,
             0.02, 1e-3, one, np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_), v.copy(),
             one.copy(), v.copy(), fan, tables, no_narrow,

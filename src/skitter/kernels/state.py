@@ -3,8 +3,9 @@
 
 The numpy reference is `MujocoCreature.read_state_reference`, which this mirrors: copies
 and gathers, and the root's up from its quaternion by the same products in the same order,
-so the two are equal to the bit. The root's angular velocity (the free joint's, turned into
-the world by its frame) is left to the caller: numpy takes that product by BLAS.
+so the two are equal to the bit. The root's angular velocity is handed out as the free
+joint's (in the root's frame) with a copy of that frame: `DynamicState.root_angvel` turns
+it into the world's by numpy's product (BLAS's rounding), only where it is read (the grip).
 """
 
 from __future__ import annotations
@@ -20,7 +21,9 @@ def read_state(
     qpos: np.ndarray,
     qvel: np.ndarray,
     xpos: np.ndarray,
+    xmat: np.ndarray,
     site_xpos: np.ndarray,
+    root_body: int,
     root_qpos: int,
     root_dof: int,
     joint_qpos: np.ndarray,
@@ -30,9 +33,10 @@ def read_state(
     segment_bodies: np.ndarray,
 ) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-    np.ndarray,
+    np.ndarray, np.ndarray, np.ndarray,
 ]:  # fmt: skip
-    """The root's position (3,), w-first quaternion (4,), linear velocity (3,) and up (3,);
+    """The root's position (3,), w-first quaternion (4,), linear velocity (3,), up (3,),
+    frame (3, 3: `xmat[root_body]`) and angular velocity in that frame (3,);
     the legs' joint angles (L, J: `joint_qpos` (L, J), -1 in a slot a leg does not have,
     which reads 0); the feet (L, 3: `foot_sites`); the supports' reference points (S, 3:
     the sites, then the bodies); the trunk segments' joints behind the root (B-1, 3)."""
@@ -40,6 +44,8 @@ def read_state(
     root_pos = qpos[r : r + 3].copy()
     root_quat = qpos[r + 3 : r + 7].copy()
     root_vel = qvel[v : v + 3].copy()
+    root_frame = xmat[root_body].copy().reshape(3, 3)
+    root_spin = qvel[v + 3 : v + 6].copy()
     w, x, y, z = qpos[r + 3], qpos[r + 4], qpos[r + 5], qpos[r + 6]
     root_up = np.empty(3)
     root_up[0] = 2 * (x * z + w * y)
@@ -63,7 +69,10 @@ def read_state(
     segments = np.empty((segment_bodies.shape[0], 3))
     for i in range(segment_bodies.shape[0]):
         segments[i] = xpos[segment_bodies[i]]
-    return root_pos, root_quat, root_vel, root_up, joint_q, feet, supports, segments
+    return (
+        root_pos, root_quat, root_vel, root_up, root_frame, root_spin, joint_q, feet, supports,
+        segments,
+    )  # fmt: skip
 
 
 def warm_up(only: str | None = None) -> None:
@@ -73,6 +82,6 @@ def warm_up(only: str | None = None) -> None:
     none = np.zeros(0, dtype=np.int64)
     qpos = np.array([0.0, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0, 0.2])
     read_state(
-        qpos, np.zeros(7), np.zeros((2, 3)), np.zeros((1, 3)), 0, 0,
+        qpos, np.zeros(7), np.zeros((2, 3)), np.zeros((2, 9)), np.zeros((1, 3)), 1, 0, 0,
         np.full((1, 1), 7, dtype=np.int64), index, index, none, none,
     )  # fmt: skip

@@ -213,7 +213,9 @@ def warm_up(only: str | None = None) -> None:
             np.zeros(2, np.int64), np.zeros(1, np.int64), np.ones(1), np.zeros(0),
         )  # fmt: skip
         contacts = np.zeros(0), np.zeros((0, 2), np.int32), np.zeros((0, 2), np.int32)
-        check_run(
-            engine, contacts, np.arange(7), np.zeros((1, 3)), np.ones(1, dtype=np.bool_),
-            np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), np.ones(1), 10.0, example_tables(),
-        )  # fmt: skip
+        # The ups as a run with one creature gives them (a column of its frame), and filled.
+        for up in (np.eye(3)[None, :, 2], np.array([[0.0, 0.0, 1.0]])):
+            check_run(
+                engine, contacts, np.arange(7), np.zeros((1, 3)), np.ones(1, dtype=np.bool_),
+                np.zeros((1, 3)), up, np.ones(1), 10.0, example_tables(),
+            )  # fmt: skip

@@ -164,7 +164,9 @@ def rigid_tick(
     anchor_body: np.ndarray,
     anchor_local: np.ndarray,
     hold_rel: np.ndarray,
-    progress: np.ndarray,
+    swing_start: np.ndarray,
+    cycles: float,
+    span: float,
     stride: np.ndarray,
     direction: np.ndarray,
     liftoff_offset: np.ndarray,
@@ -215,13 +217,15 @@ def rigid_tick(
     clear_keep: np.ndarray,
     clear_above: float,
     clear_reach: float,
+    surface: np.ndarray,
 ) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray,
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
 ]:  # fmt: skip
     """Steps 3-6 of `HybridController.tick` on a rigid trunk, from the last tick's target
-    pose `t_pos`, `t_rot`, `t_forward`: foot targets, posture (kept off the support under
+    pose `t_pos`, `t_rot`, `t_forward`, at the gait's `cycles` (each swing's progress from
+    `swing_start` over `span` cycles): foot targets, posture (kept off the support under
     the parts of the last kinematic pose `last_pos`, `last_rot`: `root_floor`), IK, drive.
 
     Updated in place as the reference updates them: `free_feet`, `search_left`, the
@@ -229,7 +233,10 @@ def rigid_tick(
     the target's position, forward, up, line weight and frame; the kinematic (filtered)
     position, forward, up and frame; the angles (L, J), the chain's points and axes, the
     bases' positions and frames, the feet reached; the joint targets (L, J) and the body
-    force (3,)."""
+    force (3,); for the tick's record, the planted feet (L, 3, NaN elsewhere) and the
+    surface under each (L,: `surface`'s, -1 elsewhere), as `HybridController._finish`
+    takes them in numpy."""
+    progress = (cycles - swing_start) / span  # stepping.swing_progress, every leg
     floor_height = root_floor(
         last_pos, last_rot, clear_samples, clear_keep, clear_above, clear_reach, tables
     )
@@ -265,9 +272,15 @@ def rigid_tick(
         vertical, feedforward, dt,
     )  # fmt: skip
     prev_kin_pos[:] = k_pos
+    anchors = np.full_like(feet, np.nan)
+    under = np.full_like(surface, -1)
+    for leg in range(feet.shape[0]):
+        if planted[leg]:
+            anchors[leg] = feet[leg]
+            under[leg] = surface[leg]
     return (
         feet, position, fwd, up, line, t_frame, k_pos, k_fwd, k_up, k_frame, q_new, points,
-        joint_axes, base_pos, base_rot, reached, targets, force,
+        joint_axes, base_pos, base_rot, reached, targets, force, anchors, under,
     )  # fmt: skip
 
 
@@ -282,7 +295,7 @@ def warm_up(only: str | None = None) -> None:
     v = np.zeros(3)
     rigid_tick(
         np.array([0.0, 0.0, 0.3]), eye, np.full(1, SWING, dtype=np.int64), one3.copy(),
-        np.array([[0.0, 0.0, 0.3]]), idx, one3, one3, np.full(1, 0.5), np.ones(1), one3,
+        np.array([[0.0, 0.0, 0.3]]), idx, one3, one3, np.zeros(1), 0.25, 0.5, np.ones(1), one3,
         one3, one3, np.zeros(1), one3, 0.01, 0.01, 1e-3, 5e-3, tables, np.zeros((1, 3)),
         np.eye(3).reshape(1, 9), idx, np.ones(1), 0.01, np.array([1.0, 0.0, 0.0]),
         np.array([0.0, 0.0, 1.0]),
@@ -291,4 +304,5 @@ def warm_up(only: str | None = None) -> None:
         np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), 0.2, 0.01, v.copy(), v, v,
         v.copy(), np.ones(3), 1.0, np.array([0.0, 0.0, 1.0]), False, v,
         np.array([0.0, 0.0, 0.3]), eye, np.zeros((1, 3)), np.full(1, 0.01), 0.05, 0.2,
+        np.full(1, -1, dtype=np.int64),
     )  # fmt: skip
