@@ -87,8 +87,8 @@ class RunWatch:
         """The engine's instability (a sentence; None while it holds), else each creature's
         status and reason now ("ok", "" while it holds), from the engine's state and the
         kinematic roots and ups (W, 3), now (the engine's time, read only for a verdict's
-        sentence), `dt` after the last check: in
-        one compiled call where the kernels see every support."""
+        sentence), `dt` after the last check: in one compiled call where the kernels see
+        every support."""
         tables = self.world.ray_tables()
         if tables is None or self._run_kernel is None:
             problem = self.world.instability()
