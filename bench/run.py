@@ -242,6 +242,11 @@ def summarise(scene: str, overrides: list[str], samples: list[dict]) -> dict:
         "ratio_to_raw_median": median["skitter"] / median["raw"],
         "replay_engine_steps_per_s": max(x["replay"] for x in samples),
         "ratio_to_replay": best["skitter"] / max(x["replay"] for x in samples),
+        # Each sample's walk over its own replay, measured right after it: the two best
+        # samples above may come from minutes the host gave unlike shares of a core.
+        "ratio_to_replay_paired_median": statistics.median(
+            x["skitter"] / x["replay"] for x in samples
+        ),
         "realtime_factor": best["rtf"],
         "realtime_factor_median": median["rtf"],
         "controller_share_of_wall": best["share"],
@@ -304,7 +309,8 @@ def main(argv: list[str]) -> int:
         out.write_text(json.dumps(payload, indent=2) + "\n")
     print(
         f"{'case':44s} {'skitter/s':>10s} {'raw/s':>10s} {'ratio':>6s} {'rtf':>6s} "
-        f"{'ctrl%':>6s} {'replay/s':>9s} {'ratio':>6s} {'us/tick':>8s} {'vs str':>6s}"
+        f"{'ctrl%':>6s} {'replay/s':>9s} {'ratio':>6s} {'paired':>6s} {'us/tick':>8s} "
+        f"{'vs str':>6s}"
     )
     for r in results:
         label = r["scene"] + (" " + " ".join(r["overrides"]) if r["overrides"] else "")
@@ -314,7 +320,8 @@ def main(argv: list[str]) -> int:
             f"{r['ratio_to_raw']:6.2f} {r['realtime_factor']:6.2f} "
             f"{100 * r['controller_share_of_wall']:5.1f}% "
             f"{r['replay_engine_steps_per_s']:9.0f} {r['ratio_to_replay']:6.2f} "
-            f"{r['controller_us_per_tick']:8.0f} {r['controller_time_vs_straight']:6.2f}"
+            f"{r['ratio_to_replay_paired_median']:6.2f} {r['controller_us_per_tick']:8.0f} "
+            f"{r['controller_time_vs_straight']:6.2f}"
         )
     for t in targets:
         verdict = "met" if t["met"] else "not met"
