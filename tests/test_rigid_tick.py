@@ -89,10 +89,11 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
 
     def both(body: Any, legs: Any, cycles: float, state: Any, tick: int) -> Any:
         before, kept = _state(c), replace(body)
-        reached, force, anchors, surface = compiled_run(body, legs, cycles, state, tick)
+        planted_before = legs.planted
+        reached, force, planted, anchors, surface = compiled_run(body, legs, cycles, state, tick)
         got = _state(c)
         got["reached"], got["force"] = reached, force
-        got["anchors"], got["surface"] = anchors, surface
+        got["planted"], got["anchors"], got["surface"] = planted, anchors, surface
         _restore(c, before, replace(kept))
         chains, backend = c.chains, c.backend
         c.compiled, backend.compiled = False, False
@@ -104,6 +105,8 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
         want = _state(c)
         want["reached"], want["force"] = want_reached, want_force
         planted = c.legs.planted  # the record's, as `HybridController.tick` takes them
+        assert np.array_equal(planted, planted_before)  # steps 3-6 plant and lift none
+        want["planted"] = planted
         want["anchors"] = np.where(planted[:, None], c.legs.feet, np.nan)
         want["surface"] = np.where(planted, c.legs.surface, -1)
         bad = _differences(c.backend, got, want)
@@ -114,7 +117,7 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
         _restore(c, got, body)
         c.backend.set_joint_targets(got["joint_targets"])
         c.backend.apply_root_force(force)
-        return reached, force, anchors, surface
+        return reached, force, planted, anchors, surface
 
     c.rigid.run = both  # type: ignore[method-assign]
     result = sim.execute(SECONDS)

@@ -190,14 +190,15 @@ class HybridController:
             self.walk.follow(legs)
             self.segment_legs.steer(legs.direction, self.walk.own_direction)
             self.stepper.advance(legs, body.target, body.posture, self._ticks)
-        planted = legs.planted  # the touch-downs and lift-offs of this tick are done
         # 3-6. Foot targets, posture, IK and drive: in one compiled call on a rigid trunk.
+        # (The touch-downs and lift-offs of this tick are done: the legs planted now stay.)
         if self.rigid is not None:
-            kin_feet, force, anchors, surface = self.rigid.run(
+            kin_feet, force, planted, anchors, surface = self.rigid.run(
                 body, legs, self.clock.cycles, state, self._ticks
             )
             self.trunk.update(body.posture)
         else:
+            planted = legs.planted
             kin_feet, force = self.step_by_step(body, state, walking, planted)
             anchors = np.where(planted[:, None], legs.feet, np.nan)
             surface = np.where(planted, legs.surface, -1)

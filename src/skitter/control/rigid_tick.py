@@ -84,12 +84,12 @@ class RigidTick:
         cycles: float,
         state: DynamicState,
         tick: int,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The tick's steps 3-6, from the last tick's target pose, at the gait's `cycles`
-        (the swings' progress is taken in the kernels, as `swing_progress`); returns the feet the
-        kinematic legs reach (L, 3) and the body force (3,), both applied to the engine;
-        and for the tick's record the planted feet (L, 3, NaN elsewhere) and the surface
-        under each (L,, -1 elsewhere)."""
+        (each swing's progress is taken in the kernels, as `swing_progress` takes it);
+        returns the feet the kinematic legs reach (L, 3) and the body force (3,), both
+        applied to the engine; and for the tick's record which legs are planted (L,),
+        their feet (L, 3, NaN elsewhere) and the surface under each (L,, -1 elsewhere)."""
         target = body.target
         geometry, tables = self.foothold_tables, self.ray_tables
         if geometry is not None:  # the late searches in one compiled call too
@@ -112,8 +112,8 @@ class RigidTick:
         joints, follow = self.joints.integral, self.follow
         (
             feet, position, forward, up, line, frame, k_pos, k_fwd, k_up, k_frame,
-            q, points, joint_axes, base_pos, base_rot, reached, joint_targets, force, anchors,
-            surface,
+            q, points, joint_axes, base_pos, base_rot, reached, joint_targets, force, planted,
+            anchors, surface,
         ) = self.run_kernel(
             target.position, target.rotation, legs.mode, legs.feet, legs.free_feet,
             legs.anchor_body, legs.anchor_local, legs.hold_rel, legs.swing_start, cycles,
@@ -135,4 +135,4 @@ class RigidTick:
         body.base_pos, body.base_rot = base_pos, base_rot
         self.backend.set_joint_targets(joint_targets)
         self.backend.apply_root_force(force)
-        return reached, force, anchors, surface
+        return reached, force, planted, anchors, surface

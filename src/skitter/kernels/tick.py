@@ -221,7 +221,7 @@ def rigid_tick(
 ) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray,
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
 ]:  # fmt: skip
     """Steps 3-6 of `HybridController.tick` on a rigid trunk, from the last tick's target
     pose `t_pos`, `t_rot`, `t_forward`, at the gait's `cycles` (each swing's progress from
@@ -233,9 +233,9 @@ def rigid_tick(
     the target's position, forward, up, line weight and frame; the kinematic (filtered)
     position, forward, up and frame; the angles (L, J), the chain's points and axes, the
     bases' positions and frames, the feet reached; the joint targets (L, J) and the body
-    force (3,); for the tick's record, the planted feet (L, 3, NaN elsewhere) and the
-    surface under each (L,: `surface`'s, -1 elsewhere), as `HybridController._finish`
-    takes them in numpy."""
+    force (3,); for the tick's record, which legs are planted (L,), their feet (L, 3, NaN
+    elsewhere) and the surface under each (L,: `surface`'s, -1 elsewhere), as
+    `HybridController.tick` takes them in numpy."""
     progress = (cycles - swing_start) / span  # stepping.swing_progress, every leg
     floor_height = root_floor(
         last_pos, last_rot, clear_samples, clear_keep, clear_above, clear_reach, tables
@@ -280,7 +280,7 @@ def rigid_tick(
             under[leg] = surface[leg]
     return (
         feet, position, fwd, up, line, t_frame, k_pos, k_fwd, k_up, k_frame, q_new, points,
-        joint_axes, base_pos, base_rot, reached, targets, force, anchors, under,
+        joint_axes, base_pos, base_rot, reached, targets, force, planted, anchors, under,
     )  # fmt: skip
 
 
