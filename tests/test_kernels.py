@@ -798,7 +798,8 @@ def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
     assert compiled is not None
 
     def both(*args: Any) -> Any:
-        landing, old, new, lift = compiled(*args)
+        landing, old, new, lift, landing_any, lifting = compiled(*args)
+        assert landing_any == landing.any() and lifting == lift.any()
         new_cycles = args[3]
         assert np.array_equal(old, clock.phases())
         assert np.array_equal(new, clock.phases(new_cycles))
@@ -810,7 +811,7 @@ def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
         if not want.any():
             assert np.array_equal(lift, lift_off(legs.stance, old, new, clock.duty, *args[6:]))
             lifts.append(int(lift.sum()))
-        return landing, old, new, lift
+        return landing, old, new, lift, landing_any, lifting
 
     stepper.compiled_clock = both
     sim.execute(SECONDS)

@@ -108,8 +108,9 @@ class Stepper:
         clock, params = self.clock, self.params
         new_cycles = clock.cycles + params.dt / clock.period
         lift: np.ndarray | None = None  # known already where none lands (compiled)
+        lifting = False
         if self.compiled_clock is not None:
-            landing, old, new, lift = self.compiled_clock(
+            landing, old, new, lift, landing_any, lifting = self.compiled_clock(
                 legs.mode, legs.swing_start, clock.cycles, new_cycles, clock.offsets,
                 clock.duty, legs.feet, target.position, target.rotation, params.footholds,
                 legs.stride, params.max_stride,
@@ -120,7 +121,8 @@ class Stepper:
             landing = legs.airborne & (
                 (legs.mode == SEARCH) | (swing_progress(legs, clock, new_cycles) >= 1.0 - 1e-9)
             )
-        if np.count_nonzero(landing):  # (a quarter of .any()'s cost on a few legs)
+            landing_any = bool(landing.any())
+        if landing_any:
             lift = None
             self.touch_down(legs, np.nonzero(landing)[0], target, posture.up, tick)
             waiting = landing & ~legs.stance
@@ -137,7 +139,8 @@ class Stepper:
                 legs.stance, old, new, clock.duty, legs.feet, target.position,
                 target.rotation, params.footholds, legs.stride, params.max_stride,
             )  # fmt: skip
-        if np.count_nonzero(lift):
+            lifting = bool(lift.any())
+        if lifting:
             self.lift(legs, np.nonzero(lift)[0], target)
 
     def lift(self, legs: LegState, which: np.ndarray, target: Posture) -> None:

@@ -85,13 +85,14 @@ def clock(
     footholds: np.ndarray,
     stride: np.ndarray,
     max_stride: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool, bool]:
     """`Stepper.advance` but its touch-downs: each leg's phase before and after the clock
     moves from `cycles` to `new_cycles` (`GaitClock.phases`); the legs that land this tick
     (in the air, and searching for the support or at the end of their swing); and, where
     none lands, the legs that lift (`lift_off`; where some land, none yet: the caller asks
-    `lift_off` again after their touch-downs). `mode` holds LegMode values (control/legs.py:
-    0 planted, 1 hanging, 2 swing, 3 search). The same arithmetic as numpy's, to the bit."""
+    `lift_off` again after their touch-downs); then whether any lands, and any lifts.
+    `mode` holds LegMode values (control/legs.py: 0 planted, 1 hanging, 2 swing, 3
+    search). The same arithmetic as numpy's, to the bit."""
     n = offsets.shape[0]
     old = np.empty(n)
     new = np.empty(n)
@@ -106,9 +107,9 @@ def clock(
         any_landing = any_landing or landing[i]
         stance[i] = mode[i] <= 1
     if any_landing:
-        return landing, old, new, np.zeros(n, dtype=np.bool_)
+        return landing, old, new, np.zeros(n, dtype=np.bool_), True, False
     lift = lift_off(stance, old, new, duty, feet, position, rotation, footholds, stride, max_stride)
-    return landing, old, new, lift
+    return landing, old, new, lift, False, bool(lift.any())
 
 
 def warm_up(only: str | None = None) -> None:
