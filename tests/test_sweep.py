@@ -406,48 +406,76 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
+def _start_head(temp: Path, port: int) -> tuple[subprocess.Popen[bytes], str]:
+    """`ray start --head` in `temp` on `port`, blocking, in a session of its own: the
+    process and, once its raylet writes its log, "" (else why it did not start)."""
+    ray = Path(sys.executable).with_name("ray")
+    log = temp.with_name(temp.name + ".log")
+    with log.open("wb") as out:
+        head = subprocess.Popen(
+            [
+                str(ray),
+                "start",
+                "--head",
+                f"--port={port}",
+                "--num-cpus=2",
+                "--include-dashboard=false",
+                f"--temp-dir={temp}",
+                "--object-store-memory=100000000",
+                "--block",
+            ],
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+    deadline = time.monotonic() + 120
+    while not list(temp.glob("session_*/logs/raylet.out")):
+        if head.poll() is not None:
+            said = log.read_text(errors="replace").strip().splitlines()
+            return head, f"ray start exited {head.returncode}: {said[-1] if said else ''}"
+        if time.monotonic() > deadline:
+            return head, "the Ray head did not start in 120 s"
+        time.sleep(0.5)
+    return head, ""
+
+
+def _stop_head(head: subprocess.Popen[bytes], temp: Path) -> None:
+    """The head stopped, and every process of its session (by id), and its folder gone."""
+    head.terminate()
+    try:
+        head.wait(30)
+    except subprocess.TimeoutExpired:
+        head.kill()
+    for p in psutil.process_iter():
+        if _session(p) == head.pid:
+            with contextlib.suppress(psutil.Error):
+                p.kill()
+    shutil.rmtree(temp, ignore_errors=True)
+    temp.with_name(temp.name + ".log").unlink(missing_ok=True)
+
+
 @pytest.fixture
 def ray_head() -> Iterator[str]:
     """A local Ray head of 2 CPUs on a free port, started here, in a session of its own;
     stopped (the processes of that session, by id) at the end. Its folder is short: Ray's
-    sockets live in it, and a socket's path has at most 107 bytes."""
-    temp = Path(tempfile.mkdtemp(prefix="skray-", dir="/tmp"))
-    port = _free_port()
-    ray = Path(sys.executable).with_name("ray")
-    head = subprocess.Popen(
-        [
-            str(ray),
-            "start",
-            "--head",
-            f"--port={port}",
-            "--num-cpus=2",
-            "--include-dashboard=false",
-            f"--temp-dir={temp}",
-            "--object-store-memory=100000000",
-            "--block",
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,
-    )
+    sockets live in it, and a socket's path has at most 107 bytes. A start that fails is
+    tried again, twice, on another port: on a loaded host `ray start` can give up waiting
+    for its own servers (a CI run on this 2-core machine saw it exit 1 once)."""
+    failures = []
+    for _ in range(3):
+        temp = Path(tempfile.mkdtemp(prefix="skray-", dir="/tmp"))
+        port = _free_port()
+        head, failed = _start_head(temp, port)
+        if not failed:
+            break
+        failures.append(failed)
+        _stop_head(head, temp)
+    else:
+        pytest.fail("the Ray head did not start: " + "; ".join(failures))
     try:
-        deadline = time.monotonic() + 120
-        while not list(temp.glob("session_*/logs/raylet.out")):
-            assert head.poll() is None, "ray start exited"
-            assert time.monotonic() < deadline, "the Ray head did not start"
-            time.sleep(0.5)
         yield f"127.0.0.1:{port}"
     finally:
-        head.terminate()
-        try:
-            head.wait(30)
-        except subprocess.TimeoutExpired:
-            head.kill()
-        for p in psutil.process_iter():
-            if _session(p) == head.pid:
-                with contextlib.suppress(psutil.Error):
-                    p.kill()
-        shutil.rmtree(temp, ignore_errors=True)
+        _stop_head(head, temp)
 
 
 def test_ray_gives_the_rows_of_the_process_pool(

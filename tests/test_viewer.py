@@ -28,6 +28,20 @@ def _cyan(img: np.ndarray) -> np.ndarray:
     return (b > 130) & (g > 110) & (b > r + 40)
 
 
+def _first_frame_with_spider(display: str, window: str, seconds: float = 30.0) -> np.ndarray:
+    """The window's image, once something brown is drawn in its middle (or after
+    `seconds`): on a loaded host the first frames can take seconds to come."""
+    deadline = time.monotonic() + seconds
+    while True:
+        img = grab(display, window)
+        h, w, _ = img.shape
+        if _brown(img)[h // 4 : 3 * h // 4, w // 4 : 3 * w // 4].any():
+            return img
+        if time.monotonic() > deadline:
+            return img
+        time.sleep(0.5)
+
+
 def test_keys_turn_the_creature_and_the_window_shows_it(tmp_path) -> None:
     log = tmp_path / "viewer.json"
     with virtual_display() as display:
@@ -55,7 +69,7 @@ def test_keys_turn_the_creature_and_the_window_shows_it(tmp_path) -> None:
         try:
             window = wait_for_window(display, "skitter: flat")
             time.sleep(2.0)  # stands up
-            before = grab(display, window)
+            before = _first_frame_with_spider(display, window)
             xdotool(display, "keydown", "--window", window, "Left")
             time.sleep(4.0)
             xdotool(display, "keyup", "--window", window, "Left")

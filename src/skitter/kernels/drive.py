@@ -47,11 +47,6 @@ def joint_targets(
 
 
 @njit(cache=True, nogil=True)
-def _dot(a: np.ndarray, b: np.ndarray) -> float:
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-@njit(cache=True, nogil=True)
 def body_force(
     kin_pos: np.ndarray,
     prev_kin_pos: np.ndarray,
@@ -68,19 +63,28 @@ def body_force(
     """The PID force (3,) pulling the root toward `kin_pos`: horizontal only (normal to
     `up`), or with `vertical` the full 3-D law plus the weight's `feedforward`. `gains`
     are kp, ki, kd; `integral` (3,) is updated in place."""
-    error = kin_pos - root_pos
-    rate = (kin_pos - prev_kin_pos) / dt - root_vel
+    # Each vector as three floats (no temporaries), in numpy's order of operations.
+    e0, e1, e2 = kin_pos[0] - root_pos[0], kin_pos[1] - root_pos[1], kin_pos[2] - root_pos[2]
+    r0 = (kin_pos[0] - prev_kin_pos[0]) / dt - root_vel[0]
+    r1 = (kin_pos[1] - prev_kin_pos[1]) / dt - root_vel[1]
+    r2 = (kin_pos[2] - prev_kin_pos[2]) / dt - root_vel[2]
     if not vertical:
-        error = error - _dot(error, up) * up
-        rate = rate - _dot(rate, up) * up
-        integral -= _dot(integral, up) * up
+        u0, u1, u2 = up[0], up[1], up[2]
+        s = e0 * u0 + e1 * u1 + e2 * u2
+        e0, e1, e2 = e0 - s * u0, e1 - s * u1, e2 - s * u2
+        s = r0 * u0 + r1 * u1 + r2 * u2
+        r0, r1, r2 = r0 - s * u0, r1 - s * u1, r2 - s * u2
+        s = integral[0] * u0 + integral[1] * u1 + integral[2] * u2
+        integral[0] -= s * u0
+        integral[1] -= s * u1
+        integral[2] -= s * u2
     kp, ki, kd = gains[0], gains[1], gains[2]
     force = np.empty(3)
-    for c in range(3):
-        integral[c] = min(max(integral[c] + error[c] * dt, -limit), limit)
-        force[c] = kp * error[c] + ki * integral[c] + kd * rate[c]
-    if vertical:
-        force += feedforward
+    for c, error, rate in ((0, e0, r0), (1, e1, r1), (2, e2, r2)):
+        integral[c] = min(max(integral[c] + error * dt, -limit), limit)
+        force[c] = kp * error + ki * integral[c] + kd * rate
+        if vertical:
+            force[c] += feedforward[c]
     return force
 
 

@@ -51,21 +51,23 @@ def near_geoms(
     """Indices (into `geoms`) of the geoms whose bounding sphere (`bounds`, radii) reaches
     the box around `points` (N, 3) grown by `reach`: the only ones a query that far from
     those points can meet. In their order, so the first of equals stays the first."""
-    lo = np.full(3, np.inf)
-    hi = np.full(3, -np.inf)
+    lo0 = lo1 = lo2 = np.inf
+    hi0 = hi1 = hi2 = -np.inf
     for i in range(points.shape[0]):
-        for c in range(3):
-            lo[c] = min(lo[c], points[i, c])
-            hi[c] = max(hi[c], points[i, c])
-    keep = np.zeros(geoms.shape[0], dtype=np.int64)
+        lo0, hi0 = min(lo0, points[i, 0]), max(hi0, points[i, 0])
+        lo1, hi1 = min(lo1, points[i, 1]), max(hi1, points[i, 1])
+        lo2, hi2 = min(lo2, points[i, 2]), max(hi2, points[i, 2])
+    keep = np.empty(geoms.shape[0], dtype=np.int64)
     count = 0
     for i in range(geoms.shape[0]):
         g = geoms[i]
         margin = bounds[i] + reach + 1e-9
-        inside = True
-        for c in range(3):
-            if positions[g, c] + margin < lo[c] or positions[g, c] - margin > hi[c]:
-                inside = False
+        p0, p1, p2 = positions[g, 0], positions[g, 1], positions[g, 2]
+        inside = not (
+            p0 + margin < lo0 or p0 - margin > hi0
+            or p1 + margin < lo1 or p1 - margin > hi1
+            or p2 + margin < lo2 or p2 - margin > hi2
+        )  # fmt: skip
         if inside:
             keep[count] = i
             count += 1
@@ -248,8 +250,9 @@ def cast(
     dist = np.full(n, -1.0)
     body = np.zeros(n, dtype=np.int64)
     normal = np.zeros((n, 3))
-    one = np.zeros(3)
-    lp, lv = np.empty(3), np.empty(3)
+    # The scratch of every ray and geom: a hit's normal, the ray in the geom's frame.
+    scratch = np.zeros(9)
+    one, lp, lv = scratch[0:3], scratch[3:6], scratch[6:9]
     # A geom beyond every ray's reach cannot be the nearest hit within it (grass: 400
     # blades, a handful near the feet).
     candidates = near_geoms(origins, max_distance, geoms, bounds, positions)

@@ -32,10 +32,10 @@ def clear_moves(
     blocked, distance, point, _, normal, direction, _ = first_entry(
         starts, targets, np.full(n, slack), clearance, tables
     )
-    free = ~blocked
     out = targets.copy()
-    deep = np.zeros(n, dtype=np.bool_)
     behind = np.zeros(n)
+    deep = np.empty(n, dtype=np.int64)  # the rows of the moves that enter too deep
+    n_deep = 0
     for i in range(n):
         if blocked[i]:
             behind[i] = (
@@ -43,9 +43,13 @@ def clear_moves(
                 + (point[i, 1] - targets[i, 1]) * normal[i, 1]
                 + (point[i, 2] - targets[i, 2]) * normal[i, 2]
             )
-            deep[i] = behind[i] > clearance
-    rows = np.nonzero(deep)[0]
-    if rows.shape[0] == 0:
+            if behind[i] > clearance:
+                deep[n_deep] = i
+                n_deep += 1
+        blocked[i] = not blocked[i]
+    free = blocked  # no longer blocked: each move's `not blocked`, in place
+    rows = deep[:n_deep]
+    if n_deep == 0:
         return out, free
     stop = np.empty((rows.shape[0], 3))
     onto = np.empty((rows.shape[0], 3))

@@ -41,7 +41,9 @@ def foot_targets(
     anchor_body: np.ndarray,
     anchor_local: np.ndarray,
     hold_rel: np.ndarray,
-    progress: np.ndarray,
+    swing_start: np.ndarray,
+    cycles: float,
+    span: float,
     stride: np.ndarray,
     direction: np.ndarray,
     liftoff_offset: np.ndarray,
@@ -57,7 +59,8 @@ def foot_targets(
     xmat: np.ndarray,
 ) -> np.ndarray:
     """`Swings.foot_targets` after its aim: (L, 3) world targets in the target frame
-    `t_pos`, `t_rot`. `free_feet` and `search_left` are updated in place, as there."""
+    `t_pos`, `t_rot`, each swing at its progress from `swing_start` over `span` cycles at
+    `cycles`. `free_feet` and `search_left` are updated in place, as there."""
     L = mode.shape[0]
     feet = last_feet.copy()
     n_swing = 0
@@ -90,7 +93,7 @@ def foot_targets(
         for leg in range(L):
             if mode[leg] == SWING:
                 swing[k] = leg
-                u[k] = progress[leg]
+                u[k] = (cycles - swing_start[leg]) / span  # stepping.swing_progress
                 k += 1
         points = arc_points(
             t_pos, t_rot, swing, u, footholds, stride, direction, step_height, liftoff_offset,
@@ -236,19 +239,21 @@ def rigid_tick(
     force (3,); for the tick's record, which legs are planted (L,), their feet (L, 3, NaN
     elsewhere) and the surface under each (L,: `surface`'s, -1 elsewhere), as
     `HybridController.tick` takes them in numpy."""
-    progress = (cycles - swing_start) / span  # stepping.swing_progress, every leg
     floor_height = root_floor(
         last_pos, last_rot, clear_samples, clear_keep, clear_above, clear_reach, tables
     )
     feet = foot_targets(
         t_pos, t_rot, mode, last_feet, free_feet, anchor_body, anchor_local, hold_rel,
-        progress, stride, direction, liftoff_offset, touch_adjust, search_left, footholds,
-        step_height, search_depth, slack, clearance, tables, xpos, xmat,
+        swing_start, cycles, span, stride, direction, liftoff_offset, touch_adjust,
+        search_left, footholds, step_height, search_depth, slack, clearance, tables, xpos,
+        xmat,
     )  # fmt: skip
     # On a line of footholds the roll is kept from the start (control/body.py follow_feet).
     forward = t_forward
     s = start_up[0] * forward[0] + start_up[1] * forward[1] + start_up[2] * forward[2]
-    keep_up = start_up - s * forward
+    keep_up = np.empty(3)
+    for i in range(3):
+        keep_up[i] = start_up[i] - s * forward[i]
     planted = mode == PLANTED
     position, fwd, up, line, t_frame, k_pos, k_fwd, k_up, k_frame = follow_feet(
         feet, ring, forward_weights, planted, body_height, forward, keep_up, filtered, factor
