@@ -786,11 +786,13 @@ def test_a_whole_run_with_the_kernels_equals_the_numpy_run() -> None:
 def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
     """kernels/stepping.py `clock` against `Stepper.advance`'s numpy steps: the phases
     before and after the clock moves and the legs landing, on every tick of a 3 s run, to
-    the bit; and where none lands, the legs lifting (`stepping.lift_off`)."""
-    from skitter.control.legs import SEARCH
+    the bit; and where none lands, the legs lifting (`stepping.lift_off`). Its last flag
+    holds on every tick a swing is late by `aim_late`'s rule, and not on most others."""
+    from skitter.control.legs import SEARCH, SWING
     from skitter.control.stepping import Stepper, lift_off, swing_progress
+    from skitter.geometry import clamp
 
-    landings, lifts = [], []
+    landings, lifts, lates = [], [], []
     sim = Simulation(load_run(scene))
     stepper: Stepper = sim.walkers[0].controller.stepper
     legs, clock = sim.walkers[0].controller.legs, stepper.clock
@@ -798,9 +800,13 @@ def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
     assert compiled is not None
 
     def both(*args: Any) -> Any:
-        landing, old, new, lift, landing_any, lifting = compiled(*args)
+        landing, old, new, lift, landing_any, lifting, late = compiled(*args)
         assert landing_any == landing.any() and lifting == lift.any()
-        new_cycles = args[3]
+        new_cycles, tick = args[3], args[4]
+        u = clamp(swing_progress(legs, clock, new_cycles), 0.0, 1.0)
+        due = (legs.mode == SWING) & ((u >= 0.85) | ((u >= 0.5) & (tick % 3 == 0)))
+        assert late or not due.any(), tick
+        lates.append(late)
         assert np.array_equal(old, clock.phases())
         assert np.array_equal(new, clock.phases(new_cycles))
         want = legs.airborne & (
@@ -809,15 +815,38 @@ def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
         assert np.array_equal(landing, want)
         landings.append(int(want.sum()))
         if not want.any():
-            assert np.array_equal(lift, lift_off(legs.stance, old, new, clock.duty, *args[6:]))
+            assert np.array_equal(lift, lift_off(legs.stance, old, new, clock.duty, *args[7:]))
             lifts.append(int(lift.sum()))
-        return landing, old, new, lift, landing_any, lifting
+        return landing, old, new, lift, landing_any, lifting, late
 
     stepper.compiled_clock = both
     sim.execute(SECONDS)
     assert len(landings) >= 200 and sum(landings) > 10, (len(landings), sum(landings))
     # Most lifts come on a tick when other legs land (asked again after them), some not.
     assert len(lifts) >= 150 and sum(lifts) > 0, (len(lifts), sum(lifts))
+    # A swing is late on a fifth to a half of the ticks (its last 15%, a third of the ticks
+    # past half way); the flag, with its margin, on no more than that.
+    assert 0.1 < np.mean(lates) < 0.6, np.mean(lates)
+
+
+@pytest.mark.parametrize("scene", ["bridge", "steps"])
+def test_searches_skipped_when_no_swing_is_late_change_nothing(scene: str) -> None:
+    """The rigid tick skips the late foothold searches where the gait clock's kernel says
+    no swing is late (they would search no leg): the same run with them called on every
+    tick gives the same trajectory, to the bit."""
+    arrays = []
+    for skip in (True, False):
+        sim = Simulation(load_run(scene))
+        stepper = sim.walkers[0].controller.stepper
+        compiled = stepper.compiled_clock
+        assert compiled is not None
+        if not skip:
+            stepper.compiled_clock = lambda *args, clock=compiled: (*clock(*args)[:6], True)
+        arrays.append(sim.execute(SECONDS).arrays)
+    skipped, called = arrays
+    for key in called:
+        same_nan = skipped[key].dtype.kind == "f"
+        assert np.array_equal(skipped[key], called[key], equal_nan=same_nan), key
 
 
 @pytest.mark.parametrize("scene", ["bridge", "grass", "thread", "steps"])
@@ -857,6 +886,9 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
         return which, ends, found, point, np.zeros_like(lost)  # settled already
 
     c.rigid.aim_late = both
+    clock = c.stepper.compiled_clock
+    assert clock is not None  # called on every tick, even where no swing is late:
+    c.stepper.compiled_clock = lambda *args: (*clock(*args)[:6], True)
     sim.execute(SECONDS)
     assert len(searched) >= 250 and sum(n > 0 for n in searched) > 50, searched
 

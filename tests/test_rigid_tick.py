@@ -87,10 +87,14 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
     compiled_run = c.rigid.run
     compared: list[int] = []
 
-    def both(body: Any, legs: Any, cycles: float, state: Any, tick: int) -> Any:
+    def both(body: Any, legs: Any, cycles: float, state: Any, tick: int, late: bool) -> Any:
         before, kept = _state(c), replace(body)
         planted_before = legs.planted
-        reached, force, planted, anchors, surface = compiled_run(body, legs, cycles, state, tick)
+        # (Where no swing is `late`, the searches are skipped; the reference's search here
+        # finds none to search.)
+        reached, force, planted, anchors, surface = compiled_run(
+            body, legs, cycles, state, tick, late
+        )
         got = _state(c)
         got["reached"], got["force"] = reached, force
         got["planted"], got["anchors"], got["surface"] = planted, anchors, surface

@@ -193,8 +193,9 @@ class HybridController:
         # 3-6. Foot targets, posture, IK and drive: in one compiled call on a rigid trunk.
         # (The touch-downs and lift-offs of this tick are done: the legs planted now stay.)
         if self.rigid is not None:
+            late = self.stepper.late_swings if walking else True  # a swing may search
             kin_feet, force, planted, anchors, surface = self.rigid.run(
-                body, legs, self.clock.cycles, state, self._ticks
+                body, legs, self.clock.cycles, state, self._ticks, late
             )
             self.trunk.update(body.posture)
         else:

@@ -84,15 +84,18 @@ class RigidTick:
         cycles: float,
         state: DynamicState,
         tick: int,
+        late: bool = True,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The tick's steps 3-6, from the last tick's target pose, at the gait's `cycles`
         (each swing's progress is taken in the kernels, as `swing_progress` takes it);
         returns the feet the kinematic legs reach (L, 3) and the body force (3,), both
         applied to the engine; and for the tick's record which legs are planted (L,),
-        their feet (L, 3, NaN elsewhere) and the surface under each (L,, -1 elsewhere)."""
+        their feet (L, 3, NaN elsewhere) and the surface under each (L,, -1 elsewhere).
+        Without `late` no swing searches again this tick (the gait clock's kernel says so:
+        kernels/stepping.py `clock`), and the compiled searches are not called."""
         target = body.target
         geometry, tables = self.foothold_tables, self.ray_tables
-        if geometry is not None:  # the late searches in one compiled call too
+        if geometry is not None and late:  # the late searches in one compiled call too
             landing, p = self.swings.landing, self.params
             which, ends, found, point, lost = self.aim_late(
                 legs.mode, legs.swing_start, cycles, self.span, tick, target.position,
@@ -104,7 +107,7 @@ class RigidTick:
             )  # fmt: skip
             if np.count_nonzero(lost) or landing.over_edges:  # a gap, an edge: landing.py
                 landing.settle(legs, which, ends, target, found, point, lost)
-        else:
+        elif geometry is None:
             swing = np.flatnonzero(legs.mode == SWING)
             if len(swing):
                 u = clamp((cycles - legs.swing_start[swing]) / self.span, 0.0, 1.0)

@@ -101,6 +101,8 @@ class Stepper:
         # The compiled kernels, resolved once (None: the numpy references).
         self.compiled_clock = kernel("stepping", "clock") if backend.compiled else None
         self.compiled_lift_off = kernel("stepping", "lift_off") if backend.compiled else None
+        # Whether a swing may search again this tick (the compiled clock says; else yes).
+        self.late_swings = True
 
     def advance(self, legs: LegState, target: Posture, posture: Posture, tick: int) -> None:
         """One control period of the gait: touch-downs, then the clock, then lift-offs.
@@ -110,12 +112,13 @@ class Stepper:
         lift: np.ndarray | None = None  # known already where none lands (compiled)
         lifting = False
         if self.compiled_clock is not None:
-            landing, old, new, lift, landing_any, lifting = self.compiled_clock(
-                legs.mode, legs.swing_start, clock.cycles, new_cycles, clock.offsets,
+            landing, old, new, lift, landing_any, lifting, self.late_swings = self.compiled_clock(
+                legs.mode, legs.swing_start, clock.cycles, new_cycles, tick, clock.offsets,
                 clock.duty, legs.feet, target.position, target.rotation, params.footholds,
                 legs.stride, params.max_stride,
             )  # fmt: skip
         else:
+            self.late_swings = True
             old = clock.phases()
             new = clock.phases(new_cycles)
             landing = legs.airborne & (

@@ -77,6 +77,7 @@ def clock(
     swing_start: np.ndarray,
     cycles: float,
     new_cycles: float,
+    tick: int,
     offsets: np.ndarray,
     duty: float,
     feet: np.ndarray,
@@ -85,31 +86,42 @@ def clock(
     footholds: np.ndarray,
     stride: np.ndarray,
     max_stride: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool, bool]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool, bool, bool]:
     """`Stepper.advance` but its touch-downs: each leg's phase before and after the clock
     moves from `cycles` to `new_cycles` (`GaitClock.phases`); the legs that land this tick
     (in the air, and searching for the support or at the end of their swing); and, where
     none lands, the legs that lift (`lift_off`; where some land, none yet: the caller asks
     `lift_off` again after their touch-downs); then whether any lands, and any lifts.
     `mode` holds LegMode values (control/legs.py: 0 planted, 1 hanging, 2 swing, 3
-    search). The same arithmetic as numpy's, to the bit."""
+    search). The same arithmetic as numpy's, to the bit.
+
+    Last, whether a swing may search again this tick (`tick`): kernels/landing.py
+    `aim_late`'s rule on the swings now, at `new_cycles` (less a margin), so that it holds
+    wherever that search finds a leg to search (the legs landing leave their swing, the legs
+    lifting start theirs, and the clock that waits stays at `cycles`): where it does not, the
+    search is not called (it would search none, and change nothing)."""
     n = offsets.shape[0]
     old = np.empty(n)
     new = np.empty(n)
     landing = np.zeros(n, dtype=np.bool_)
     stance = np.zeros(n, dtype=np.bool_)
     any_landing = False
+    late = False
+    third = tick % 3 == 0
     for i in range(n):
         old[i] = np.mod(cycles + offsets[i], 1.0)
         new[i] = np.mod(new_cycles + offsets[i], 1.0)
-        ended = (new_cycles - swing_start[i]) / (1.0 - duty) >= 1.0 - 1e-9
+        progress = (new_cycles - swing_start[i]) / (1.0 - duty)
+        ended = progress >= 1.0 - 1e-9
         landing[i] = mode[i] >= 2 and (mode[i] == 3 or ended)
         any_landing = any_landing or landing[i]
         stance[i] = mode[i] <= 1
+        if mode[i] == 2:  # aim_late's "late" (progress clamped to [0, 1] there)
+            late = late or progress >= 0.85 - 1e-6 or (third and progress >= 0.5 - 1e-6)
     if any_landing:
-        return landing, old, new, np.zeros(n, dtype=np.bool_), True, False
+        return landing, old, new, np.zeros(n, dtype=np.bool_), True, False, late
     lift = lift_off(stance, old, new, duty, feet, position, rotation, footholds, stride, max_stride)
-    return landing, old, new, lift, False, bool(lift.any())
+    return landing, old, new, lift, False, bool(lift.any()), late
 
 
 def warm_up(only: str | None = None) -> None:
@@ -124,6 +136,6 @@ def warm_up(only: str | None = None) -> None:
         )  # fmt: skip
     if every or only == "clock":
         clock(
-            np.zeros(2, dtype=np.int64), np.zeros(2), 0.0, 0.1, np.zeros(2), 0.5, np.zeros((2, 3)),
-            np.zeros(3), np.eye(3), np.ones((2, 3)), np.ones(2), 0.1,
+            np.zeros(2, dtype=np.int64), np.zeros(2), 0.0, 0.1, 0, np.zeros(2), 0.5,
+            np.zeros((2, 3)), np.zeros(3), np.eye(3), np.ones((2, 3)), np.ones(2), 0.1,
         )  # fmt: skip
