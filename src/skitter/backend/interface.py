@@ -245,6 +245,13 @@ class Backend(Protocol):
 
     def set_joint_targets(self, q: np.ndarray) -> None: ...
 
+    def drive_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """Where `set_joint_targets` and `apply_root_force` write, for a compiled kernel to
+        write there too: the engine's actuator controls (nu,) and forces on bodies (nbody,
+        3), its own arrays (live); each leg joint slot's control (L, J; -1 in a slot the
+        leg lacks) and the root body's row."""
+        ...
+
     def set_appendage_targets(self, q: np.ndarray) -> None:
         """Targets (N,) of every appendage joint, flat (chain by chain, joint by joint)."""
         ...

@@ -337,6 +337,13 @@ class MujocoCreature:
         else:
             slots[handle.joint_mask] = handle.joint_qpos
         self._joint_slots = slots
+        # Each leg's joint slots' actuators (L, J), -1 in a slot it does not have.
+        actuators = np.full(slots.shape, -1, dtype=np.int64)
+        if handle.joint_mask is None:
+            actuators[:] = handle.actuators
+        else:
+            actuators[handle.joint_mask] = handle.actuators
+        self._drive_tables = (d.ctrl, actuators, d.xfrc_applied[:, :3], int(handle.root_body))
         self._read_kernel: Callable[..., Any] | None = None  # kernels/state.py, at first use
         self._support_points = world.support_point_ids
         # Its bodies (the root and everything under it, parents first) and the mocap body
@@ -494,6 +501,9 @@ class MujocoCreature:
 
     def set_joint_targets(self, q: np.ndarray) -> None:
         self.world.ctrl[self.handle.actuators] = self._real(q)
+
+    def drive_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        return self._drive_tables
 
     def set_appendage_targets(self, q: np.ndarray) -> None:
         self.world.ctrl[self.handle.app_actuators] = q
@@ -1146,6 +1156,9 @@ class MujocoBackend:
 
     def set_joint_targets(self, q: np.ndarray) -> None:
         self.creatures[0].set_joint_targets(q)
+
+    def drive_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        return self.creatures[0].drive_tables()
 
     def set_appendage_targets(self, q: np.ndarray) -> None:
         self.creatures[0].set_appendage_targets(q)

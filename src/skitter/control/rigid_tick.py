@@ -54,6 +54,7 @@ class RigidTick:
         self.run_kernel = kernel("tick", "rigid_tick")
         self.aim_late = kernel("landing", "aim_late")
         self.xpos, self.xmat = backend.body_poses()
+        self.drive = backend.drive_tables()  # the kernel sets the joint targets and force
         p = params
         self.swing_constants = (
             p.footholds,
@@ -87,12 +88,13 @@ class RigidTick:
         late: bool = True,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The tick's steps 3-6, from the last tick's target pose, at the gait's `cycles`
-        (each swing's progress is taken in the kernels, as `swing_progress` takes it);
-        returns the feet the kinematic legs reach (L, 3) and the body force (3,), both
-        applied to the engine; and for the tick's record which legs are planted (L,),
-        their feet (L, 3, NaN elsewhere) and the surface under each (L,, -1 elsewhere).
-        Without `late` no swing searches again this tick (the gait clock's kernel says so:
-        kernels/stepping.py `clock`), and the compiled searches are not called."""
+        (each swing's progress is taken in the kernels, as `swing_progress` takes it).
+        The kernel writes the joint targets and the body force to the engine. Returns the
+        feet the kinematic legs reach (L, 3) and the force (3,); and for the tick's record
+        which legs are planted (L,), their feet (L, 3, NaN elsewhere) and the surface
+        under each (L,, -1 elsewhere). Without `late` no swing searches again this tick
+        (the gait clock's kernel says so: kernels/stepping.py `clock`), and the compiled
+        searches are not called."""
         target = body.target
         geometry, tables = self.foothold_tables, self.ray_tables
         if geometry is not None and late:  # the late searches in one compiled call too
@@ -115,7 +117,7 @@ class RigidTick:
         joints, follow = self.joints.integral, self.follow
         (
             feet, position, forward, up, line, frame, k_pos, k_fwd, k_up, k_frame,
-            q, points, joint_axes, base_pos, base_rot, reached, joint_targets, force, planted,
+            q, points, joint_axes, base_pos, base_rot, reached, _targets, force, planted,
             anchors, surface,
         ) = self.run_kernel(
             target.position, target.rotation, legs.mode, legs.feet, legs.free_feet,
@@ -129,13 +131,11 @@ class RigidTick:
             self.params.dt, follow.prev_kin_pos, state.root_pos, state.root_vel,
             follow.pid.integral, follow.gains, follow.pid.limit, follow.world_up,
             follow.vertical, follow.weight_feedforward, body.posture.position,
-            body.posture.rotation, *self.clear, legs.surface,
+            body.posture.rotation, *self.clear, legs.surface, *self.drive,
         )  # fmt: skip
         legs.feet = feet
         body.target = Posture(position, forward, up, line, frame)
         body.posture = Posture(k_pos, k_fwd, k_up, frame=k_frame)
         body.q_before, body.q, body.chain = body.q, q, (points, joint_axes)
         body.base_pos, body.base_rot = base_pos, base_rot
-        self.backend.set_joint_targets(joint_targets)
-        self.backend.apply_root_force(force)
         return reached, force, planted, anchors, surface

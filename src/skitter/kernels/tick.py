@@ -221,6 +221,10 @@ def rigid_tick(
     clear_above: float,
     clear_reach: float,
     surface: np.ndarray,
+    ctrl: np.ndarray,
+    actuators: np.ndarray,
+    forces: np.ndarray,
+    root_body: int,
 ) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray,
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
@@ -238,7 +242,11 @@ def rigid_tick(
     bases' positions and frames, the feet reached; the joint targets (L, J) and the body
     force (3,); for the tick's record, which legs are planted (L,), their feet (L, 3, NaN
     elsewhere) and the surface under each (L,: `surface`'s, -1 elsewhere), as
-    `HybridController.tick` takes them in numpy."""
+    `HybridController.tick` takes them in numpy.
+
+    The joint targets and the force are also written where the engine reads them
+    (`Backend.drive_tables`): `ctrl` at each joint slot's `actuators` (-1: none), and
+    `forces` at `root_body`, as `set_joint_targets` and `apply_root_force` write them."""
     floor_height = root_floor(
         last_pos, last_rot, clear_samples, clear_keep, clear_above, clear_reach, tables
     )
@@ -277,6 +285,12 @@ def rigid_tick(
         vertical, feedforward, dt,
     )  # fmt: skip
     prev_kin_pos[:] = k_pos
+    for leg in range(targets.shape[0]):
+        for k in range(targets.shape[1]):
+            if actuators[leg, k] >= 0:
+                ctrl[actuators[leg, k]] = targets[leg, k]
+    for i in range(3):
+        forces[root_body, i] = force[i]
     anchors = np.full_like(feet, np.nan)
     under = np.full_like(surface, -1)
     for leg in range(feet.shape[0]):
@@ -309,5 +323,5 @@ def warm_up(only: str | None = None) -> None:
         np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), 0.2, 0.01, v.copy(), v, v,
         v.copy(), np.ones(3), 1.0, np.array([0.0, 0.0, 1.0]), False, v,
         np.array([0.0, 0.0, 0.3]), eye, np.zeros((1, 3)), np.full(1, 0.01), 0.05, 0.2,
-        np.full(1, -1, dtype=np.int64),
+        np.full(1, -1, dtype=np.int64), np.zeros(1), idx.reshape(1, 1), np.zeros((1, 3)), 0,
     )  # fmt: skip
