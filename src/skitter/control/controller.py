@@ -56,6 +56,8 @@ __all__ = ["HybridController", "LegMode", "Tick"]
 
 _NO_POINTS = np.zeros((0, 3))
 _NO_POINTS.flags.writeable = False
+_NO_BODIES = np.zeros(0, dtype=np.int64)
+_NO_BODIES.flags.writeable = False
 
 
 class Tick(NamedTuple):
@@ -298,8 +300,10 @@ class HybridController:
         self.appendages.drive(state.time)
         self.trunk.drive(state, params.dt)
         if self.control.grip:
-            held = legs.anchor_body[planted]
             weight = body.target.line_weight
+            # The bodies the planted feet hold, where a line of feet grips (a cold boolean
+            # index, several µs, on every tick otherwise).
+            held = _NO_BODIES if weight <= 0.0 else legs.anchor_body[planted]
             torque = self.grip.torque(backend, body.posture, weight, state, held, params.dt)
         else:
             torque = Grip.off()
