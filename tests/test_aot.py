@@ -130,3 +130,18 @@ def test_a_foreign_file_is_not_loaded(monkeypatch: pytest.MonkeyPatch, tmp_path:
         monkeypatch.undo()
         aot.library.cache_clear()
     assert os.environ.get(aot.AOT_ENV, "1") != "0"
+
+
+def test_a_build_for_new_sources_starts_from_an_empty_jit_cache(tmp_path: Path) -> None:
+    """`python -m skitter.kernels` clears numba's cached kernels when the sources changed
+    (numba would keep a kernel compiled against an old callee in another module): its
+    index and data files go, and nothing else in `__pycache__`."""
+    from skitter.kernels.__main__ import clear_jit_cache
+
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    for name in ("tick.rigid_tick-160.py311.nbi", "tick.rigid_tick-160.py311.1.nbc", "tick.pyc"):
+        (cache / name).write_bytes(b"x")
+    (cache / "aot").mkdir()
+    assert clear_jit_cache(tmp_path) == 2
+    assert sorted(p.name for p in cache.iterdir()) == ["aot", "tick.pyc"]

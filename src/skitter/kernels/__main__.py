@@ -7,13 +7,29 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 
 from skitter.errors import ConfigError
-from skitter.kernels import MODULES, kernel
+from skitter.kernels import MODULES, aot, kernel
+
+
+def clear_jit_cache(kernels_dir: Path = aot.KERNELS_DIR) -> int:
+    """Remove numba's cached JIT kernels under `kernels_dir` (its `__pycache__` index and
+    data files); returns how many files went. numba checks a cached function against its
+    own source file only: after an edit to a kernel it calls from another module, its cache
+    would still hold the old callee. Called where no ahead-of-time module matches the
+    present sources (they changed since the last build, or none was built)."""
+    gone = 0
+    for cached in (*kernels_dir.glob("__pycache__/*.nbi"), *kernels_dir.glob("__pycache__/*.nbc")):
+        cached.unlink(missing_ok=True)
+        gone += 1
+    return gone
 
 
 def main() -> int:
     start = time.perf_counter()
+    if not aot.library_path().is_file():
+        clear_jit_cache()
     try:
         for module in MODULES:
             kernel(module, "warm_up")
