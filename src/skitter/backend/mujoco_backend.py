@@ -329,20 +329,9 @@ class MujocoCreature:
             np.flatnonzero(handle.in_creature).astype(np.int64),
             int(self.model.body_rootid[handle.root_body]),
         )  # fmt: skip
-        # Each leg's joint slots' qpos columns (L, J), -1 in a slot it does not have.
-        slots = np.full(handle.actuators.shape if handle.joint_mask is None
-                        else handle.joint_mask.shape, -1, dtype=np.int64)  # fmt: skip
-        if handle.joint_mask is None:
-            slots[:] = handle.joint_qpos
-        else:
-            slots[handle.joint_mask] = handle.joint_qpos
-        self._joint_slots = slots
-        # Each leg's joint slots' actuators (L, J), -1 in a slot it does not have.
-        actuators = np.full(slots.shape, -1, dtype=np.int64)
-        if handle.joint_mask is None:
-            actuators[:] = handle.actuators
-        else:
-            actuators[handle.joint_mask] = handle.actuators
+        # Each leg's joint slots' qpos columns and actuators (L, J), -1 in a slot it lacks.
+        self._joint_slots = self._slots(handle.joint_qpos)
+        actuators = self._slots(handle.actuators)
         self._drive_tables = (d.ctrl, actuators, d.xfrc_applied[:, :3], int(handle.root_body))
         self._read_kernel: Callable[..., Any] | None = None  # kernels/state.py, at first use
         self._support_points = world.support_point_ids
@@ -493,6 +482,17 @@ class MujocoCreature:
             return values
         out = np.zeros(self.handle.joint_mask.shape + values.shape[1:])
         out[self.handle.joint_mask] = values
+        return out
+
+    def _slots(self, ids: np.ndarray) -> np.ndarray:
+        """Engine indices at the joints that exist (shaped as the joint indices) as (L, J)
+        int64, -1 in a slot a leg does not have."""
+        mask = self.handle.joint_mask
+        out = np.full(ids.shape if mask is None else mask.shape, -1, dtype=np.int64)
+        if mask is None:
+            out[:] = ids
+        else:
+            out[mask] = ids
         return out
 
     def _real(self, per_leg: np.ndarray) -> np.ndarray:

@@ -110,7 +110,6 @@ class Stepper:
         clock, params = self.clock, self.params
         new_cycles = clock.cycles + params.dt / clock.period
         lift: np.ndarray | None = None  # known already where none lands (compiled)
-        lifting = False
         if self.compiled_clock is not None:
             landing, old, new, lift, landing_any, lifting, self.late_swings = self.compiled_clock(
                 legs.mode, legs.swing_start, clock.cycles, new_cycles, tick, clock.offsets,

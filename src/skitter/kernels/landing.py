@@ -16,6 +16,7 @@ from numba import njit
 
 from skitter.kernels.footholds import Narrow, find, nearest
 from skitter.kernels.rays import Tables, example_tables, hits
+from skitter.kernels.stepping import late_in_swing
 
 __all__ = ["aim", "aim_late", "warm_up"]
 
@@ -158,7 +159,7 @@ def aim_late(
     for leg in range(L):
         if mode[leg] == 2:
             u = min(max((cycles - swing_start[leg]) / span, 0.0), 1.0)
-            late[leg] = u >= 0.85 or (u >= 0.5 and tick % 3 == 0)
+            late[leg] = late_in_swing(u, tick, 0.0)
             count += late[leg]
     which = np.empty(count, dtype=np.int64)
     ends = np.empty((count, 3))

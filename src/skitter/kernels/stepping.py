@@ -15,7 +15,15 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["clock", "lift_off", "warm_up"]
+__all__ = ["clock", "late_in_swing", "lift_off", "warm_up"]
+
+
+@njit(cache=True, nogil=True)
+def late_in_swing(progress: float, tick: int, margin: float) -> bool:
+    """Whether a swing at `progress` searches again for its foothold on `tick`
+    (`Swings.aim_late`'s rule): every tick over its last 15%, every third tick past half
+    way; each threshold less `margin`."""
+    return progress >= 0.85 - margin or (progress >= 0.5 - margin and tick % 3 == 0)
 
 
 @njit(cache=True, nogil=True)
@@ -107,7 +115,6 @@ def clock(
     stance = np.zeros(n, dtype=np.bool_)
     any_landing = False
     late = False
-    third = tick % 3 == 0
     for i in range(n):
         old[i] = np.mod(cycles + offsets[i], 1.0)
         new[i] = np.mod(new_cycles + offsets[i], 1.0)
@@ -116,8 +123,8 @@ def clock(
         landing[i] = mode[i] >= 2 and (mode[i] == 3 or ended)
         any_landing = any_landing or landing[i]
         stance[i] = mode[i] <= 1
-        if mode[i] == 2:  # aim_late's "late" (progress clamped to [0, 1] there)
-            late = late or progress >= 0.85 - 1e-6 or (third and progress >= 0.5 - 1e-6)
+        if mode[i] == 2:  # aim_late's rule (on its progress clamped to [0, 1]: the same)
+            late = late or late_in_swing(progress, tick, 1e-6)
     if any_landing:
         return landing, old, new, np.zeros(n, dtype=np.bool_), True, False, late
     lift = lift_off(stance, old, new, duty, feet, position, rotation, footholds, stride, max_stride)
