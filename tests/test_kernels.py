@@ -927,12 +927,13 @@ def test_compiled_display_segments_equal_numpy_on_every_tick(scene: str, creatur
 def test_compiled_recorded_poses_equal_numpy_on_every_tick(
     scene: str, creature: str | None, tmp_path: Path
 ) -> None:
-    """kernels/display.py `record_poses` against `KinematicDisplay._record` (numpy), on
-    every tick of a 2 s run: the parts' engine poses equal, their kinematic copies' within
-    single precision's rounding (NaN where a part has none), on the spider, the scorpion
-    (its claws and tail are appendages, in numpy either way) and a spider whose front legs
-    have a joint fewer (padding slots with no copy). And each tick the copy recorded is the
-    copy posed: the engine's mocap bodies, posed by `pose`, hold the same poses."""
+    """kernels/display.py `record_poses`, as the recording's compiled call makes it
+    (kernels/record.py `record_row`), against `KinematicDisplay._record` (numpy), on every
+    tick of a 2 s run: the parts' engine poses equal, their kinematic copies' within single
+    precision's rounding (NaN where a part has none), on the spider, the scorpion (its claws
+    and tail are appendages, in numpy either way) and a spider whose front legs have a
+    joint fewer (padding slots with no copy). And each tick the copy recorded is the copy
+    posed: the engine's mocap bodies, posed by `pose`, hold the same poses."""
     from skitter.control.display import KinematicDisplay
 
     if creature == "spider3":
@@ -940,35 +941,39 @@ def test_compiled_recorded_poses_equal_numpy_on_every_tick(
 
         creature = str(test_leg_joints._three_jointed_front(tmp_path))
     sim = Simulation(load_run(scene, creature))
-    display: KinematicDisplay = sim.walkers[0].controller.display
-    compiled = display.compiled_record
-    assert compiled is not None
+    controller = sim.walkers[0].controller
+    display: KinematicDisplay = controller.display
+    assert sim._record_tables(sim.walkers[0]) is not None  # the compiled recording
     P = len(sim.backend.part_names)
-    compared = []
+    wanted: list[list[np.ndarray]] = []
 
-    def both(xpos: Any, xquat: Any, parts: Any, *args: Any) -> None:
-        *inputs, part_pos, part_quat, kin_pos, kin_quat = args
-        compiled(xpos, xquat, parts, *inputs, part_pos, part_quat, kin_pos, kin_quat)
-        body = sim.walkers[0].controller._placed()
+    def reference(sim: Simulation, *_: object) -> None:
+        # An after-tick hook added before the run's: the engine and the body as recorded.
+        xpos, xquat, parts = sim.backend.part_pose_tables()
         want = [np.zeros((P, n), np.float32) for n in (3, 4, 3, 4)]
-        display._record(body, xpos, xquat, parts, *want)
-        assert np.array_equal(part_pos, want[0]) and np.array_equal(part_quat, want[1])
-        assert np.array_equal(np.isnan(kin_pos), np.isnan(want[2]))
-        kept = ~np.isnan(want[2][:, 0])
-        assert np.allclose(kin_pos[kept], want[2][kept], rtol=0.0, atol=1e-6)
-        assert np.allclose(kin_quat[kept], want[3][kept], rtol=0.0, atol=1e-6)
-        compared.append(int(kept.sum()))
+        display._record(controller._placed(), xpos, xquat, parts, *want)
+        display.record_copies(controller._placed(), want[2], want[3])
+        wanted.append(want)
 
-    display.compiled_record = both
+    sim.hooks.after_tick.append(reference)
     result = sim.execute(2.0)
-    assert len(compared) >= 190 and min(compared) >= 1 + sim.chains.lengths.astype(bool).sum()
+    arrays = result.arrays
+    assert len(wanted) == len(arrays["t"]) >= 190
+    for k, (part_pos, part_quat, kin_pos, kin_quat) in enumerate(wanted):
+        assert np.array_equal(arrays["part_pos"][k], part_pos), k
+        assert np.array_equal(arrays["part_quat"][k], part_quat), k
+        assert np.array_equal(np.isnan(arrays["kin_part_pos"][k]), np.isnan(kin_pos)), k
+        kept = ~np.isnan(kin_pos[:, 0])
+        assert kept.sum() >= 1 + sim.chains.lengths.astype(bool).sum()
+        assert np.allclose(arrays["kin_part_pos"][k][kept], kin_pos[kept], rtol=0.0, atol=1e-6)
+        assert np.allclose(arrays["kin_part_quat"][k][kept], kin_quat[kept], rtol=0.0, atol=1e-6)
     # The last tick's copy, posed in the engine now, is the copy recorded.
-    sim.walkers[0].controller.pose_display()
+    controller.pose_display()
     _, _, kin_pos, kin_quat = sim.backend.part_poses()
     kept = ~np.isnan(kin_pos[:, 0])
-    assert np.array_equal(kept, ~np.isnan(result.arrays["kin_part_pos"][-1][:, 0]))
-    assert np.allclose(result.arrays["kin_part_pos"][-1][kept], kin_pos[kept], atol=1e-6)
-    assert np.allclose(result.arrays["kin_part_quat"][-1][kept], kin_quat[kept], atol=1e-6)
+    assert np.array_equal(kept, ~np.isnan(arrays["kin_part_pos"][-1][:, 0]))
+    assert np.allclose(arrays["kin_part_pos"][-1][kept], kin_pos[kept], atol=1e-6)
+    assert np.allclose(arrays["kin_part_quat"][-1][kept], kin_quat[kept], atol=1e-6)
 
 
 @pytest.mark.parametrize("scene", ["scorpion_slope", "ant_bridge"])

@@ -77,12 +77,14 @@ _POSES = (
 
 
 # The fields one compiled call writes each tick (kernels/record.py `record_row`), in its
-# order: all but the creature's part poses (display.py writes those).
+# order: all of them (the appendage and trunk copies' rows of the kinematic part poses are
+# display.py's to write after it).
 ROW_FIELDS = (
     "t", "body_pos", "body_quat", "kin_body_pos", "foot_pos", "kin_foot_pos", "foot_attached",
     "foot_surface", "anchor_pos", "support_pos", "momentum", "root_force", "grip_torque",
     "walking", "command", "kin_forward", "kin_q", "q", "appendage_q", "trunk_pos",
-    "support_quat", "scenery_pos", "scenery_quat", "cloth_pos",
+    "support_quat", "scenery_pos", "scenery_quat", "cloth_pos", "part_pos", "part_quat",
+    "kin_part_pos", "kin_part_quat",
 )  # fmt: skip
 
 
@@ -156,13 +158,11 @@ class Recorder:
         it: it is only seen).
 
         The row is written in one compiled call where the recorder has the engine's
-        tables, else by `add`; the part poses first, in the row it fills."""
+        tables, the part poses with it (the appendage and trunk copies' after), else by
+        `add`, the part poses first, in the row it fills."""
         w = sim.ticking
         r, i = self._rows, self.n
-        if r["part_pos"].size:
-            w.controller.record_poses(
-                r["part_pos"][i], r["part_quat"][i], r["kin_part_pos"][i], r["kin_part_quat"][i]
-            )
+        controller = w.controller
         if self._write_row is not None:
             if i + 1 >= self.capacity:  # momentum keeps one row more than the ticks
                 self._allocate(2 * self.capacity)
@@ -171,10 +171,16 @@ class Recorder:
                 state.foot_pos, state.support_pos, state.joint_q, state.segment_pos,
                 tick.kin_root_pos, tick.kin_root_rot, tick.kin_feet, tick.planted,
                 tick.anchors, tick.surface, tick.root_force, tick.grip_torque, tick.command,
-                tick.kin_q, tick.appendage_q, *self._tables,
+                tick.kin_q, tick.appendage_q, *self._tables, controller.record_inputs(),
             )  # fmt: skip
+            if controller.has_copies and r["part_pos"].size:
+                controller.record_copies(r["kin_part_pos"][i], r["kin_part_quat"][i])
             self.n += 1
             return
+        if r["part_pos"].size:
+            controller.record_poses(
+                r["part_pos"][i], r["part_quat"][i], r["kin_part_pos"][i], r["kin_part_quat"][i]
+            )
         world = sim.backend
         if r["support_quat"].size:
             r["support_quat"][i] = world.support_quats()

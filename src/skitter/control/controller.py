@@ -23,7 +23,7 @@ scene asks for the numpy references (`sim.kernels`); the engine is reached only 
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -51,6 +51,9 @@ from skitter.geometry import axis_angle_matrices, normalize
 from skitter.kinematics import LegChains
 from skitter.morphology import Morphology
 from skitter.posture import FootLayout, Posture, PostureFilter, posture_from_feet
+
+if TYPE_CHECKING:  # the kernels' module imports numba: a run need not
+    from skitter.kernels.display import RecordInputs
 
 __all__ = ["HybridController", "LegMode", "Tick"]
 
@@ -142,6 +145,7 @@ class HybridController:
         self.clearance = Clearance(morphology, rigid=not self.segment_legs.active)
         self.appendages = Appendages(morphology, backend)
         self.display = KinematicDisplay(backend, chains, self.appendages, self.trunk)
+        self.has_copies = self.display.has_copies  # appendage or trunk copies to record
         # Steps 3-6 in one compiled call on a rigid trunk (rigid_tick.py); the step-by-step
         # path below is its reference, and runs on a trunk with legs behind its root.
         self.rigid: RigidTick | None = None
@@ -361,6 +365,15 @@ class HybridController:
         """Write the creature's part poses and its kinematic copy's into these recorded
         rows (display.py `record`)."""
         self.display.record(self._placed(), part_pos, part_quat, kin_pos, kin_quat)
+
+    def record_inputs(self) -> RecordInputs:
+        """What the recording's compiled call needs to write the part poses and the
+        kinematic copy's root and legs (display.py `record_inputs`)."""
+        return self.display.record_inputs(self._placed())
+
+    def record_copies(self, kin_pos: np.ndarray, kin_quat: np.ndarray) -> None:
+        """Write the appendage and trunk copies' poses into these recorded rows."""
+        self.display.record_copies(self._placed(), kin_pos, kin_quat)
 
     # -- steering ------------------------------------------------------------------------
     def set_command(self, target: np.ndarray) -> None:

@@ -9,6 +9,8 @@ off; appendage and trunk copies, where a creature has them, in numpy.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from skitter.backend.interface import Backend
@@ -18,6 +20,9 @@ from skitter.control.trunk import TrunkTrain
 from skitter.geometry import matrix_to_quat
 from skitter.kernels import kernel
 from skitter.kinematics import LegChains
+
+if TYPE_CHECKING:  # the kernels' module imports numba: a run need not
+    from skitter.kernels.display import RecordInputs
 
 __all__ = ["KinematicDisplay"]
 
@@ -36,6 +41,8 @@ class KinematicDisplay:
         self.compiled = kernel("display", "leg_segments") if chains.compiled else None
         self.compiled_record = kernel("display", "record_poses") if chains.compiled else None
         self.rows = backend.copy_rows
+        # Whether the creature has appendage or trunk copies (`record_copies` poses them).
+        self.has_copies = bool(appendages.count or trunk.count)
         # The appendage and trunk copies recorded: their part rows and which of each
         # pose they take (resolved once; most have a part row for every copy).
         self._appendage_put = self._recorded(self.rows.appendages)
@@ -70,16 +77,27 @@ class KinematicDisplay:
     ) -> None:
         """Write the creature's part poses (P, 3), (P, 4) and its kinematic copy's as
         `pose` would leave them (NaN for parts without one) into these rows."""
+        if self.compiled_record is not None:  # kernels/display.py
+            self.compiled_record(*self.record_inputs(body), part_pos, part_quat, kin_pos, kin_quat)
+        else:
+            xpos, xquat, parts = self.backend.part_pose_tables()
+            self._record(body, xpos, xquat, parts, part_pos, part_quat, kin_pos, kin_quat)
+        self.record_copies(body, kin_pos, kin_quat)
+
+    def record_inputs(self, body: KinematicBody) -> RecordInputs:
+        """kernels/display.py `record_poses`' inputs for `body` now, all but the rows it
+        writes: the recording's own compiled call takes them (kernels/record.py)."""
         xpos, xquat, parts = self.backend.part_pose_tables()
         rows = self.rows
-        if self.compiled_record is not None:  # kernels/display.py
-            self.compiled_record(
-                xpos, xquat, parts, body.base_pos, body.base_rot, body.chain[0],
-                self.chains.lengths, body.posture.position, body.posture.rotation, rows.root,
-                rows.segments, part_pos, part_quat, kin_pos, kin_quat,
-            )  # fmt: skip
-        else:
-            self._record(body, xpos, xquat, parts, part_pos, part_quat, kin_pos, kin_quat)
+        return (
+            xpos, xquat, parts, body.base_pos, body.base_rot, body.chain[0],
+            self.chains.lengths, body.posture.position, body.posture.rotation, rows.root,
+            rows.segments,
+        )  # fmt: skip
+
+    def record_copies(self, body: KinematicBody, kin_pos: np.ndarray, kin_quat: np.ndarray) -> None:
+        """The appendage and trunk copies' poses, into these rows (`record` and the compiled
+        recording write the root's and the legs' first)."""
         if self.appendages.count:
             target, source = self._appendage_put
             pos, quat = self.appendages.copy_poses(body.posture)

@@ -18,7 +18,15 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["chain_poses", "frame_quats", "leg_segments", "record_poses", "warm_up"]
+__all__ = [
+    "RecordInputs",
+    "chain_poses",
+    "example_record_inputs",
+    "frame_quats",
+    "leg_segments",
+    "record_poses",
+    "warm_up",
+]
 
 
 @njit(cache=True, nogil=True)
@@ -218,6 +226,22 @@ def chain_poses(
     return starts, quats
 
 
+RecordInputs = tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+    np.ndarray, np.ndarray, int, np.ndarray,
+]  # fmt: skip
+
+
+def example_record_inputs() -> RecordInputs:
+    """`record_poses`' inputs but its rows, of the types every call passes: a root and one
+    one-link leg, in parts 1 and 2 of 3 bodies (kernels/record.py passes them on too)."""
+    return (
+        np.zeros((3, 3)), np.zeros((3, 4)), np.array([1, 2]), np.zeros((1, 3)),
+        np.eye(3)[None], np.zeros((1, 2, 3)), np.ones((1, 1)), np.zeros(3), np.eye(3), 0,
+        np.array([[1]]),
+    )  # fmt: skip
+
+
 def warm_up(only: str | None = None) -> None:
     """Build them for the argument types every call passes: one one-link leg. Only `only`
     where it names one of them (`kernels.kernel` asks for the one it hands out)."""
@@ -234,8 +258,4 @@ def warm_up(only: str | None = None) -> None:
         )  # fmt: skip
     if every or only == "record_poses":
         rows = np.zeros((2, 3), np.float32), np.zeros((2, 4), np.float32)
-        record_poses(
-            np.zeros((3, 3)), np.zeros((3, 4)), np.array([1, 2]), np.zeros((1, 3)),
-            np.eye(3)[None], np.zeros((1, 2, 3)), np.ones((1, 1)), np.zeros(3), np.eye(3), 0,
-            np.array([[1]]), *rows, *(np.zeros_like(r) for r in rows),
-        )  # fmt: skip
+        record_poses(*example_record_inputs(), *rows, *(np.zeros_like(r) for r in rows))

@@ -1,16 +1,21 @@
 """A control tick's recorded row, compiled: every per-tick array of the run's record written
 in one call (`Recorder.observe`), and the creature's momentum, which the row holds, from
-the engine's body velocities (`momentum`, `MujocoCreature.creature_momentum`).
+the engine's body velocities (`momentum`, `MujocoCreature.creature_momentum`). The parts'
+poses and their kinematic copies' are written in the same call, by kernels/display.py
+`record_poses` (its own call cost as much again as its work).
 
 The numpy reference is `Recorder.add` (copies, so equal to the bit) with the momentum from
 the engine's own subtree velocities (`mj_subtreeVel`): the same sum over the creature's
-bodies, m v at each body's centre of mass, in another order, so equal within rounding.
+bodies, m v at each body's centre of mass, in another order, so equal within rounding;
+and `KinematicDisplay.record` for the poses.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from skitter.kernels.display import RecordInputs, example_record_inputs, record_poses
 
 __all__ = ["momentum", "record_row", "warm_up"]
 
@@ -96,16 +101,28 @@ def record_row(
     body_mass: np.ndarray,
     creature_bodies: np.ndarray,
     centre: int,
+    poses: RecordInputs,
 ) -> None:
     """Row `i` of `rows` (recorder.py `ROW_FIELDS`, in that order) from the tick's state,
     what the controller decided, and the engine's poses (the supports', the moving scenery's,
-    the cloth's nodes) and body velocities (the creature's momentum)."""
+    the cloth's nodes, the creature's parts') and body velocities (the creature's
+    momentum). `poses` are `record_poses`' inputs but its rows
+    (`KinematicDisplay.record_inputs`)."""
     (
         t, body_pos, body_quat, kin_body_pos, foot_rows, kin_foot_pos, foot_attached,
         foot_surface, anchor_pos, support_rows, momentum_rows, root_force_rows, grip_rows,
         walking_rows, command_rows, kin_forward, kin_q_rows, q_rows, appendage_rows,
-        trunk_pos, support_quat, scenery_pos, scenery_quat, cloth_pos,
+        trunk_pos, support_quat, scenery_pos, scenery_quat, cloth_pos, part_pos, part_quat,
+        kin_part_pos, kin_part_quat,
     ) = rows  # fmt: skip
+    if part_pos.shape[1]:
+        xpos_, xquat_, parts, base_pos, base_rot, chain, lengths, kin_pos, kin_rot, root, legs = (
+            poses
+        )
+        record_poses(
+            xpos_, xquat_, parts, base_pos, base_rot, chain, lengths, kin_pos, kin_rot, root,
+            legs, part_pos[i], part_quat[i], kin_part_pos[i], kin_part_quat[i],
+        )  # fmt: skip
     t[i] = time
     walking_rows[i] = walking
     _row(body_pos, i, root_pos)
@@ -149,13 +166,14 @@ def example_rows(n: int, legs: int, joints: int) -> tuple[np.ndarray, ...]:
         np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, legs, joints), f8),
         np.zeros((n, legs, joints), f8), np.zeros((n, 0)), np.zeros((n, 1, 3)),
         np.zeros((n, 1, 4), f4), np.zeros((n, 0, 3), f4), np.zeros((n, 0, 4), f4),
-        np.zeros((n, 0, 3), f4),
+        np.zeros((n, 0, 3), f4), np.zeros((n, 2, 3), f4), np.zeros((n, 2, 4), f4),
+        np.zeros((n, 2, 3), f4), np.zeros((n, 2, 4), f4),
     )  # fmt: skip
 
 
 def warm_up(only: str | None = None) -> None:
     """Build them for the argument types every call passes: one one-joint leg on one
-    support, with no appendage, moving scenery or cloth."""
+    support, with no appendage, moving scenery or cloth, in two parts."""
     bodies = np.array([1], dtype=np.int64)
     none = np.zeros(0, dtype=np.int64)
     cvel, xipos, com, mass = np.zeros((2, 6)), np.zeros((2, 3)), np.zeros((2, 3)), np.ones(2)
@@ -168,5 +186,5 @@ def warm_up(only: str | None = None) -> None:
             np.zeros((1, 3)), np.zeros(1, np.bool_), np.zeros((1, 3)), np.zeros(1, np.int64),
             np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((1, 1)), np.zeros(0),
             np.zeros((2, 3)), np.zeros((2, 4)), bodies, none, np.zeros((0, 3)), cvel, xipos,
-            com, mass, bodies, 1,
+            com, mass, bodies, 1, example_record_inputs(),
         )  # fmt: skip
