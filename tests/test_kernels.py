@@ -739,10 +739,7 @@ def test_compiled_lift_off_equals_numpy_on_every_tick(scene: str) -> None:
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(stepping, "kernel", recording)
         sim = Simulation(load_run(scene))
-        controller = sim.walkers[0].controller
-        controller.stepper.compiled_clock = None  # every tick decides here
-        assert controller.rigid is not None
-        controller.rigid.walk_kernel = None  # (the one call's clock is the compiled one)
+        sim.walkers[0].controller.stepper.compiled_clock = None  # every tick decides here
         sim.execute(SECONDS)
     assert len(decisions) >= 200 and sum(decisions) > 10, (len(decisions), sum(decisions))
 
@@ -801,7 +798,6 @@ def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
     legs, clock = sim.walkers[0].controller.legs, stepper.clock
     compiled = stepper.compiled_clock
     assert compiled is not None
-    _two_calls(sim)
 
     def both(*args: Any) -> Any:
         landing, old, new, lift, landing_any, lifting, late = compiled(*args)
@@ -844,7 +840,6 @@ def test_searches_skipped_when_no_swing_is_late_change_nothing(scene: str) -> No
         stepper = sim.walkers[0].controller.stepper
         compiled = stepper.compiled_clock
         assert compiled is not None
-        _two_calls(sim)
         if not skip:
             stepper.compiled_clock = lambda *args, clock=compiled: (*clock(*args)[:6], True)
         arrays.append(sim.execute(SECONDS).arrays)
@@ -852,56 +847,6 @@ def test_searches_skipped_when_no_swing_is_late_change_nothing(scene: str) -> No
     for key in called:
         same_nan = skipped[key].dtype.kind == "f"
         assert np.array_equal(skipped[key], called[key], equal_nan=same_nan), key
-
-
-def _two_calls(sim: Simulation) -> None:
-    """The walking tick as `Stepper.advance` then `RigidTick.run`, each kernel called on its
-    own (what kernels/tick.py `walk_tick` runs in one call where no foot lands or lifts),
-    for the tests that look at one of them."""
-    rigid = sim.walkers[0].controller.rigid
-    assert rigid is not None and rigid.walk_kernel is not None
-    rigid.walk_kernel = None
-
-
-@pytest.mark.parametrize("scene", ["bridge", "thread", "grass", "steps", "wall_over"])
-def test_one_call_walking_tick_equals_the_steps_it_joins(scene: str) -> None:
-    """kernels/tick.py `walk_tick` (the gait clock, the late searches and steps 3-6 in one
-    call) against the same kernels called one by one (`Stepper.advance`, then
-    `RigidTick.run`): the same trajectory, to the bit. On most ticks the one call runs the
-    whole tick; where feet land or lift it hands the tick back untouched, and where a
-    search is lost (a gap; every late search over edges: wall_over) it hands back the
-    settling."""
-    from skitter.kernels import DONE, SETTLE, STEPS
-
-    arrays, seen = [], []
-    for joined in (True, False):
-        sim = Simulation(load_run(scene))
-        rigid = sim.walkers[0].controller.rigid
-        assert rigid is not None and rigid.walk_kernel is not None
-        if joined:
-            kernel_call = rigid.walk_kernel
-
-            def counted(*args: Any, call: Any = kernel_call) -> Any:
-                out = call(*args)
-                seen.append(out[0])
-                return out
-
-            rigid.walk_kernel = counted
-        else:
-            _two_calls(sim)
-        arrays.append(sim.execute(SECONDS).arrays)
-    joined_run, two_calls = arrays
-    for key in two_calls:
-        same_nan = two_calls[key].dtype.kind == "f"
-        assert np.array_equal(joined_run[key], two_calls[key], equal_nan=same_nan), key
-    ticks = len(joined_run["t"])
-    walked = int(joined_run["walking"].sum())
-    assert len(seen) == walked >= 0.8 * ticks
-    # Feet land or lift on a few ticks (a few a gait cycle), and the one call takes most.
-    assert 0 < seen.count(STEPS) < 0.4 * walked, seen.count(STEPS)
-    if scene == "wall_over":  # over edges every late search is settled in numpy
-        assert seen.count(SETTLE) > 0.05 * walked, seen.count(SETTLE)
-    assert seen.count(DONE) > 0.4 * walked, seen.count(DONE)
 
 
 @pytest.mark.parametrize("scene", ["bridge", "grass", "thread", "steps"])
@@ -915,7 +860,6 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
     sim = Simulation(load_run(scene))
     c = sim.walkers[0].controller
     assert c.rigid is not None
-    _two_calls(sim)
     compiled, legs, landing = c.rigid.aim_late, c.legs, c.landing
     searched = []
 

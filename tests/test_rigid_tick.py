@@ -84,8 +84,7 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
     sim = Simulation(load_run(scene))
     c = sim.walkers[0].controller
     assert c.rigid is not None
-    c.rigid.walk_kernel = None  # every tick through `run` (kernels/tick.py `walk_tick`
-    compiled_run = c.rigid.run  # calls the same `rigid_tick`: test_kernels.py holds it)
+    compiled_run = c.rigid.run
     compared: list[int] = []
 
     def both(body: Any, legs: Any, cycles: float, state: Any, tick: int, late: bool) -> Any:

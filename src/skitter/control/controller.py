@@ -191,23 +191,18 @@ class HybridController:
         body = self._placed()
         legs = self.legs
         self._ticks += 1
-        rigid = self.rigid
         # 1-2. The gait clock, touch-downs and lift-offs (in the last tick's frame).
-        ticked = None
         if walking:
             self.walk.follow(legs)
             self.segment_legs.steer(legs.direction, self.walk.own_direction)
-            if rigid is not None:  # where no foot lands or lifts, 1-6 in one compiled call
-                ticked = rigid.walk(body, legs, self.stepper, state, self._ticks)
-            if ticked is None:
-                self.stepper.advance(legs, body.target, body.posture, self._ticks)
+            self.stepper.advance(legs, body.target, body.posture, self._ticks)
         # 3-6. Foot targets, posture, IK and drive: in one compiled call on a rigid trunk.
         # (The touch-downs and lift-offs of this tick are done: the legs planted now stay.)
-        if rigid is not None:
-            if ticked is None:
-                late = self.stepper.late_swings if walking else True  # a swing may search
-                ticked = rigid.run(body, legs, self.clock.cycles, state, self._ticks, late)
-            kin_feet, force, planted, anchors, surface = ticked
+        if self.rigid is not None:
+            late = self.stepper.late_swings if walking else True  # a swing may search
+            kin_feet, force, planted, anchors, surface = self.rigid.run(
+                body, legs, self.clock.cycles, state, self._ticks, late
+            )
             self.trunk.update(body.posture)
         else:
             planted = legs.planted

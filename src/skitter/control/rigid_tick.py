@@ -19,11 +19,10 @@ from skitter.control.clearance import Clearance
 from skitter.control.drive import BodyFollow, JointDrive
 from skitter.control.legs import SWING, LegState
 from skitter.control.params import IK_SWEEPS, StepParams
-from skitter.control.stepping import Stepper
 from skitter.control.swing import Swings
 from skitter.footholds import FAN_COS_SIN
 from skitter.geometry import clamp
-from skitter.kernels import SETTLE, STEPS, kernel
+from skitter.kernels import kernel
 from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter
 
@@ -73,13 +72,6 @@ class RigidTick:
         # then the late searches are numpy's).
         self.ray_tables = backend.ray_tables(cloth=False)
         self.foothold_tables = backend.foothold_tables()
-        # The walking tick's clock and searches with steps 3-6 (None: a cloth to see, or
-        # no caster: `run` after `Stepper.advance` on every tick).
-        self.walk_kernel = (
-            kernel("tick", "walk_tick")
-            if self.foothold_tables is not None and self.ray_tables is not None
-            else None
-        )
         c = clearance
         self.clear = (
             np.ascontiguousarray(c.centre, np.float64), c.keep.astype(np.float64),
@@ -104,11 +96,17 @@ class RigidTick:
         (the gait clock's kernel says so: kernels/stepping.py `clock`), and the compiled
         searches are not called."""
         target = body.target
-        geometry = self.foothold_tables
+        geometry, tables = self.foothold_tables, self.ray_tables
         if geometry is not None and late:  # the late searches in one compiled call too
-            searched = self.aim_late(*self._aim_args(legs, target, cycles, tick, geometry))
-            which, ends, found, point, lost = searched
-            landing = self.swings.landing
+            landing, p = self.swings.landing, self.params
+            which, ends, found, point, lost = self.aim_late(
+                legs.mode, legs.swing_start, cycles, self.span, tick, target.position,
+                target.rotation, target.up,
+                p.footholds, legs.stride, legs.direction, landing.chains.attach,
+                landing.side, landing.reach, p.step_height, p.search_depth, p.clearance,
+                legs.anchor_body, legs.held_by_distance, legs.hold_found, legs.hold_point,
+                legs.hold_body, legs.touch_adjust, FAN_COS_SIN, *geometry,
+            )  # fmt: skip
             if np.count_nonzero(lost) or landing.over_edges:  # a gap, an edge: landing.py
                 landing.settle(legs, which, ends, target, found, point, lost)
         elif geometry is None:
@@ -116,71 +114,17 @@ class RigidTick:
             if len(swing):
                 u = clamp((cycles - legs.swing_start[swing]) / self.span, 0.0, 1.0)
                 self.swings.aim_late(legs, swing, u, target, tick)
-        return self._steps(body, legs, cycles, state)
-
-    def walk(
-        self, body: KinematicBody, legs: LegState, stepper: Stepper, state: DynamicState, tick: int
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-        """A walking tick's steps 1-6 in one compiled call (kernels/tick.py `walk_tick`):
-        the gait clock, the late searches, then `run`'s, as `Stepper.advance` and `run`
-        would run them. None where a foot lands or lifts this tick: nothing was changed, and
-        the caller runs those two. Returns what `run` returns."""
-        geometry, walk_kernel = self.foothold_tables, self.walk_kernel
-        if geometry is None or walk_kernel is None:
-            return None
-        clock, p, target = stepper.clock, self.params, body.target
-        cycles = clock.cycles + p.dt / clock.period  # as Stepper.advance moves it
-        status, late, searched, ticked = walk_kernel(
-            (
-                legs.mode, legs.swing_start, clock.cycles, cycles, tick, clock.offsets,
-                clock.duty, legs.feet, target.position, target.rotation, p.footholds,
-                legs.stride, p.max_stride,
-            ),
-            self._aim_args(legs, target, cycles, tick, geometry),
-            self.swings.landing.over_edges,
-            self._tick_args(body, legs, cycles, state),
-        )  # fmt: skip
-        if status == STEPS:
-            return None
-        clock.cycles, stepper.stalled, stepper.late_swings = cycles, 0.0, late
-        if status == SETTLE:  # a gap, an edge: landing.py, then steps 3-6
-            which, ends, found, point, lost = searched
-            self.swings.landing.settle(legs, which, ends, target, found, point, lost)
-            return self._steps(body, legs, cycles, state)
-        return self._put_back(body, legs, ticked)
-
-    def _steps(
-        self, body: KinematicBody, legs: LegState, cycles: float, state: DynamicState
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Steps 3-6 by kernels/tick.py `rigid_tick`, its searches done."""
-        return self._put_back(
-            body, legs, self.run_kernel(*self._tick_args(body, legs, cycles, state))
-        )
-
-    def _aim_args(
-        self, legs: LegState, target: Posture, cycles: float, tick: int, geometry: tuple
-    ) -> tuple:
-        """kernels/landing.py `aim_late`'s arguments."""
-        landing, p = self.swings.landing, self.params
-        return (
-            legs.mode, legs.swing_start, cycles, self.span, tick, target.position,
-            target.rotation, target.up, p.footholds, legs.stride, legs.direction,
-            landing.chains.attach, landing.side, landing.reach, p.step_height, p.search_depth,
-            p.clearance, legs.anchor_body, legs.held_by_distance, legs.hold_found,
-            legs.hold_point, legs.hold_body, legs.touch_adjust, FAN_COS_SIN, *geometry,
-        )  # fmt: skip
-
-    def _tick_args(
-        self, body: KinematicBody, legs: LegState, cycles: float, state: DynamicState
-    ) -> tuple:
-        """kernels/tick.py `rigid_tick`'s arguments, at the gait's `cycles`."""
-        target, joints, follow = body.target, self.joints.integral, self.follow
-        return (
+        joints, follow = self.joints.integral, self.follow
+        (
+            feet, position, forward, up, line, frame, k_pos, k_fwd, k_up, k_frame,
+            q, points, joint_axes, base_pos, base_rot, reached, _targets, force, planted,
+            anchors, surface,
+        ) = self.run_kernel(
             target.position, target.rotation, legs.mode, legs.feet, legs.free_feet,
             legs.anchor_body, legs.anchor_local, legs.hold_rel, legs.swing_start, cycles,
             self.span, legs.stride,
             legs.direction, legs.liftoff_offset, legs.touch_adjust, legs.search_left,
-            *self.swing_constants, self.ray_tables, self.xpos, self.xmat, *self.layout,
+            *self.swing_constants, tables, self.xpos, self.xmat, *self.layout,
             target.forward, body.start_up, self.smoothing.state, self.smoothing.factor,
             *self.chain_tables, body.q, body.q_before, IK_SWEEPS, self.params.ik_tolerance,
             state.joint_q, joints.integral, self.joints.i_ratio, joints.limit,
@@ -189,17 +133,6 @@ class RigidTick:
             follow.vertical, follow.weight_feedforward, body.posture.position,
             body.posture.rotation, *self.clear, legs.surface, *self.drive,
         )  # fmt: skip
-
-    @staticmethod
-    def _put_back(
-        body: KinematicBody, legs: LegState, ticked: tuple
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """`rigid_tick`'s result put where the step-by-step path leaves it; `run`'s return."""
-        (
-            feet, position, forward, up, line, frame, k_pos, k_fwd, k_up, k_frame,
-            q, points, joint_axes, base_pos, base_rot, reached, _targets, force, planted,
-            anchors, surface,
-        ) = ticked  # fmt: skip
         legs.feet = feet
         body.target = Posture(position, forward, up, line, frame)
         body.posture = Posture(k_pos, k_fwd, k_up, frame=k_frame)

@@ -17,27 +17,11 @@ import numpy as np
 
 from skitter.errors import ConfigError
 
-__all__ = [
-    "CROSSED",
-    "DONE",
-    "DROPPED",
-    "LEFT",
-    "MODULES",
-    "OK",
-    "ROLLED",
-    "SETTLE",
-    "STEPS",
-    "kernel",
-]
+__all__ = ["CROSSED", "DROPPED", "LEFT", "MODULES", "OK", "ROLLED", "kernel"]
 
 # The run checks' verdicts (kernels/status.py gives them, watch.py reads them), here where
 # reading them needs no numba: the numpy references run without it.
 OK, LEFT, CROSSED, DROPPED, ROLLED = 0, 1, 2, 3, 4
-# How far a walking tick's one call went (kernels/tick.py `walk_tick`, rigid_tick.py reads
-# it): the whole tick; stopped before the clock moved, feet landing or lifting
-# (`Stepper.advance` takes the tick); stopped after the late searches, some to be settled
-# in numpy (`Landing.settle`, then `rigid_tick`).
-DONE, STEPS, SETTLE = 0, 1, 2
 
 # Every kernel module (each has a `warm_up`); `python -m skitter.kernels` builds them all.
 MODULES = (

@@ -18,7 +18,7 @@ from skitter.kernels.footholds import Narrow, find, nearest
 from skitter.kernels.rays import Tables, example_tables, hits
 from skitter.kernels.stepping import late_in_swing
 
-__all__ = ["aim", "aim_late", "example_narrow", "warm_up"]
+__all__ = ["aim", "aim_late", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -201,20 +201,15 @@ def aim_late(
     return which, ends, found, point, lost
 
 
-def example_narrow(tables: Tables) -> Narrow:
-    """No narrow support, in the types every call passes, beside the caster's `tables`."""
-    return (
-        np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0),
-        np.zeros(0), tables[5], tables[6],
-    )  # fmt: skip
-
-
 def warm_up(only: str | None = None) -> None:
     """Build it for the argument types every call passes: one leg over a box. Only `only` where
     it names one of them (`kernels.kernel` asks for the one it hands out)."""
     every = only not in ("aim", "aim_late")
     tables = example_tables()
-    no_narrow = example_narrow(tables)
+    no_narrow = (
+        np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0),
+        np.zeros(0), tables[5], tables[6],
+    )  # fmt: skip
     one = np.zeros(1, dtype=np.int64)
     fan = np.array([[1.0, 0.0], [0.8, 0.6]])
     if every or only == "aim":

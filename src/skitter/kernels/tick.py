@@ -12,10 +12,6 @@ The numpy reference is the controller's own step-by-step path with the kernels o
 `JointDrive.drive`, `BodyFollow.force`. This calls the same compiled kernels those steps
 call when compiled, in the same order, so it equals them to the bit; the tests hold both
 to the reference.
-
-On most walking ticks no foot lands or lifts, and the late foothold searches find what
-they look for: then the gait clock and those searches run in the same call (`walk_tick`),
-as `Stepper.advance` and `RigidTick.run` would run them one after the other.
 """
 
 from __future__ import annotations
@@ -23,28 +19,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from skitter.kernels import DONE, SETTLE, STEPS
 from skitter.kernels.ccd import pose_legs
 from skitter.kernels.drive import body_force, joint_targets
-from skitter.kernels.landing import aim_late, example_narrow
 from skitter.kernels.posture import _dot, _frame, _unit, follow_feet
 from skitter.kernels.rays import Tables, example_tables, hits
-from skitter.kernels.stepping import clock
 from skitter.kernels.swing import arc_points, clear_moves
 
-__all__ = [
-    "DONE",
-    "HANGING",
-    "PLANTED",
-    "SEARCH",
-    "SETTLE",
-    "STEPS",
-    "SWING",
-    "rigid_tick",
-    "root_floor",
-    "walk_tick",
-    "warm_up",
-]
+__all__ = ["HANGING", "PLANTED", "SEARCH", "SWING", "rigid_tick", "root_floor", "warm_up"]
 
 # control/legs.py LegMode, as the kernel reads it.
 PLANTED, HANGING, SWING, SEARCH = 0, 1, 2, 3
@@ -322,45 +303,8 @@ def rigid_tick(
     )  # fmt: skip
 
 
-@njit(cache=True, nogil=True)
-def _not_ticked() -> tuple[
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray,
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-]:  # fmt: skip
-    """Empty arrays of `rigid_tick`'s result's types, where `walk_tick` stops before it."""
-    v, m, c = np.empty(0), np.empty((0, 0)), np.empty((0, 0, 0))
-    planted, under = np.empty(0, dtype=np.bool_), np.empty(0, dtype=np.int64)
-    return m, v, v, v, 0.0, m, v, v, v, m, m, c, c, m, c, m, m, v, planted, m, under
-
-
-@njit(cache=True, nogil=True)
-def walk_tick(clock_args: tuple, aim_args: tuple, over_edges: bool, tick_args: tuple) -> tuple:
-    """A walking tick on a rigid trunk in one call: the gait clock (kernels/stepping.py
-    `clock` on `clock_args`), the late foothold searches where a swing may search
-    (kernels/landing.py `aim_late` on `aim_args`), then `rigid_tick` on `tick_args`, at
-    the clock's new time. Returns how far it went (`DONE`, `STEPS`, `SETTLE`), whether a
-    swing may search (the clock's), the searches' result (empty where none ran) and
-    `rigid_tick`'s (empty where it did not run).
-
-    It stops with `STEPS` where a foot lands or lifts, before anything is written: the
-    caller then runs `Stepper.advance`, which runs the clock again. It stops with `SETTLE`
-    after the searches where some are lost, or with `over_edges`: the caller settles them
-    (`Landing.settle`) and runs `rigid_tick`."""
-    _, _, _, _, any_landing, lifting, late = clock(*clock_args)
-    which, ends = np.empty(0, dtype=np.int64), np.empty((0, 3))
-    found, point, lost = np.empty(0, dtype=np.bool_), np.empty((0, 3)), np.empty(0, dtype=np.bool_)
-    if any_landing or lifting:
-        return STEPS, late, (which, ends, found, point, lost), _not_ticked()
-    if late:
-        which, ends, found, point, lost = aim_late(*aim_args)
-        if over_edges or lost.any():
-            return SETTLE, late, (which, ends, found, point, lost), _not_ticked()
-    return DONE, late, (which, ends, found, point, lost), rigid_tick(*tick_args)
-
-
 def warm_up(only: str | None = None) -> None:
-    """Build them for the argument types every call passes: one one-joint leg over a box,
+    """Build it for the argument types every call passes: one one-joint leg over a box,
     in swing."""
     tables = example_tables()
     eye = np.eye(3)
@@ -368,7 +312,7 @@ def warm_up(only: str | None = None) -> None:
     axes = np.ones((1, 1, 3)) / np.sqrt(3.0)
     idx = np.zeros(1, dtype=np.int64)
     v = np.zeros(3)
-    tick_args = (
+    rigid_tick(
         np.array([0.0, 0.0, 0.3]), eye, np.full(1, SWING, dtype=np.int64), one3.copy(),
         np.array([[0.0, 0.0, 0.3]]), idx, one3, one3, np.zeros(1), 0.25, 0.5, np.ones(1), one3,
         one3, one3, np.zeros(1), one3, 0.01, 0.01, 1e-3, 5e-3, tables, np.zeros((1, 3)),
@@ -381,19 +325,3 @@ def warm_up(only: str | None = None) -> None:
         np.array([0.0, 0.0, 0.3]), eye, np.zeros((1, 3)), np.full(1, 0.01), 0.05, 0.2,
         np.full(1, -1, dtype=np.int64), np.zeros(1), idx.reshape(1, 1), np.zeros((1, 3)), 0,
     )  # fmt: skip
-    if only != "walk_tick":
-        rigid_tick(*tick_args)
-    if only not in (None, "walk_tick"):
-        return
-    mode, swing_start, t_pos, t_rot = tick_args[2], tick_args[8], tick_args[0], tick_args[1]
-    clock_args = (
-        mode, swing_start, 0.25, 0.26, 0, np.zeros(1), 0.5, one3.copy(), t_pos, t_rot, one3,
-        np.ones(1), 0.1,
-    )  # fmt: skip
-    aim_args = (
-        mode, swing_start, 0.26, 0.5, 0, t_pos, t_rot, np.array([0.0, 0.0, 1.0]), one3,
-        np.ones(1), one3, one3, np.ones(1), np.full(1, 0.3), 0.02, 0.02, 1e-3, idx,
-        np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_), one3.copy(), idx.copy(),
-        one3.copy(), np.array([[1.0, 0.0], [0.8, 0.6]]), tables, example_narrow(tables),
-    )  # fmt: skip
-    walk_tick(clock_args, aim_args, False, tick_args)
