@@ -23,7 +23,7 @@ from numba import njit
 __all__ = ["pose_legs", "solve_local", "warm_up"]
 
 
-@njit(nogil=True)
+@njit(nogil=True, inline="always")
 def _rotation(a0: float, a1: float, a2: float, s: float, c: float, R: np.ndarray) -> None:
     """R = aa' + s [a]x + c (I - aa'), into the (3, 3) `R`."""
     t = 1.0 - c
@@ -66,7 +66,7 @@ def _chain(
                     F[i, j] = G[i, j]
 
 
-@njit(nogil=True)
+@njit(nogil=True, inline="always")
 def _distances(feet: np.ndarray, targets: np.ndarray, error: np.ndarray) -> None:
     """Each foot's distance to its target (rows of (L, 3) arrays) into `error` (L,)."""
     for l in range(feet.shape[0]):  # noqa: E741
@@ -76,7 +76,7 @@ def _distances(feet: np.ndarray, targets: np.ndarray, error: np.ndarray) -> None
         error[l] = math.hypot(math.hypot(dx, dy), dz)
 
 
-@njit(nogil=True)
+@njit(nogil=True, inline="always")
 def _should_stop(error: np.ndarray, tolerance: float) -> bool:
     """`not error.max() > tolerance`, NaN included (numpy's max propagates a NaN)."""
     over = False
@@ -225,7 +225,7 @@ def pose_legs(
             guess[l, k] = min(max(2.0 * q[l, k] - q_before[l, k], lo[l, k]), hi[l, k])
     no_points = np.zeros((L, J + 1, 3))
     no_axes = np.zeros((L, J, 3))
-    q_new, points, joint_axes, _, _ = solve_local(
+    q_new, points, joint_axes, _errors, _sweeps = solve_local(
         axes, lengths, lo, hi, local, guess, False, no_points, no_axes, max_iterations, tolerance
     )
     reached = np.empty((L, 3))

@@ -170,7 +170,7 @@ def find(
     path, cast = entries_and_rays(
         starts, ends, tolerance, 0.0, (origin[ray_rows], down, 2.0 * span), tables
     )
-    blocked, distance, _, _, _, direction, _ = path
+    blocked, distance, _point, _body, _normal, direction, _free = path
     below_distance = np.full(n, np.inf)
     below_body = np.zeros(n, dtype=np.int64)
     below_point = origin.copy()

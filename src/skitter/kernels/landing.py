@@ -101,13 +101,13 @@ def aim(
         for r in range(rows.shape[0]):
             origins[r] = point[rows[r]] + up * step_height
             down[r] = -up
-        dist, _, _, normal = hits(origins, down, tables, 2.0 * step_height)
+        dist, _bodies, _points, normal = hits(origins, down, tables, 2.0 * step_height)
         for r in range(rows.shape[0]):
             facing = normal[r, 0] * up[0] + normal[r, 1] * up[1] + normal[r, 2] * up[2]
             deep[rows[r]] = not np.isfinite(dist[r]) or facing < 0.5
     rows = np.nonzero(deep)[0]
     if rows.shape[0]:
-        on_narrow, _, _ = nearest(point[rows], clearance, narrow)
+        on_narrow, _nearest, _gaps = nearest(point[rows], clearance, narrow)
         for r in range(rows.shape[0]):
             deep[rows[r]] = not on_narrow[r]
     lost = np.empty(n, dtype=np.bool_)

@@ -118,7 +118,7 @@ def _normalized(n0: float, n1: float, n2: float) -> tuple[float, float, float]:
     return n0 * inverse, n1 * inverse, n2 * inverse
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _ray_geom(
     kind: int,
     pos: np.ndarray,

@@ -44,7 +44,7 @@ def momentum(
     return out
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _rows(dest: np.ndarray, i: int, src: np.ndarray) -> None:
     """Row `i` of `dest` (n, K, C) from `src` (K, C), cast to `dest`'s type."""
     for k in range(src.shape[0]):
@@ -52,14 +52,14 @@ def _rows(dest: np.ndarray, i: int, src: np.ndarray) -> None:
             dest[i, k, j] = src[k, j]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _row(dest: np.ndarray, i: int, src: np.ndarray) -> None:
     """Row `i` of `dest` (n, K) from `src` (K,), cast to `dest`'s type."""
     for k in range(src.shape[0]):
         dest[i, k] = src[k]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _taken(dest: np.ndarray, i: int, table: np.ndarray, ids: np.ndarray) -> None:
     """Row `i` of `dest` (n, K, C) from the rows `ids` (K,) of `table`."""
     for k in range(ids.shape[0]):

@@ -71,12 +71,14 @@ def check(
                 starts[k, j] = last[rows[k], j]
                 ends[k, j] = poses[rows[k], j]
         direction, length, origin, reach = segments(starts, ends, 0.0)
-        dist, _, normal = cast(origin, direction, tables, reach)
+        dist, _bodies, normal = cast(origin, direction, tables, reach)
         for k in range(dist.shape[0]):
             if dist[k] < 0.0:
                 dist[k] = np.inf
         tolerance = np.zeros(rows.shape[0])
-        blocked, _, entered = entries(starts, ends, direction, length, tolerance, 0.0, dist, normal)
+        blocked, _distance, entered = entries(
+            starts, ends, direction, length, tolerance, 0.0, dist, normal
+        )
         for k in range(rows.shape[0]):
             if blocked[k]:
                 crossed[rows[k]] = True

@@ -29,7 +29,7 @@ def clear_moves(
     that face, slid along it as far as a free move gets. Returns the targets to use and
     which of them are known free. Cloths are not seen (a foot presses one aside)."""
     n = starts.shape[0]
-    blocked, distance, point, _, normal, direction, _ = first_entry(
+    blocked, distance, point, _body, normal, direction, _free = first_entry(
         starts, targets, np.full(n, slack), clearance, tables
     )
     out = targets.copy()

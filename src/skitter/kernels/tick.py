@@ -149,7 +149,7 @@ def root_floor(
             )
             origins[k, i] = centre + above * rotation[i, 2]
             down[k, i] = -rotation[i, 2]
-    dist, _, _, _ = hits(origins, down, tables, reach)
+    dist, _bodies, _points, _normals = hits(origins, down, tables, reach)
     worst = -np.inf
     for k in range(K):
         if np.isfinite(dist[k]):
