@@ -331,8 +331,7 @@ class MujocoCreature:
         )  # fmt: skip
         # Each leg's joint slots' qpos columns and actuators (L, J), -1 in a slot it lacks.
         self._joint_slots = self._slots(handle.joint_qpos)
-        actuators = self._slots(handle.actuators)
-        self._drive_tables = (d.ctrl, actuators, d.xfrc_applied[:, :3], int(handle.root_body))
+        self._actuator_slots = self._slots(handle.actuators)
         self._read_kernel: Callable[..., Any] | None = None  # kernels/state.py, at first use
         self._support_points = world.support_point_ids
         # Its bodies (the root and everything under it, parents first) and the mocap body
@@ -503,7 +502,9 @@ class MujocoCreature:
         self.world.ctrl[self.handle.actuators] = self._real(q)
 
     def drive_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-        return self._drive_tables
+        # The arrays `set_joint_targets` and `apply_root_force` write.
+        world = self.world
+        return world.ctrl, self._actuator_slots, world.forces, int(self.handle.root_body)
 
     def set_appendage_targets(self, q: np.ndarray) -> None:
         self.world.ctrl[self.handle.app_actuators] = q

@@ -77,20 +77,22 @@ class KinematicDisplay:
     ) -> None:
         """Write the creature's part poses (P, 3), (P, 4) and its kinematic copy's as
         `pose` would leave them (NaN for parts without one) into these rows."""
+        xpos, xquat, parts = self.backend.part_pose_tables()
         if self.compiled_record is not None:  # kernels/display.py
-            self.compiled_record(*self.record_inputs(body), part_pos, part_quat, kin_pos, kin_quat)
+            self.compiled_record(
+                xpos, xquat, *self.record_inputs(body), part_pos, part_quat, kin_pos, kin_quat
+            )
         else:
-            xpos, xquat, parts = self.backend.part_pose_tables()
             self._record(body, xpos, xquat, parts, part_pos, part_quat, kin_pos, kin_quat)
         self.record_copies(body, kin_pos, kin_quat)
 
     def record_inputs(self, body: KinematicBody) -> RecordInputs:
-        """kernels/display.py `record_poses`' inputs for `body` now, all but the rows it
-        writes: the recording's own compiled call takes them (kernels/record.py)."""
-        xpos, xquat, parts = self.backend.part_pose_tables()
+        """kernels/display.py `record_poses`' inputs for `body` now, all but the engine's
+        frames (`Backend.part_pose_tables`) and the rows it writes: the recording's own
+        compiled call takes them (kernels/record.py)."""
         rows = self.rows
         return (
-            xpos, xquat, parts, body.base_pos, body.base_rot, body.chain[0],
+            self.backend.part_pose_tables()[2], body.base_pos, body.base_rot, body.chain[0],
             self.chains.lengths, body.posture.position, body.posture.rotation, rows.root,
             rows.segments,
         )  # fmt: skip

@@ -117,7 +117,7 @@ class RigidTick:
         joints, follow = self.joints.integral, self.follow
         (
             feet, position, forward, up, line, frame, k_pos, k_fwd, k_up, k_frame,
-            q, points, joint_axes, base_pos, base_rot, reached, _targets, force, planted,
+            q, points, joint_axes, base_pos, base_rot, reached, force, planted,
             anchors, surface,
         ) = self.run_kernel(
             target.position, target.rotation, legs.mode, legs.feet, legs.free_feet,

@@ -227,18 +227,18 @@ def chain_poses(
 
 
 RecordInputs = tuple[
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-    np.ndarray, np.ndarray, int, np.ndarray,
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int,
+    np.ndarray,
 ]  # fmt: skip
 
 
 def example_record_inputs() -> RecordInputs:
-    """`record_poses`' inputs but its rows, of the types every call passes: a root and one
-    one-link leg, in parts 1 and 2 of 3 bodies (kernels/record.py passes them on too)."""
+    """`record_poses`' inputs but the engine's frames and its rows, of the types every call
+    passes: a root and one one-link leg, in parts 1 and 2 of 3 bodies (kernels/record.py
+    passes them on too)."""
     return (
-        np.zeros((3, 3)), np.zeros((3, 4)), np.array([1, 2]), np.zeros((1, 3)),
-        np.eye(3)[None], np.zeros((1, 2, 3)), np.ones((1, 1)), np.zeros(3), np.eye(3), 0,
-        np.array([[1]]),
+        np.array([1, 2]), np.zeros((1, 3)), np.eye(3)[None], np.zeros((1, 2, 3)),
+        np.ones((1, 1)), np.zeros(3), np.eye(3), 0, np.array([[1]]),
     )  # fmt: skip
 
 
@@ -258,4 +258,7 @@ def warm_up(only: str | None = None) -> None:
         )  # fmt: skip
     if every or only == "record_poses":
         rows = np.zeros((2, 3), np.float32), np.zeros((2, 4), np.float32)
-        record_poses(*example_record_inputs(), *rows, *(np.zeros_like(r) for r in rows))
+        record_poses(
+            np.zeros((3, 3)), np.zeros((3, 4)), *example_record_inputs(), *rows,
+            *(np.zeros_like(r) for r in rows),
+        )  # fmt: skip

@@ -106,8 +106,8 @@ def record_row(
     """Row `i` of `rows` (recorder.py `ROW_FIELDS`, in that order) from the tick's state,
     what the controller decided, and the engine's poses (the supports', the moving scenery's,
     the cloth's nodes, the creature's parts') and body velocities (the creature's
-    momentum). `poses` are `record_poses`' inputs but its rows
-    (`KinematicDisplay.record_inputs`)."""
+    momentum). `poses` are `record_poses`' inputs but the engine's frames (`xpos`,
+    `xquat`, these) and its rows (`KinematicDisplay.record_inputs`)."""
     (
         t, body_pos, body_quat, kin_body_pos, foot_rows, kin_foot_pos, foot_attached,
         foot_surface, anchor_pos, support_rows, momentum_rows, root_force_rows, grip_rows,
@@ -116,11 +116,9 @@ def record_row(
         kin_part_pos, kin_part_quat,
     ) = rows  # fmt: skip
     if part_pos.shape[1]:
-        xpos_, xquat_, parts, base_pos, base_rot, chain, lengths, kin_pos, kin_rot, root, legs = (
-            poses
-        )
+        parts, base_pos, base_rot, chain, lengths, kin_pos, kin_rot, root, legs = poses
         record_poses(
-            xpos_, xquat_, parts, base_pos, base_rot, chain, lengths, kin_pos, kin_rot, root,
+            xpos, xquat, parts, base_pos, base_rot, chain, lengths, kin_pos, kin_rot, root,
             legs, part_pos[i], part_quat[i], kin_part_pos[i], kin_part_quat[i],
         )  # fmt: skip
     t[i] = time

@@ -228,7 +228,7 @@ def rigid_tick(
 ) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray,
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
 ]:  # fmt: skip
     """Steps 3-6 of `HybridController.tick` on a rigid trunk, from the last tick's target
     pose `t_pos`, `t_rot`, `t_forward`, at the gait's `cycles` (each swing's progress from
@@ -239,12 +239,12 @@ def rigid_tick(
     posture filter's `filtered`, both integrals and `prev_kin_pos`. Returns the feet (L, 3);
     the target's position, forward, up, line weight and frame; the kinematic (filtered)
     position, forward, up and frame; the angles (L, J), the chain's points and axes, the
-    bases' positions and frames, the feet reached; the joint targets (L, J) and the body
-    force (3,); for the tick's record, which legs are planted (L,), their feet (L, 3, NaN
-    elsewhere) and the surface under each (L,: `surface`'s, -1 elsewhere), as
-    `HybridController.tick` takes them in numpy.
+    bases' positions and frames, the feet reached; the body force (3,); for the tick's
+    record, which legs are planted (L,), their feet (L, 3, NaN elsewhere) and the surface
+    under each (L,: `surface`'s, -1 elsewhere), as `HybridController.tick` takes them in
+    numpy.
 
-    The joint targets and the force are also written where the engine reads them
+    The joint targets and the force are written where the engine reads them
     (`Backend.drive_tables`): `ctrl` at each joint slot's `actuators` (-1: none), and
     `forces` at `root_body`, as `set_joint_targets` and `apply_root_force` write them."""
     floor_height = root_floor(
@@ -299,7 +299,7 @@ def rigid_tick(
             under[leg] = surface[leg]
     return (
         feet, position, fwd, up, line, t_frame, k_pos, k_fwd, k_up, k_frame, q_new, points,
-        joint_axes, base_pos, base_rot, reached, targets, force, planted, anchors, under,
+        joint_axes, base_pos, base_rot, reached, force, planted, anchors, under,
     )  # fmt: skip
 
 
