@@ -88,7 +88,8 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
     compared: list[int] = []
 
     def both(body: Any, legs: Any, cycles: float, state: Any, tick: int, late: bool) -> Any:
-        before, kept = _state(c), replace(body)
+        # (The angles two ticks back are in the slab this tick writes: rigid_tick.py.)
+        before, kept = _state(c), replace(body, q_before=body.q_before.copy())
         planted_before = legs.planted
         # (Where no swing is `late`, the searches are skipped; the reference's search here
         # finds none to search.)
@@ -146,3 +147,31 @@ def test_seam_check_takes_either_body_only_where_the_point_lies_on_both() -> Non
     both = np.array([first]), np.array([second])
     assert len(body_differences(b, *both, middle[None])) == 1
     assert len(body_differences(b, both[0], both[0], middle[None])) == 0
+
+
+def test_a_ticks_arrays_hold_their_values_through_the_next_tick() -> None:
+    """The compiled tick writes its results into one of two slabs in turn (rigid_tick.py
+    `TickOut`): what a tick handed out is still what it was after the next tick, and the
+    next tick's angles start from it (`q_before`); the tick after that writes it again."""
+    sim = Simulation(load_run("bridge"))
+    c = sim.walkers[0].controller
+    assert c.rigid is not None
+    kept: list[tuple[Any, list[np.ndarray]]] = []
+    checked = []
+
+    def after_tick(sim: Simulation, state: Any, tick: Any, walking: bool) -> None:
+        body = c._placed()
+        if kept:
+            last, copies = kept[-1]
+            for got, want in zip(last, copies, strict=True):
+                assert np.array_equal(np.asarray(got), want, equal_nan=True)
+            assert np.array_equal(body.q_before, copies[8])  # kin_q: the IK's last angles
+            assert not np.shares_memory(tick.kin_feet, last.kin_feet)
+            checked.append(walking)
+        if len(kept) >= 2:  # two ticks back: its slab is this tick's
+            assert np.shares_memory(tick.kin_feet, kept[-2][0].kin_feet)
+        kept.append((tick, [np.array(x, copy=True) for x in tick]))
+
+    sim.hooks.after_tick.append(after_tick)
+    assert sim.execute(3.0).status == "ok"
+    assert sum(checked) > 40  # ticks while walking among them

@@ -64,8 +64,10 @@ _NO_BODIES.flags.writeable = False
 
 
 class Tick(NamedTuple):
-    """What one control tick decided, for recording. A named tuple: immutable, and made
-    every tick at a fifth of a frozen dataclass's cost."""
+    """What one control tick decided, for recording. A named tuple, made every tick at a
+    fifth of a frozen dataclass's cost. Its arrays are the controller's own, as the
+    engine's data are: valid through the next tick (on a rigid trunk the tick after writes
+    the other of two slabs: rigid_tick.py); copy what is kept longer."""
 
     kin_root_pos: np.ndarray  # (3,)
     kin_root_rot: np.ndarray  # (3, 3)
@@ -214,7 +216,7 @@ class HybridController:
         if self.control.over_edges and body.target.line_weight == 0.0:
             # Over edges up turns far from the start's: a line of feet keeps the roll of the
             # last footprint (posture.py), not the start's, which may lie along forward now.
-            body.start_up = body.target.up
+            body.start_up = body.target.up.copy()  # a view of this tick's slab (rigid_tick.py)
         # A search that found nothing ahead this tick: a drop? Then stop at once (edge.py).
         looks = walking and self.landing.any_none_ahead  # one attribute read on most ticks
         if looks and self.edge.look(state.time, self.walk.value, legs.direction, body.posture):

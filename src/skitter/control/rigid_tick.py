@@ -26,7 +26,54 @@ from skitter.kernels import kernel
 from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter
 
-__all__ = ["RigidTick"]
+__all__ = ["RigidTick", "TickOut", "out_shapes"]
+
+
+def out_shapes(legs: int, joints: int) -> tuple[tuple[str, tuple[int, ...]], ...]:
+    """What kernels/tick.py `rigid_tick` writes into its output slab, in its order: each
+    array's name and shape, for `legs` legs of `joints` joints."""
+    L, J = legs, joints
+    return (
+        ("feet", (L, 3)), ("position", (3,)), ("forward", (3,)), ("up", (3,)),
+        ("frame", (3, 3)), ("k_position", (3,)), ("k_forward", (3,)), ("k_up", (3,)),
+        ("k_frame", (3, 3)), ("q", (L, J)), ("points", (L, J + 1, 3)),
+        ("joint_axes", (L, J, 3)), ("base_pos", (L, 3)), ("base_rot", (L, 3, 3)),
+        ("reached", (L, 3)), ("force", (3,)), ("anchors", (L, 3)),
+    )  # fmt: skip
+
+
+class TickOut:
+    """One output slab of `kernels/tick.py` `rigid_tick` and its arrays' views, by the
+    names of `out_shapes` (made once; the kernel writes them in place)."""
+
+    feet: np.ndarray  # (L, 3)
+    position: np.ndarray  # the target pose's (3,), forward, up and frame (3, 3)
+    forward: np.ndarray
+    up: np.ndarray
+    frame: np.ndarray
+    k_position: np.ndarray  # the kinematic (filtered) pose's
+    k_forward: np.ndarray
+    k_up: np.ndarray
+    k_frame: np.ndarray
+    q: np.ndarray  # (L, J)
+    points: np.ndarray  # (L, J + 1, 3)
+    joint_axes: np.ndarray  # (L, J, 3)
+    base_pos: np.ndarray  # (L, 3)
+    base_rot: np.ndarray  # (L, 3, 3)
+    reached: np.ndarray  # (L, 3)
+    force: np.ndarray  # (3,)
+    anchors: np.ndarray  # (L, 3)
+
+    def __init__(self, legs: int, joints: int) -> None:
+        shapes = out_shapes(legs, joints)
+        self.slab = np.zeros(sum(int(np.prod(shape)) for _, shape in shapes))
+        at = 0
+        for name, shape in shapes:
+            size = int(np.prod(shape))
+            setattr(self, name, self.slab[at : at + size].reshape(shape))
+            at += size
+        self.planted = np.zeros(legs, dtype=bool)
+        self.surface = np.zeros(legs, dtype=np.int64)
 
 
 class RigidTick:
@@ -77,6 +124,8 @@ class RigidTick:
             np.ascontiguousarray(c.centre, np.float64), c.keep.astype(np.float64),
             float(c.above), float(c.reach),
         )  # fmt: skip
+        self.outs = tuple(TickOut(chains.n_legs, chains.n_joints) for _ in range(2))
+        self._turn = 0  # the slab the last tick wrote
 
     def run(
         self,
@@ -89,12 +138,12 @@ class RigidTick:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The tick's steps 3-6, from the last tick's target pose, at the gait's `cycles`
         (each swing's progress is taken in the kernels, as `swing_progress` takes it).
-        The kernel writes the joint targets and the body force to the engine. Returns the
-        feet the kinematic legs reach (L, 3) and the force (3,); and for the tick's record
-        which legs are planted (L,), their feet (L, 3, NaN elsewhere) and the surface
-        under each (L,, -1 elsewhere). Without `late` no swing searches again this tick
-        (the gait clock's kernel says so: kernels/stepping.py `clock`), and the compiled
-        searches are not called."""
+        The kernel writes the joint targets and the body force to the engine. Returns, as
+        views of this tick's slab (`TickOut`), the feet the kinematic legs reach (L, 3)
+        and the force (3,); and for the tick's record which legs are planted (L,), their
+        feet (L, 3, NaN elsewhere) and the surface under each (L,, -1 elsewhere). Without
+        `late` no swing searches again this tick (the gait clock's kernel says so:
+        kernels/stepping.py `clock`), and the compiled searches are not called."""
         target = body.target
         geometry, tables = self.foothold_tables, self.ray_tables
         if geometry is not None and late:  # the late searches in one compiled call too
@@ -115,11 +164,9 @@ class RigidTick:
                 u = clamp((cycles - legs.swing_start[swing]) / self.span, 0.0, 1.0)
                 self.swings.aim_late(legs, swing, u, target, tick)
         joints, follow = self.joints.integral, self.follow
-        (
-            feet, position, forward, up, line, frame, k_pos, k_fwd, k_up, k_frame,
-            q, points, joint_axes, base_pos, base_rot, reached, force, planted,
-            anchors, surface,
-        ) = self.run_kernel(
+        self._turn ^= 1
+        out = self.outs[self._turn]
+        line = self.run_kernel(
             target.position, target.rotation, legs.mode, legs.feet, legs.free_feet,
             legs.anchor_body, legs.anchor_local, legs.hold_rel, legs.swing_start, cycles,
             self.span, legs.stride,
@@ -131,11 +178,12 @@ class RigidTick:
             self.params.dt, follow.prev_kin_pos, state.root_pos, state.root_vel,
             follow.pid.integral, follow.gains, follow.pid.limit, follow.world_up,
             follow.vertical, follow.weight_feedforward, body.posture.position,
-            body.posture.rotation, *self.clear, legs.surface, *self.drive,
+            body.posture.rotation, *self.clear, legs.surface, *self.drive, out.slab,
+            out.planted, out.surface,
         )  # fmt: skip
-        legs.feet = feet
-        body.target = Posture(position, forward, up, line, frame)
-        body.posture = Posture(k_pos, k_fwd, k_up, frame=k_frame)
-        body.q_before, body.q, body.chain = body.q, q, (points, joint_axes)
-        body.base_pos, body.base_rot = base_pos, base_rot
-        return reached, force, planted, anchors, surface
+        legs.feet = out.feet
+        body.target = Posture(out.position, out.forward, out.up, line, out.frame)
+        body.posture = Posture(out.k_position, out.k_forward, out.k_up, frame=out.k_frame)
+        body.q_before, body.q, body.chain = body.q, out.q, (out.points, out.joint_axes)
+        body.base_pos, body.base_rot = out.base_pos, out.base_rot
+        return out.reached, out.force, out.planted, out.anchors, out.surface

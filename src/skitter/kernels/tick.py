@@ -31,6 +31,15 @@ __all__ = ["HANGING", "PLANTED", "SEARCH", "SWING", "rigid_tick", "root_floor", 
 PLANTED, HANGING, SWING, SEARCH = 0, 1, 2, 3
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _put(out: np.ndarray, at: int, values: np.ndarray) -> int:
+    """Write `values` (any shape, C order) into `out` from `at`; the offset after them."""
+    for v in values.ravel():
+        out[at] = v
+        at += 1
+    return at
+
+
 @njit(cache=True, nogil=True)
 def foot_targets(
     t_pos: np.ndarray,
@@ -225,24 +234,27 @@ def rigid_tick(
     actuators: np.ndarray,
     forces: np.ndarray,
     root_body: int,
-) -> tuple[
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, np.ndarray, np.ndarray,
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-]:  # fmt: skip
+    out: np.ndarray,
+    planted_out: np.ndarray,
+    under_out: np.ndarray,
+) -> float:
     """Steps 3-6 of `HybridController.tick` on a rigid trunk, from the last tick's target
     pose `t_pos`, `t_rot`, `t_forward`, at the gait's `cycles` (each swing's progress from
     `swing_start` over `span` cycles): foot targets, posture (kept off the support under
     the parts of the last kinematic pose `last_pos`, `last_rot`: `root_floor`), IK, drive.
 
     Updated in place as the reference updates them: `free_feet`, `search_left`, the
-    posture filter's `filtered`, both integrals and `prev_kin_pos`. Returns the feet (L, 3);
-    the target's position, forward, up, line weight and frame; the kinematic (filtered)
-    position, forward, up and frame; the angles (L, J), the chain's points and axes, the
-    bases' positions and frames, the feet reached; the body force (3,); for the tick's
-    record, which legs are planted (L,), their feet (L, 3, NaN elsewhere) and the surface
-    under each (L,: `surface`'s, -1 elsewhere), as `HybridController.tick` takes them in
-    numpy.
+    posture filter's `filtered`, both integrals and `prev_kin_pos`. Written into `out`
+    (flat: control/rigid_tick.py `out_shapes`'s arrays in order; written in place, as a
+    returned array is boxed anew at every call, about half a microsecond each after the
+    engine's steps), after every input is read (so it may hold last
+    tick's inputs): the feet (L, 3); the target's position, forward, up and frame; the
+    kinematic (filtered) position, forward, up and frame; the angles (L, J), the chain's
+    points and axes, the bases' positions and frames, the feet reached; the body force
+    (3,); the planted feet (L, 3, NaN elsewhere). For the tick's record, which legs are
+    planted into `planted_out` (L,) and the surface under each into `under_out` (L,:
+    `surface`'s, -1 elsewhere), as `HybridController.tick` takes them in numpy. Returns the
+    target's line weight.
 
     The joint targets and the force are written where the engine reads them
     (`Backend.drive_tables`): `ctrl` at each joint slot's `actuators` (-1: none), and
@@ -292,15 +304,31 @@ def rigid_tick(
     for i in range(3):
         forces[root_body, i] = force[i]
     anchors = np.full_like(feet, np.nan)
-    under = np.full_like(surface, -1)
     for leg in range(feet.shape[0]):
+        planted_out[leg] = planted[leg]
+        under_out[leg] = surface[leg] if planted[leg] else -1
         if planted[leg]:
             anchors[leg] = feet[leg]
-            under[leg] = surface[leg]
-    return (
-        feet, position, fwd, up, line, t_frame, k_pos, k_fwd, k_up, k_frame, q_new, points,
-        joint_axes, base_pos, base_rot, reached, force, planted, anchors, under,
-    )  # fmt: skip
+    # `out_shapes`'s order (each a separate call: a tuple of arrays of several ranks cannot
+    # be looped over in numba).
+    at = _put(out, 0, feet)
+    at = _put(out, at, position)
+    at = _put(out, at, fwd)
+    at = _put(out, at, up)
+    at = _put(out, at, t_frame)
+    at = _put(out, at, k_pos)
+    at = _put(out, at, k_fwd)
+    at = _put(out, at, k_up)
+    at = _put(out, at, k_frame)
+    at = _put(out, at, q_new)
+    at = _put(out, at, points)
+    at = _put(out, at, joint_axes)
+    at = _put(out, at, base_pos)
+    at = _put(out, at, base_rot)
+    at = _put(out, at, reached)
+    at = _put(out, at, force)
+    _put(out, at, anchors)
+    return line
 
 
 def warm_up(only: str | None = None) -> None:
@@ -324,4 +352,6 @@ def warm_up(only: str | None = None) -> None:
         v.copy(), np.ones(3), 1.0, np.array([0.0, 0.0, 1.0]), False, v,
         np.array([0.0, 0.0, 0.3]), eye, np.zeros((1, 3)), np.full(1, 0.01), 0.05, 0.2,
         np.full(1, -1, dtype=np.int64), np.zeros(1), idx.reshape(1, 1), np.zeros((1, 3)), 0,
+        np.zeros(128),  # room for one one-joint leg's outputs (70)
+        np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.int64),
     )  # fmt: skip
