@@ -73,14 +73,26 @@ def _same_state(a: DynamicState, b: DynamicState) -> None:
 
 def test_compiled_state_read_equals_its_reference(tmp_path: Path) -> None:
     """kernels/state.py reads every array of the state as `read_state_reference` does, to
-    the bit: on legs of three and four joints (the padding slots read 0), and on the
-    bridge's planks and a colony's three creatures, after a second of walking."""
+    the bit, and so does the control loop's `tick_state`: on legs of three and four joints
+    (the padding slots read 0), and on the bridge's planks and a colony's three creatures,
+    after a second of walking."""
     spider3 = str(_three_jointed_front(tmp_path))
     for scene, creature in (("flat", spider3), ("bridge", None), ("colony", None)):
         sim = Simulation(load_run(scene, creature))
         sim.execute(1.0)
         for w in sim.walkers:
             _same_state(w.backend.read_state(), w.backend.read_state_reference())
+            # The control loop's: one of two slabs in turn, so a state holds through the
+            # next read, and the one after writes its arrays again.
+            first = w.backend.tick_state()
+            _same_state(first, w.backend.read_state_reference())
+            kept = [np.array(x, copy=True) for x in first]
+            w.backend.step(1)
+            second = w.backend.tick_state()
+            _same_state(second, w.backend.read_state_reference())
+            _same_state(first, DynamicState(*kept))
+            assert not np.shares_memory(first.root_pos, second.root_pos)
+            assert np.shares_memory(w.backend.tick_state().root_pos, first.root_pos)
         supports = sim.backend.read_state().support_pos
         assert len(supports) == len(sim.backend.support_names)
         assert len(supports) >= (0 if scene == "flat" else 5)  # the bridge's planks

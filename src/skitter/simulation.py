@@ -538,7 +538,7 @@ class Simulation:
         first: tuple[DynamicState, Tick, bool] | None = None
         for w in self.walkers:
             start = time.perf_counter()
-            state = w.backend.read_state()
+            state = w.backend.tick_state()  # valid through its next tick
             walking = state.time >= w.walk_from - 1e-9
             self._steer(w, state.time, walking)
             tick = w.tick = w.controller.tick(state, walking)

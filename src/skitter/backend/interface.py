@@ -24,8 +24,10 @@ __all__ = [
     "EngineInputs",
     "Penetration",
     "RayHits",
+    "StateSlab",
     "SupportState",
     "World",
+    "state_shapes",
 ]
 
 
@@ -50,6 +52,31 @@ class DynamicState(NamedTuple):
         """(3,) angular velocity, world frame: made when read (only the grip reads it), as
         the product costs a cold BLAS call, about 10 µs a tick, in the loop."""
         return self.root_frame @ self.root_spin
+
+
+def state_shapes(
+    legs: int, joints: int, supports: int, segments: int
+) -> tuple[tuple[int, ...], ...]:
+    """The shapes of a `DynamicState`'s arrays, in its order (after `time`)."""
+    L = legs
+    return ((3,), (4,), (3,), (3,), (3, 3), (3,), (L, joints), (L, 3), (supports, 3), (segments, 3))
+
+
+class StateSlab:
+    """A `DynamicState`'s arrays as views of one flat array, made once: a compiled read
+    writes the flat array (kernels/state.py), and no array is made a tick."""
+
+    def __init__(self, shapes: tuple[tuple[int, ...], ...]) -> None:
+        sizes = [int(np.prod(shape)) for shape in shapes]
+        self.flat = np.zeros(sum(sizes))
+        ends = np.cumsum(sizes)
+        self.views = tuple(
+            self.flat[end - size : end].reshape(shape)
+            for shape, size, end in zip(shapes, sizes, ends, strict=True)
+        )
+
+    def state(self, time: float) -> DynamicState:
+        return DynamicState(time, *self.views)
 
 
 @dataclass(frozen=True)
@@ -162,6 +189,11 @@ class Backend(Protocol):
         ...
 
     def read_state(self) -> DynamicState: ...
+
+    def tick_state(self) -> DynamicState:
+        """`read_state` for the control loop (`Simulation.control_tick`, once a tick): its
+        arrays may be the backend's own, valid through the next call; copy what is kept."""
+        ...
 
     def root_position(self) -> np.ndarray: ...
 

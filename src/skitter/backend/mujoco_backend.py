@@ -28,7 +28,9 @@ from skitter.backend.interface import (
     EngineInputs,
     Penetration,
     RayHits,
+    StateSlab,
     SupportState,
+    state_shapes,
 )
 from skitter.backend.mjcf import (
     GROUP_DYNAMIC,
@@ -334,6 +336,13 @@ class MujocoCreature:
         self._actuator_slots = self._slots(handle.actuators)
         self._read_kernel: Callable[..., Any] | None = None  # kernels/state.py, at first use
         self._support_points = world.support_point_ids
+        sites, bodies = self._support_points
+        legs, joints = self._joint_slots.shape
+        supports = len(sites) + len(bodies)
+        self._state_shapes = state_shapes(legs, joints, supports, len(handle.seg_bodies))
+        # The control loop's states (`tick_state`): two slabs, taken in turn.
+        self._tick_slabs = (StateSlab(self._state_shapes), StateSlab(self._state_shapes))
+        self._tick_turn = 0
         # Its bodies (the root and everything under it, parents first) and the mocap body
         # of each one's kinematic copy (-1 where it has none), for recording whole poses.
         m, p = self.model, handle.prefix
@@ -414,20 +423,31 @@ class MujocoCreature:
 
     # -- state ---------------------------------------------------------------------------
     def read_state(self) -> DynamicState:
-        """The state now, in one compiled call (kernels/state.py) with the kernels on."""
+        """The state now, in arrays of its own: in one compiled call (kernels/state.py) with
+        the kernels on."""
         if not self.world.compiled:
             return self.read_state_reference()
+        return self._read_into(StateSlab(self._state_shapes))
+
+    def tick_state(self) -> DynamicState:
+        """`read_state` into one of two slabs taken in turn (its arrays valid through the
+        next call): views made once, where a compiled call's returned arrays would each be
+        boxed anew, about half a microsecond each after the engine's steps."""
+        if not self.world.compiled:
+            return self.read_state_reference()
+        self._tick_turn ^= 1
+        return self._read_into(self._tick_slabs[self._tick_turn])
+
+    def _read_into(self, slab: StateSlab) -> DynamicState:
         if self._read_kernel is None:
             self._read_kernel = kernel("state", "read_state")
         h = self.handle
-        return DynamicState(
-            float(self.data.time),
-            *self._read_kernel(
-                self._qpos, self._qvel, self._xpos, self._xmat, self._site_xpos, h.root_body,
-                h.root_qpos, h.root_dof, self._joint_slots, h.foot_sites, *self._support_points,
-                h.seg_bodies,
-            ),
+        self._read_kernel(
+            self._qpos, self._qvel, self._xpos, self._xmat, self._site_xpos, h.root_body,
+            h.root_qpos, h.root_dof, self._joint_slots, h.foot_sites, *self._support_points,
+            h.seg_bodies, slab.flat,
         )  # fmt: skip
+        return slab.state(float(self.data.time))
 
     def read_state_reference(self) -> DynamicState:
         """`read_state` in numpy: the kernel's reference."""
@@ -1136,6 +1156,9 @@ class MujocoBackend:
     # -- the first creature's, for a scene with one (`creatures` for each) ---------------
     def read_state(self) -> DynamicState:
         return self.creatures[0].read_state()
+
+    def tick_state(self) -> DynamicState:
+        return self.creatures[0].tick_state()
 
     def root_position(self) -> np.ndarray:
         return self.creatures[0].root_position()
