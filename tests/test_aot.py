@@ -41,7 +41,8 @@ def test_setup_built_them_for_these_sources_and_this_machine() -> None:
     built = aot.library()
     assert built is not None
     for module, name in [("tick", "rigid_tick"), ("landing", "aim"), ("trunk", "follow"),
-                         ("status", "check_run"), ("ccd", "solve_local")]:  # fmt: skip
+                         ("status", "check_run"), ("ccd", "solve_local"),
+                         ("footfalls", "touch_down_swings")]:  # fmt: skip
         assert hasattr(built, aot.export_name(module, name)), (module, name)
 
 

@@ -242,6 +242,12 @@ class Backend(Protocol):
         body of `bodies` lies on; -1 on a body that is no support."""
         ...
 
+    def surface_tables(self) -> tuple[tuple[np.ndarray, ...], np.ndarray, np.ndarray]:
+        """What `surfaces` reads, for a compiled kernel to read: the surfaces' table
+        (kernels/surfaces.py `surfaces_of`'s) and the engine's geoms' poses (G, 3), (G, 9)
+        (live)."""
+        ...
+
     def face_normals(self, surfaces: np.ndarray) -> np.ndarray:
         """(N, 3) the world outward normal of each of `surfaces` that is a box's face; NaN
         for any other surface, or none (-1)."""
@@ -276,6 +282,13 @@ class Backend(Protocol):
         ...
 
     def set_joint_targets(self, q: np.ndarray) -> None: ...
+
+    def foot_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Where `attach_feet` and `release_feet` write, for a compiled kernel to write
+        there too: each leg's foot constraint (L,), and the engine's constraints' other
+        bodies (E,), their data (E, D: the anchor at 3:6) and whether each is on (E,),
+        its own arrays (live)."""
+        ...
 
     def drive_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
         """Where `set_joint_targets` and `apply_root_force` write, for a compiled kernel to

@@ -382,6 +382,9 @@ class MujocoCreature:
     def surfaces(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
         return self.world.surfaces(bodies, points)
 
+    def surface_tables(self) -> tuple[tuple[np.ndarray, ...], np.ndarray, np.ndarray]:
+        return self.world.surface_tables()
+
     def face_normals(self, surfaces: np.ndarray) -> np.ndarray:
         return self.world.face_normals(surfaces)
 
@@ -487,6 +490,10 @@ class MujocoCreature:
 
     def release_feet(self, legs: np.ndarray) -> None:
         self.data.eq_active[self.handle.foot_eqs[legs]] = 0
+
+    def foot_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        m, d = self.model, self.data
+        return self.handle.foot_eqs, m.eq_obj2id, m.eq_data, d.eq_active
 
     def apply_root_force(self, force: np.ndarray) -> None:
         self.world.forces[self.handle.root_body] = force
@@ -1129,6 +1136,10 @@ class MujocoBackend:
     def surfaces(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
         return self._surfaces.of(bodies, points, self.compiled)
 
+    def surface_tables(self) -> tuple[tuple[np.ndarray, ...], np.ndarray, np.ndarray]:
+        surfaces = self._surfaces
+        return surfaces.tables, surfaces.xpos, surfaces.xmat
+
     def face_normals(self, surfaces: np.ndarray) -> np.ndarray:
         return self._surfaces.face_normals(surfaces)
 
@@ -1183,6 +1194,9 @@ class MujocoBackend:
 
     def drive_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
         return self.creatures[0].drive_tables()
+
+    def foot_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return self.creatures[0].foot_tables()
 
     def set_appendage_targets(self, q: np.ndarray) -> None:
         self.creatures[0].set_appendage_targets(q)

@@ -78,6 +78,11 @@ class SurfaceTable:
             np.ascontiguousarray(rbound, np.float64), self.first, self.body_surface,
         )  # fmt: skip
 
+    @property
+    def tables(self) -> tuple[np.ndarray, ...]:
+        """The table as kernels/surfaces.py `surfaces_of` reads it (after the points)."""
+        return self._tables
+
     def of(self, bodies: np.ndarray, points: np.ndarray, compiled: bool = True) -> np.ndarray:
         """(N,) the surface (index into `names`) each world point of `points` (N, 3) lies
         on: the nearest of its body's geoms, a box's face by the point's place in it; the

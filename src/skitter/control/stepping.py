@@ -15,7 +15,7 @@ from skitter.control.landing import Landing
 from skitter.control.legs import HANGING, PLANTED, SEARCH, SWING, LegState
 from skitter.control.params import StepParams
 from skitter.control.swing import Swings
-from skitter.footholds import first_entry
+from skitter.footholds import FAN_COS_SIN, first_entry
 from skitter.gait import GaitClock
 from skitter.kernels import kernel
 from skitter.posture import Posture
@@ -103,6 +103,12 @@ class Stepper:
         self.compiled_lift_off = kernel("stepping", "lift_off") if backend.compiled else None
         # Whether a swing may search again this tick (the compiled clock says; else yes).
         self.late_swings = True
+        # The swings' ends and the lift-offs in one compiled call each (kernels/footfalls.py)
+        # where the search is compiled and settles nothing over edges; else numpy's steps.
+        geometry = backend.foothold_tables() if backend.compiled else None
+        self.footfalls: _Footfalls | None = None
+        if geometry is not None and not landing.over_edges:
+            self.footfalls = _Footfalls(backend, control, params, landing, geometry)
 
     def advance(self, legs: LegState, target: Posture, posture: Posture, tick: int) -> None:
         """One control period of the gait: touch-downs, then the clock, then lift-offs.
@@ -148,6 +154,9 @@ class Stepper:
     def lift(self, legs: LegState, which: np.ndarray, target: Posture) -> None:
         """Legs `which` leave their footholds and start their swings; the search for where
         each will land starts now."""
+        falls = self.footfalls
+        if falls is not None and falls.lift(legs, which, target, self.clock.cycles):
+            return
         legs.liftoff_offset[which] = self.swings.start_offset(legs, which, target)
         legs.swing_start[which] = self.clock.cycles
         self.landing.aim(legs, which, self.swings.end(legs, which, target), target)
@@ -161,8 +170,38 @@ class Stepper:
         """Feet at the end of their swing touch down on the foothold their search found
         there; the others (and searching feet) look along -`up` for the support."""
         params = self.params
-        h = params.step_height
         slack = max(0.5 * params.search_step, params.touch_slack)
+        left = (
+            None
+            if self.footfalls is None
+            else self._swings_end_compiled(legs, which, target, slack)
+        )
+        if left is None:
+            left = self._swings_end(legs, which, target, tick, slack)
+        if len(left):
+            self._search_down(legs, left, up, slack)
+
+    def _swings_end_compiled(
+        self, legs: LegState, which: np.ndarray, target: Posture, slack: float
+    ) -> np.ndarray | None:
+        """`_swings_end` by kernels/footfalls.py, then the swings off their footholds kept
+        out of solids; None where it did nothing (a foothold lost to a gap)."""
+        assert self.footfalls is not None
+        out = self.footfalls.touch_down(legs, which, target, slack)
+        if out is None:
+            return None
+        left, ends = out
+        off = left[legs.mode[left] == SWING]
+        if len(off):
+            legs.feet[off] = self.swings.clear_moves(legs, off, ends[off])
+        return left
+
+    def _swings_end(
+        self, legs: LegState, which: np.ndarray, target: Posture, tick: int, slack: float
+    ) -> np.ndarray:
+        """The swings among the landing legs `which` come down: on the foothold found for
+        each, if within `slack` of its arc's end, else where a free path takes them.
+        Returns the landing legs not planted."""
         ending = which[legs.mode[which] == SWING]
         if len(ending):
             # A swing that ends on the foothold found there (this tick: the search runs
@@ -180,9 +219,15 @@ class Stepper:
                 left[ending[on]] = False
                 which = which[left[which]]
                 if not len(which):
-                    return
+                    return which
             if not on.all():
                 legs.feet[ending[~on]] = self.swings.clear_moves(legs, ending[~on], ends[~on])
+        return which
+
+    def _search_down(self, legs: LegState, which: np.ndarray, up: np.ndarray, slack: float) -> None:
+        """Legs `which`, down but on no foothold, search along -`up` for the support."""
+        params = self.params
+        h = params.step_height
         legs.mode[which] = SEARCH
         feet = legs.feet[which]
         # The look starts h above the foot, or below the first face above it (an overhang,
@@ -229,3 +274,73 @@ class Stepper:
         plant(self.backend, legs, which, bodies, points)
         if self.control.foot_constraints:
             self.backend.attach_feet(which, bodies, legs.anchor_local[which])
+
+
+class _Footfalls:
+    """The swings' ends and the lift-offs by kernels/footfalls.py, in one call each, with
+    the tables they read resolved once. Each says where it did nothing (a foothold lost
+    to a gap): then the numpy steps run, from the same state."""
+
+    def __init__(
+        self,
+        backend: Backend,
+        control: Control,
+        params: StepParams,
+        landing: Landing,
+        geometry: tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]],
+    ) -> None:
+        self.params = params
+        self.landing = landing
+        self.touch_kernel = kernel("footfalls", "touch_down_swings")
+        self.lift_kernel = kernel("footfalls", "lift_swings")
+        p, chains = params, landing.chains
+        self.search = (
+            p.footholds, chains.attach, landing.side, landing.reach, p.step_height,
+            p.search_depth, p.clearance,
+        )  # fmt: skip
+        self.geometry = (FAN_COS_SIN, *geometry)
+        self.surfaces = backend.surface_tables()
+        self.poses = backend.body_poses()
+        self.constraints = bool(control.foot_constraints)
+        eqs, obj2id, eq_data, eq_active = backend.foot_tables()
+        self.attach = (self.constraints, eqs, obj2id, eq_data, eq_active)
+        self.release = (self.constraints, eqs, eq_active)
+        n = chains.n_legs
+        self.ends = np.zeros((n, 3))
+        self.left = np.zeros(n, dtype=bool)
+        self.mask = np.zeros(n, dtype=bool)
+
+    def touch_down(
+        self, legs: LegState, which: np.ndarray, target: Posture, slack: float
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """`Stepper._swings_end` for the landing legs `which`: the landing legs not
+        planted and the swings' arc ends (L, 3); None where it did nothing."""
+        mask = self.mask
+        mask[:] = False
+        mask[which] = True
+        footholds, attach, side, reach, step_height, depth, clearance = self.search
+        done = self.touch_kernel(
+            mask, target.position, target.rotation, target.up, legs.mode, footholds,
+            legs.stride, legs.direction, attach, side, reach, step_height, depth, clearance,
+            legs.anchor_body, legs.held_by_distance, legs.hold_found, legs.hold_point,
+            legs.hold_body, legs.touch_adjust, *self.geometry, legs.liftoff_offset, slack,
+            legs.anchor_local, legs.feet, legs.free_feet, legs.surface, *self.surfaces,
+            *self.poses, *self.attach, self.ends, self.left,
+        )  # fmt: skip
+        return (np.flatnonzero(self.left), self.ends) if done else None
+
+    def lift(self, legs: LegState, which: np.ndarray, target: Posture, cycles: float) -> bool:
+        """`Stepper.lift` for legs `which` at the gait's `cycles`; False where it did
+        nothing."""
+        mask = self.mask
+        mask[:] = False
+        mask[which] = True
+        footholds, attach, side, reach, step_height, depth, clearance = self.search
+        done: bool = self.lift_kernel(
+            mask, cycles, target.position, target.rotation, target.up, legs.mode, footholds,
+            legs.stride, legs.direction, attach, side, reach, step_height, depth, clearance,
+            legs.anchor_body, legs.held_by_distance, legs.hold_found, legs.hold_point,
+            legs.hold_body, legs.touch_adjust, *self.geometry, legs.liftoff_offset,
+            legs.swing_start, legs.feet, *self.release,
+        )  # fmt: skip
+        return done

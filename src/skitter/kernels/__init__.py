@@ -35,6 +35,7 @@ MODULES = (
     "stepping",
     "tick",
     "landing",
+    "footfalls",
     "display",
     "status",
     "trunk",
