@@ -800,7 +800,8 @@ def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
     assert compiled is not None
 
     def both(*args: Any) -> Any:
-        landing, old, new, lift, landing_any, lifting, late = compiled(*args)
+        landing_any, lifting, late = compiled(*args)
+        (old, new), landing, lift = args[-3:]  # written in place
         assert landing_any == landing.any() and lifting == lift.any()
         new_cycles, tick = args[3], args[4]
         u = clamp(swing_progress(legs, clock, new_cycles), 0.0, 1.0)
@@ -815,9 +816,9 @@ def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
         assert np.array_equal(landing, want)
         landings.append(int(want.sum()))
         if not want.any():
-            assert np.array_equal(lift, lift_off(legs.stance, old, new, clock.duty, *args[7:]))
+            assert np.array_equal(lift, lift_off(legs.stance, old, new, clock.duty, *args[7:-3]))
             lifts.append(int(lift.sum()))
-        return landing, old, new, lift, landing_any, lifting, late
+        return landing_any, lifting, late
 
     stepper.compiled_clock = both
     sim.execute(SECONDS)
@@ -841,7 +842,7 @@ def test_searches_skipped_when_no_swing_is_late_change_nothing(scene: str) -> No
         compiled = stepper.compiled_clock
         assert compiled is not None
         if not skip:
-            stepper.compiled_clock = lambda *args, clock=compiled: (*clock(*args)[:6], True)
+            stepper.compiled_clock = lambda *args, clock=compiled: (*clock(*args)[:2], True)
         arrays.append(sim.execute(SECONDS).arrays)
     skipped, called = arrays
     for key in called:
@@ -888,7 +889,7 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
     c.rigid.aim_late = both
     clock = c.stepper.compiled_clock
     assert clock is not None  # called on every tick, even where no swing is late:
-    c.stepper.compiled_clock = lambda *args: (*clock(*args)[:6], True)
+    c.stepper.compiled_clock = lambda *args: (*clock(*args)[:2], True)
     sim.execute(SECONDS)
     assert len(searched) >= 250 and sum(n > 0 for n in searched) > 50, searched
 

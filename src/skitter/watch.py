@@ -80,6 +80,11 @@ class RunWatch:
         self._run_kernel = kernel("status", "check_run") if world.compiled else None
         # The verdicts while every check holds: one list, handed out as is (not a copy).
         self.all_ok: list[tuple[str, str]] = [("ok", "")] * n
+        # What the compiled checks write each period: each creature's deepest contact
+        # (its ratio to the depth allowed, the geoms, the flex, the depth, the allowed),
+        # and its verdict's code, value and point.
+        self._worst, self._code = np.zeros((n, 6)), np.zeros(n, dtype=np.int64)
+        self._value, self._point = np.zeros(n), np.zeros((n, 3))
 
     def after_period(
         self, kin_roots: np.ndarray, kin_ups: np.ndarray, dt: float
@@ -96,9 +101,11 @@ class RunWatch:
                 return problem, []
             time_s = self.world.time
             return None, self.check(self.world.root_poses(), kin_roots, kin_ups, time_s, dt)
-        holds, grew, finite, worst, code, value, point = self._run_kernel(
+        worst, code, value, point = self._worst, self._code, self._value, self._point
+        holds, grew, finite = self._run_kernel(
             self._engine_views, self.world.contacts(), self._root_columns, self.last,
-            self.has_last, kin_roots, kin_ups, self.body_lengths, self.extent, tables,
+            self.has_last, kin_roots, kin_ups, self.body_lengths, self.extent, tables, worst,
+            code, value, point,
         )  # fmt: skip
         if holds:
             return None, self.all_ok

@@ -321,7 +321,7 @@ class HybridController:
             anchors,
             force,
             torque,
-            self.walk.value.copy(),
+            self.walk.value,  # the limiter's rebinds it, never writes it: this tick's
             body.q,
             self.appendages.q,
             surface,

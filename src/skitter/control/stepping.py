@@ -103,6 +103,12 @@ class Stepper:
         self.compiled_lift_off = kernel("stepping", "lift_off") if backend.compiled else None
         # Whether a swing may search again this tick (the compiled clock says; else yes).
         self.late_swings = True
+        # What the compiled clock writes: each leg's phase before and after, the legs
+        # landing and those lifting.
+        n = len(params.footholds)
+        self._phases = np.zeros((2, n))
+        self._landing = np.zeros(n, dtype=bool)
+        self._lift = np.zeros(n, dtype=bool)
         # The swings' ends and the lift-offs in one compiled call each (kernels/footfalls.py)
         # where the search is compiled and settles nothing over edges; else numpy's steps.
         geometry = backend.foothold_tables() if backend.compiled else None
@@ -117,10 +123,12 @@ class Stepper:
         new_cycles = clock.cycles + params.dt / clock.period
         lift: np.ndarray | None = None  # known already where none lands (compiled)
         if self.compiled_clock is not None:
-            landing, old, new, lift, landing_any, lifting, self.late_swings = self.compiled_clock(
+            landing, lift = self._landing, self._lift  # the clock's, written in place
+            old, new = self._phases
+            landing_any, lifting, self.late_swings = self.compiled_clock(
                 legs.mode, legs.swing_start, clock.cycles, new_cycles, tick, clock.offsets,
                 clock.duty, legs.feet, target.position, target.rotation, params.footholds,
-                legs.stride, params.max_stride,
+                legs.stride, params.max_stride, self._phases, landing, lift,
             )  # fmt: skip
         else:
             self.late_swings = True

@@ -180,10 +180,17 @@ def check_run(
     body_lengths: np.ndarray,
     extent: float,
     tables: Tables,
-) -> tuple[bool, int, bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    worst_out: np.ndarray,
+    code_out: np.ndarray,
+    value_out: np.ndarray,
+    point_out: np.ndarray,
+) -> tuple[bool, int, bool]:
     """`engine_checks`, then `check` on the roots' poses read from qpos at `root_columns`
-    (each creature's seven): one call for a period's checks. First whether all of them
-    hold (no instability, every code `OK`, nothing sunk too deep)."""
+    (each creature's seven): one call for a period's checks. Returns whether all of them
+    hold (no instability, every code `OK`, nothing sunk too deep), and `engine_checks`'s
+    flags; its deepest contacts and `check`'s verdicts are written into `worst_out`,
+    `code_out`, `value_out` and `point_out` (a returned array is boxed anew at every call,
+    and most periods read none of them)."""
     grew, finite, worst = engine_checks(engine, contacts, kin_roots.shape[0])
     qpos = engine[0]
     poses = np.empty((kin_roots.shape[0], 7))
@@ -196,7 +203,11 @@ def check_run(
     holds = grew < 0 and finite
     for i in range(code.shape[0]):
         holds = holds and code[i] == OK and worst[i, 0] <= 1.0
-    return holds, grew, finite, worst, code, value, point
+    worst_out[...] = worst
+    code_out[...] = code
+    value_out[...] = value
+    point_out[...] = point
+    return holds, grew, finite
 
 
 def warm_up(only: str | None = None) -> None:
@@ -219,5 +230,6 @@ def warm_up(only: str | None = None) -> None:
         for up in (np.eye(3)[None, :, 2], np.array([[0.0, 0.0, 1.0]])):
             check_run(
                 engine, contacts, np.arange(7), np.zeros((1, 3)), np.ones(1, dtype=np.bool_),
-                np.zeros((1, 3)), up, np.ones(1), 10.0, example_tables(),
+                np.zeros((1, 3)), up, np.ones(1), 10.0, example_tables(), np.zeros((1, 6)),
+                np.zeros(1, np.int64), np.zeros(1), np.zeros((1, 3)),
             )  # fmt: skip

@@ -94,12 +94,17 @@ def clock(
     footholds: np.ndarray,
     stride: np.ndarray,
     max_stride: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool, bool, bool]:
+    phases: np.ndarray,
+    landing: np.ndarray,
+    lift: np.ndarray,
+) -> tuple[bool, bool, bool]:
     """`Stepper.advance` but its touch-downs: each leg's phase before and after the clock
-    moves from `cycles` to `new_cycles` (`GaitClock.phases`); the legs that land this tick
-    (in the air, and searching for the support or at the end of their swing); and, where
-    none lands, the legs that lift (`lift_off`; where some land, none yet: the caller asks
-    `lift_off` again after their touch-downs); then whether any lands, and any lifts.
+    moves from `cycles` to `new_cycles` (`GaitClock.phases`: into `phases` (2, L)); the
+    legs that land this tick (in the air, and searching for the support or at the end of
+    their swing: into `landing` (L,)); and, where none lands, the legs that lift (`lift_off`
+    into `lift` (L,); where some land, none yet: the caller asks `lift_off` again after
+    their touch-downs). Written in place (a returned array is boxed anew at every call).
+    Returns whether any lands, and any lifts.
     `mode` holds LegMode values (control/legs.py: 0 planted, 1 hanging, 2 swing, 3
     search). The same arithmetic as numpy's, to the bit.
 
@@ -109,9 +114,7 @@ def clock(
     lifting start theirs, and the clock that waits stays at `cycles`): where it does not, the
     search is not called (it would search none, and change nothing)."""
     n = offsets.shape[0]
-    old = np.empty(n)
-    new = np.empty(n)
-    landing = np.zeros(n, dtype=np.bool_)
+    old, new = phases[0], phases[1]
     stance = np.zeros(n, dtype=np.bool_)
     any_landing = False
     late = False
@@ -125,10 +128,13 @@ def clock(
         stance[i] = mode[i] <= 1
         if mode[i] == 2:  # aim_late's rule (on its progress clamped to [0, 1]: the same)
             late = late or late_in_swing(progress, tick, 1e-6)
+    lift[:] = False
     if any_landing:
-        return landing, old, new, np.zeros(n, dtype=np.bool_), True, False, late
-    lift = lift_off(stance, old, new, duty, feet, position, rotation, footholds, stride, max_stride)
-    return landing, old, new, lift, False, bool(lift.any()), late
+        return True, False, late
+    lift[:] = lift_off(
+        stance, old, new, duty, feet, position, rotation, footholds, stride, max_stride
+    )
+    return False, bool(lift.any()), late
 
 
 def warm_up(only: str | None = None) -> None:
@@ -145,4 +151,5 @@ def warm_up(only: str | None = None) -> None:
         clock(
             np.zeros(2, dtype=np.int64), np.zeros(2), 0.0, 0.1, 0, np.zeros(2), 0.5,
             np.zeros((2, 3)), np.zeros(3), np.eye(3), np.ones((2, 3)), np.ones(2), 0.1,
+            np.zeros((2, 2)), yes.copy(), yes.copy(),
         )  # fmt: skip
