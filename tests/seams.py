@@ -48,3 +48,25 @@ def body_differences(
         ],
         dtype=int,
     )  # fmt: skip
+
+
+def state_differences(
+    backend: Any, got: dict[str, Any], want: dict[str, Any], tolerance: float
+) -> list[str]:
+    """The keys of two snapshots of a controller's state that differ: floats by more than
+    `tolerance` (NaN where both are), the rest exactly, and `legs.hold_body` but where the
+    hold point lies on both bodies (`body_differences`)."""
+    bad = []
+    for key, a in got.items():
+        a, b = np.asarray(a), np.asarray(want[key])
+        if key == "legs.hold_body":
+            if len(body_differences(backend, a, b, np.asarray(got["legs.hold_point"]))):
+                bad.append(key)
+        elif a.dtype.kind == "f":
+            if a.shape != b.shape or not np.allclose(
+                a, b, rtol=0.0, atol=tolerance, equal_nan=True
+            ):
+                bad.append(key)
+        elif not np.array_equal(a, b):
+            bad.append(key)
+    return bad

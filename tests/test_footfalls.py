@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from seams import body_differences
+from seams import state_differences
 from skitter.config.load import load_run
 from skitter.simulation import Simulation
 
@@ -41,22 +41,6 @@ def _restore(legs: Any, backend: Any, saved: dict[str, np.ndarray]) -> None:
     )  # fmt: skip
 
 
-def _differences(backend: Any, got: dict[str, Any], want: dict[str, Any]) -> list[str]:
-    bad = []
-    for key, a in got.items():
-        b = want[key]
-        a, b = np.asarray(a), np.asarray(b)
-        if key == "legs.hold_body":  # either, at a seam of two supports (seams.py)
-            if len(body_differences(backend, a, b, got["legs.hold_point"])):
-                bad.append(key)
-        elif a.dtype.kind == "f":
-            if not np.allclose(a, b, rtol=0.0, atol=TOLERANCE, equal_nan=True):
-                bad.append(key)
-        elif not np.array_equal(a, b):
-            bad.append(key)
-    return bad
-
-
 @pytest.mark.parametrize("scene", ["bridge", "thread", "grass", "ant_bridge", "centipede_bridge"])
 def test_compiled_footfalls_equal_the_numpy_steps(scene: str) -> None:
     sim = Simulation(load_run(scene))
@@ -74,7 +58,7 @@ def test_compiled_footfalls_equal_the_numpy_steps(scene: str) -> None:
         result = compiled()
         got = _snapshot(legs, backend)
         if result is None or result is False:  # it did nothing: numpy's steps run
-            assert not _differences(backend, got, before)
+            assert not state_differences(backend, got, before, TOLERANCE)
             done["numpy"] += 1
             return False, result, None
         _restore(legs, backend, before)
@@ -84,7 +68,7 @@ def test_compiled_footfalls_equal_the_numpy_steps(scene: str) -> None:
         finally:
             stepper.footfalls = falls
         want = _snapshot(legs, backend)
-        bad = _differences(backend, got, want)
+        bad = state_differences(backend, got, want, TOLERANCE)
         assert not bad, f"{scene} {name} at {backend.time:.3f} s: {bad}"
         _restore(legs, backend, got)
         done[name] += 1

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from seams import body_differences
+from seams import body_differences, state_differences
 from skitter.config.load import load_run
 from skitter.control.controller import HybridController
 from skitter.simulation import Simulation
@@ -61,24 +61,6 @@ def _restore(c: HybridController, saved: dict[str, Any], body: Any) -> None:
     c.body = body
 
 
-def _differences(backend: Any, got: dict[str, Any], want: dict[str, Any]) -> list[str]:
-    bad = []
-    for key, a in got.items():
-        b = want[key]
-        a, b = np.asarray(a), np.asarray(b)
-        if key == "legs.hold_body":  # either, at a seam of two supports (seams.py)
-            if len(body_differences(backend, a, b, got["legs.hold_point"])):
-                bad.append(key)
-        elif a.dtype.kind == "f":
-            if a.shape != b.shape or not np.allclose(
-                a, b, rtol=0.0, atol=TOLERANCE, equal_nan=True
-            ):
-                bad.append(key)
-        elif not np.array_equal(a, b):
-            bad.append(key)
-    return bad
-
-
 @pytest.mark.parametrize("scene", ["bridge", "thread", "grass", "wall"])
 def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
     sim = Simulation(load_run(scene))
@@ -114,7 +96,7 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
         want["planted"] = planted
         want["anchors"] = np.where(planted[:, None], c.legs.feet, np.nan)
         want["surface"] = np.where(planted, c.legs.surface, -1)
-        bad = _differences(c.backend, got, want)
+        bad = state_differences(c.backend, got, want, TOLERANCE)
         shown = " ".join(f"{k}: {got[k]} vs {want[k]}" for k in bad)
         assert not bad, f"{scene} tick {tick}: {shown}"
         compared.append(int((c.legs.mode == 2).sum()))

@@ -297,58 +297,57 @@ class _Footfalls:
         landing: Landing,
         geometry: tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]],
     ) -> None:
-        self.params = params
-        self.landing = landing
         self.touch_kernel = kernel("footfalls", "touch_down_swings")
         self.lift_kernel = kernel("footfalls", "lift_swings")
         p, chains = params, landing.chains
-        self.search = (
-            p.footholds, chains.attach, landing.side, landing.reach, p.step_height,
-            p.search_depth, p.clearance,
-        )  # fmt: skip
-        self.geometry = (FAN_COS_SIN, *geometry)
+        self.footholds = p.footholds
+        # The search's constants (kernels/footfalls.py `Search` but the legs' strides and
+        # directions, which the command lays anew).
+        self.hips = (chains.attach, landing.side, landing.reach, p.step_height)
+        self.reach = (p.search_depth, p.clearance, FAN_COS_SIN, *geometry)
         self.surfaces = backend.surface_tables()
         self.poses = backend.body_poses()
-        self.constraints = bool(control.foot_constraints)
+        constraints = bool(control.foot_constraints)
         eqs, obj2id, eq_data, eq_active = backend.foot_tables()
-        self.attach = (self.constraints, eqs, obj2id, eq_data, eq_active)
-        self.release = (self.constraints, eqs, eq_active)
+        self.attach = (constraints, eqs, obj2id, eq_data, eq_active)
+        self.release = (constraints, eqs, eq_active)
         n = chains.n_legs
         self.ends = np.zeros((n, 3))
         self.left = np.zeros(n, dtype=bool)
         self.mask = np.zeros(n, dtype=bool)
 
-    def touch_down(
-        self, legs: LegState, which: np.ndarray, target: Posture, slack: float
-    ) -> tuple[np.ndarray, np.ndarray] | None:
-        """`Stepper._swings_end` for the landing legs `which`: the landing legs not
-        planted and the swings' arc ends (L, 3); None where it did nothing."""
+    def _asked(self, legs: LegState, which: np.ndarray) -> tuple[np.ndarray, tuple, tuple]:
+        """Legs `which` as a mask, the search's inputs and the legs' hold state."""
         mask = self.mask
         mask[:] = False
         mask[which] = True
-        footholds, attach, side, reach, step_height, depth, clearance = self.search
-        done = self.touch_kernel(
-            mask, target.position, target.rotation, target.up, legs.mode, footholds,
-            legs.stride, legs.direction, attach, side, reach, step_height, depth, clearance,
+        search = (self.footholds, legs.stride, legs.direction, *self.hips, *self.reach)
+        holds = (
             legs.anchor_body, legs.held_by_distance, legs.hold_found, legs.hold_point,
-            legs.hold_body, legs.touch_adjust, *self.geometry, legs.liftoff_offset, slack,
-            legs.anchor_local, legs.feet, legs.free_feet, legs.surface, *self.surfaces,
-            *self.poses, *self.attach, self.ends, self.left,
+            legs.hold_body, legs.touch_adjust,
+        )  # fmt: skip
+        return mask, search, holds
+
+    def touch_down(
+        self, legs: LegState, which: np.ndarray, target: Posture, slack: float
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """`Stepper._swings_end` for the landing legs `which`, but the swings off their
+        footholds kept out of solids: the landing legs not planted and the swings' arc
+        ends (L, 3); None where it did nothing."""
+        mask, search, holds = self._asked(legs, which)
+        done = self.touch_kernel(
+            mask, target.position, target.rotation, target.up, legs.mode, search, holds,
+            legs.liftoff_offset, slack, legs.anchor_local, legs.feet, legs.free_feet,
+            legs.surface, *self.surfaces, *self.poses, *self.attach, self.ends, self.left,
         )  # fmt: skip
         return (np.flatnonzero(self.left), self.ends) if done else None
 
     def lift(self, legs: LegState, which: np.ndarray, target: Posture, cycles: float) -> bool:
         """`Stepper.lift` for legs `which` at the gait's `cycles`; False where it did
         nothing."""
-        mask = self.mask
-        mask[:] = False
-        mask[which] = True
-        footholds, attach, side, reach, step_height, depth, clearance = self.search
+        mask, search, holds = self._asked(legs, which)
         done: bool = self.lift_kernel(
-            mask, cycles, target.position, target.rotation, target.up, legs.mode, footholds,
-            legs.stride, legs.direction, attach, side, reach, step_height, depth, clearance,
-            legs.anchor_body, legs.held_by_distance, legs.hold_found, legs.hold_point,
-            legs.hold_body, legs.touch_adjust, *self.geometry, legs.liftoff_offset,
-            legs.swing_start, legs.feet, *self.release,
+            mask, cycles, target.position, target.rotation, target.up, legs.mode, search,
+            holds, legs.liftoff_offset, legs.swing_start, legs.feet, *self.release,
         )  # fmt: skip
         return done

@@ -24,7 +24,7 @@ from numba import njit
 
 from skitter.kernels.drive import _fma
 from skitter.kernels.footholds import Narrow
-from skitter.kernels.landing import aim
+from skitter.kernels.landing import aim, planted_bodies
 from skitter.kernels.rays import Tables, example_tables
 from skitter.kernels.surfaces import surfaces_of
 from skitter.kernels.swing import arc_points
@@ -32,6 +32,27 @@ from skitter.kernels.swing import arc_points
 __all__ = ["lift_swings", "touch_down_swings", "warm_up"]
 
 PLANTED, SWING = 0, 2  # control/legs.py LegMode
+
+# What a search reads (`Landing.aim`'s): the nominal footholds (L, 3), strides (L,) and
+# their directions (L, 3), the hips (L, 3), sides (L,) and reaches (L,), the step height,
+# the search's depth, the clearance, the fan's cosines and sines, the supports' tables.
+Search = tuple[
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    float,
+    float,
+    float,
+    np.ndarray,
+    Tables,
+    Narrow,
+]
+# What it writes, and reads: the legs' anchor bodies (L,) and hold state (`held_by_distance`,
+# `hold_found`, `hold_point`, `hold_body`), and each swing's bend (`touch_adjust`, (L, 3)).
+Holds = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -51,35 +72,37 @@ def _times_r(a0: float, a1: float, a2: float, r: np.ndarray, j: int) -> float:
 
 
 @njit(cache=True, nogil=True)
+def _legs_in(mask: np.ndarray) -> np.ndarray:
+    """The legs where `mask` (L,) holds, in order."""
+    count = 0
+    for leg in range(mask.shape[0]):
+        count += mask[leg]
+    which = np.empty(count, dtype=np.int64)
+    k = 0
+    for leg in range(mask.shape[0]):
+        if mask[leg]:
+            which[k] = leg
+            k += 1
+    return which
+
+
+@njit(cache=True, nogil=True)
 def _search_ends(
     which: np.ndarray,
     position: np.ndarray,
     rotation: np.ndarray,
     up: np.ndarray,
     mode: np.ndarray,
-    footholds: np.ndarray,
-    stride: np.ndarray,
-    direction: np.ndarray,
-    attach: np.ndarray,
-    side: np.ndarray,
-    reach: np.ndarray,
-    step_height: float,
-    search_depth: float,
-    clearance: float,
-    anchor_body: np.ndarray,
-    held_by_distance: np.ndarray,
-    hold_found: np.ndarray,
-    hold_point: np.ndarray,
-    hold_body: np.ndarray,
-    touch_adjust: np.ndarray,
-    fan: np.ndarray,
-    tables: Tables,
-    narrow: Narrow,
+    search: Search,
+    holds: Holds,
 ) -> bool:
     """`Landing.aim` for legs `which` at their nominal ends (`Swings.end`): the search, and
     each swing's bend toward its foothold (`touch_adjust`). False, with the legs' hold
     state as it was and no bend written, where a foothold is lost (then `Landing.settle`
     looks along the stride, in numpy)."""
+    footholds, stride, direction, attach, side, reach, height, depth, clearance = search[:9]
+    fan, tables, narrow = search[9:]
+    anchor_body, held_by_distance, hold_found, hold_point, hold_body, touch_adjust = holds
     n = which.shape[0]
     ends = np.empty((n, 3))
     for k in range(n):
@@ -89,21 +112,12 @@ def _search_ends(
         e2 = footholds[leg, 2] + 0.5 * stride[leg] * direction[leg, 2]
         for i in range(3):
             ends[k, i] = position[i] + _times_rt(e0, e1, e2, rotation, i, n == 1)
-    n_planted = 0
-    for leg in range(mode.shape[0]):
-        n_planted += mode[leg] == PLANTED
-    preferred = np.empty(n_planted, dtype=np.int64)
-    k = 0
-    for leg in range(mode.shape[0]):
-        if mode[leg] == PLANTED:
-            preferred[k] = anchor_body[leg]
-            k += 1
     by_distance, was_found = held_by_distance[which], hold_found[which]
     was_point, was_body = hold_point[which], hold_body[which]
     found, point, lost = aim(
-        which, ends, position, rotation, up, attach, side, reach, step_height, search_depth,
-        clearance, preferred, held_by_distance, hold_found, hold_point, hold_body, fan,
-        tables, narrow,
+        which, ends, position, rotation, up, attach, side, reach, height, depth, clearance,
+        planted_bodies(mode, anchor_body), held_by_distance, hold_found, hold_point,
+        hold_body, fan, tables, narrow,
     )  # fmt: skip
     if lost.any():
         for k in range(n):
@@ -125,24 +139,8 @@ def touch_down_swings(
     rotation: np.ndarray,
     up: np.ndarray,
     mode: np.ndarray,
-    footholds: np.ndarray,
-    stride: np.ndarray,
-    direction: np.ndarray,
-    attach: np.ndarray,
-    side: np.ndarray,
-    reach: np.ndarray,
-    step_height: float,
-    search_depth: float,
-    clearance: float,
-    anchor_body: np.ndarray,
-    held_by_distance: np.ndarray,
-    hold_found: np.ndarray,
-    hold_point: np.ndarray,
-    hold_body: np.ndarray,
-    touch_adjust: np.ndarray,
-    fan: np.ndarray,
-    tables: Tables,
-    narrow: Narrow,
+    search: Search,
+    holds: Holds,
     liftoff_offset: np.ndarray,
     slack: float,
     anchor_local: np.ndarray,
@@ -173,36 +171,29 @@ def touch_down_swings(
 ) -> bool:
     """The first part of `Stepper.touch_down` for the legs `landing` (L,) this tick, in
     the target frame `position`, `rotation`, `up`: the swings among them search a last
-    time and take their arcs' ends (into `ends` (L, 3)); each that comes down within
-    `slack` of its foothold plants there (`plant`: `mode`, `anchor_body`, `anchor_local`
-    in the body's frame (`xpos`, `xmat`), `feet`, `free_feet`, `surface`: by
-    `surface_tables` and the geoms' poses), its point constraint attached
+    time (`search`, into `holds`) and take their arcs' ends (into `ends` (L, 3)); each that
+    comes down within `slack` of its foothold plants there (`plant`: `mode`, the anchor
+    body, `anchor_local` in the body's frame (`xpos`, `xmat`), `feet`, `free_feet`,
+    `surface`: by `surface_tables` and the geoms' poses), its point constraint attached
     where `constraints` (`attach_feet`: `eq_obj2id`, `eq_data`, `eq_active` at
     `foot_eqs`). Into `left` (L,): the landing legs not planted, for the rest of the
     touch-down (numpy's). False, with nothing changed, where a foothold is lost: then all
     of it is numpy's."""
-    L = mode.shape[0]
-    count = 0
-    for leg in range(L):
-        count += landing[leg] and mode[leg] == SWING
-    which = np.empty(count, dtype=np.int64)
-    k = 0
-    for leg in range(L):
+    footholds, stride, direction, height = search[0], search[1], search[2], search[6]
+    anchor_body, hold_found, hold_point, hold_body = holds[0], holds[2], holds[3], holds[4]
+    swinging = np.empty(mode.shape[0], dtype=np.bool_)
+    for leg in range(mode.shape[0]):
         left[leg] = landing[leg]
-        if landing[leg] and mode[leg] == SWING:
-            which[k] = leg
-            k += 1
+        swinging[leg] = landing[leg] and mode[leg] == SWING
+    which = _legs_in(swinging)
+    count = which.shape[0]
     if count == 0:
         return True
-    if not _search_ends(
-        which, position, rotation, up, mode, footholds, stride, direction, attach, side,
-        reach, step_height, search_depth, clearance, anchor_body, held_by_distance,
-        hold_found, hold_point, hold_body, touch_adjust, fan, tables, narrow,
-    ):  # fmt: skip
+    if not _search_ends(which, position, rotation, up, mode, search, holds):
         return False
     arc_ends = arc_points(
-        position, rotation, which, np.ones(count), footholds, stride, direction, step_height,
-        liftoff_offset, touch_adjust,
+        position, rotation, which, np.ones(count), footholds, stride, direction, height,
+        liftoff_offset, holds[5],
     )  # fmt: skip
     on = np.zeros(count, dtype=np.bool_)
     for k in range(count):
@@ -213,16 +204,11 @@ def touch_down_swings(
             d = arc_ends[k, i] - hold_point[leg, i]
             off += d * d
         on[k] = hold_found[leg] and off <= slack * slack
-    n_on = 0
-    for k in range(count):
-        n_on += on[k]
-    if n_on == 0:
-        return True
     plant = which[on]
     points = hold_point[plant]
     bodies = hold_body[plant]
     under = surfaces_of(bodies, points, *surface_tables, geom_xpos, geom_xmat)
-    for k in range(n_on):
+    for k in range(plant.shape[0]):
         leg, b = plant[k], bodies[k]
         left[leg] = False
         mode[leg] = PLANTED
@@ -230,10 +216,9 @@ def touch_down_swings(
         d0 = points[k, 0] - xpos[b, 0]
         d1 = points[k, 1] - xpos[b, 1]
         d2 = points[k, 2] - xpos[b, 2]
-        for j in range(3):  # the point in the body's frame (`Backend.to_local`; xmat row-major)
-            anchor_local[leg, j] = _fma(
-                d2, xmat[b, 6 + j], _fma(d1, xmat[b, 3 + j], d0 * xmat[b, j])
-            )
+        for j in range(3):  # the point in the body's frame (`Backend.to_local`; row-major)
+            local = _fma(d1, xmat[b, 3 + j], d0 * xmat[b, j])
+            anchor_local[leg, j] = _fma(d2, xmat[b, 6 + j], local)
         feet[leg] = points[k]
         free_feet[leg] = points[k]
         surface[leg] = under[k]
@@ -254,24 +239,8 @@ def lift_swings(
     rotation: np.ndarray,
     up: np.ndarray,
     mode: np.ndarray,
-    footholds: np.ndarray,
-    stride: np.ndarray,
-    direction: np.ndarray,
-    attach: np.ndarray,
-    side: np.ndarray,
-    reach: np.ndarray,
-    step_height: float,
-    search_depth: float,
-    clearance: float,
-    anchor_body: np.ndarray,
-    held_by_distance: np.ndarray,
-    hold_found: np.ndarray,
-    hold_point: np.ndarray,
-    hold_body: np.ndarray,
-    touch_adjust: np.ndarray,
-    fan: np.ndarray,
-    tables: Tables,
-    narrow: Narrow,
+    search: Search,
+    holds: Holds,
     liftoff_offset: np.ndarray,
     swing_start: np.ndarray,
     feet: np.ndarray,
@@ -282,33 +251,19 @@ def lift_swings(
     """`Stepper.lift` for the legs `lifting` (L,), in the target frame `position`,
     `rotation`, `up`, at the gait's `cycles`: each one's lift-off point less its arc's
     start (`Swings.start_offset`: `liftoff_offset`, body frame), its swing's start, the
-    search for where it will land, its mode a swing's, its point constraint let go where
-    `constraints` (`eq_active` at `foot_eqs`). False, with nothing changed, where a
-    foothold is lost: then the numpy steps run."""
-    L = mode.shape[0]
-    count = 0
-    for leg in range(L):
-        count += lifting[leg]
-    which = np.empty(count, dtype=np.int64)
-    k = 0
-    for leg in range(L):
-        if lifting[leg]:
-            which[k] = leg
-            k += 1
-    if not _search_ends(
-        which, position, rotation, up, mode, footholds, stride, direction, attach, side,
-        reach, step_height, search_depth, clearance, anchor_body, held_by_distance,
-        hold_found, hold_point, hold_body, touch_adjust, fan, tables, narrow,
-    ):  # fmt: skip
+    search for where it will land (`search`, into `holds`), its mode a swing's, its point
+    constraint let go where `constraints` (`eq_active` at `foot_eqs`). False, with nothing
+    changed, where a foothold is lost: then the numpy steps run."""
+    footholds, stride, direction = search[0], search[1], search[2]
+    which = _legs_in(lifting)
+    if not _search_ends(which, position, rotation, up, mode, search, holds):
         return False
-    for k in range(count):
+    for k in range(which.shape[0]):
         leg = which[k]
         along = -0.5 * stride[leg]  # gait.swing_arc at u = 0 (its height: 0 × up)
-        d0, d1, d2 = (
-            feet[leg, 0] - position[0],
-            feet[leg, 1] - position[1],
-            feet[leg, 2] - position[2],
-        )
+        d0 = feet[leg, 0] - position[0]
+        d1 = feet[leg, 1] - position[1]
+        d2 = feet[leg, 2] - position[2]
         for j in range(3):  # (feet - position) @ rotation, less the arc's start
             start = footholds[leg, j] + (along * direction[leg, j] + 0.0)
             liftoff_offset[leg, j] = _times_r(d0, d1, d2, rotation, j) - start
@@ -335,20 +290,28 @@ def warm_up(only: str | None = None) -> None:
         np.zeros(0), none, np.full(1, -1, dtype=np.int64),
     )  # fmt: skip
     xpos, xmat = np.zeros((1, 3)), np.eye(3).reshape(1, 9)
-    common = (
-        np.array([0.0, 0.0, 0.2]), np.eye(3), np.array([0.0, 0.0, 1.0]),
-        np.full(1, SWING, dtype=np.int64), v, np.ones(1), v.copy(), v.copy(), np.ones(1),
-        np.full(1, 0.3), 0.02, 0.02, 1e-3, one, np.zeros(1, dtype=np.bool_),
-        np.zeros(1, dtype=np.bool_), v.copy(), one.copy(), v.copy(), fan, tables, no_narrow,
+    search = (
+        v, np.ones(1), v.copy(), v.copy(), np.ones(1), np.full(1, 0.3), 0.02, 0.02, 1e-3, fan,
+        tables, no_narrow,
     )  # fmt: skip
+    holds = (
+        one, np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_), v.copy(), one.copy(),
+        v.copy(),
+    )  # fmt: skip
+    pose = (np.array([0.0, 0.0, 0.2]), np.eye(3), np.array([0.0, 0.0, 1.0]))
+    mode = np.full(1, SWING, dtype=np.int64)
     landing = np.ones(1, dtype=np.bool_)
     eqs = np.zeros(1, dtype=np.int64)
     active = np.zeros(1, dtype=np.bool_)
     if only in (None, "touch_down_swings"):
         touch_down_swings(
-            landing, *common, v.copy(), 1e-3, v.copy(), v.copy(), v.copy(), one.copy(),
-            surface_tables, xpos, xmat, xpos, xmat, True, eqs, np.zeros(1, dtype=np.int32),
-            np.zeros((1, 11)), active, v.copy(), np.zeros(1, dtype=np.bool_),
+            landing, *pose, mode, search, holds, v.copy(), 1e-3, v.copy(), v.copy(),
+            v.copy(), one.copy(), surface_tables, xpos, xmat, xpos, xmat, True, eqs,
+            np.zeros(1, dtype=np.int32), np.zeros((1, 11)), active, v.copy(),
+            np.zeros(1, dtype=np.bool_),
         )  # fmt: skip
     if only in (None, "lift_swings"):
-        lift_swings(landing, 0.5, *common, v.copy(), np.zeros(1), v.copy(), True, eqs, active)
+        lift_swings(
+            landing, 0.5, *pose, mode, search, holds, v.copy(), np.zeros(1), v.copy(), True,
+            eqs, active,
+        )  # fmt: skip

@@ -117,6 +117,22 @@ def aim(
 
 
 @njit(cache=True, nogil=True)
+def planted_bodies(mode: np.ndarray, anchor_body: np.ndarray) -> np.ndarray:
+    """The bodies the planted legs (`mode` 0) stand on, in leg order: a search's preferred
+    ones (`Landing.search`'s `anchor_body[planted]`)."""
+    count = 0
+    for leg in range(mode.shape[0]):
+        count += mode[leg] == 0
+    bodies = np.empty(count, dtype=np.int64)
+    k = 0
+    for leg in range(mode.shape[0]):
+        if mode[leg] == 0:
+            bodies[k] = anchor_body[leg]
+            k += 1
+    return bodies
+
+
+@njit(cache=True, nogil=True)
 def aim_late(
     mode: np.ndarray,
     swing_start: np.ndarray,
@@ -180,15 +196,7 @@ def aim_late(
     if count == 0:
         none = np.zeros(0, dtype=np.bool_)
         return which, ends, none, ends.copy(), none
-    n_planted = 0
-    for leg in range(L):
-        n_planted += mode[leg] == 0
-    preferred = np.empty(n_planted, dtype=np.int64)
-    k = 0
-    for leg in range(L):
-        if mode[leg] == 0:
-            preferred[k] = anchor_body[leg]
-            k += 1
+    preferred = planted_bodies(mode, anchor_body)
     found, point, lost = aim(
         which, ends, position, rotation, up, attach, side, reach, step_height, search_depth,
         clearance, preferred, held_by_distance, hold_found, hold_point, hold_body, fan,

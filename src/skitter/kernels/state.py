@@ -61,21 +61,18 @@ def read_state(
             slot = joint_qpos[leg, k]
             out[at] = qpos[slot] if slot >= 0 else 0.0
             at += 1
-    for i in range(foot_sites.shape[0]):
+    at = _gather(out, at, site_xpos, foot_sites)
+    at = _gather(out, at, site_xpos, support_sites)
+    at = _gather(out, at, xpos, support_bodies)
+    return _gather(out, at, xpos, segment_bodies)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _gather(out: np.ndarray, at: int, points: np.ndarray, rows: np.ndarray) -> int:
+    """Rows `rows` of `points` (N, 3) into `out` from `at`; the offset after them."""
+    for i in range(rows.shape[0]):
         for j in range(3):
-            out[at] = site_xpos[foot_sites[i], j]
-            at += 1
-    for i in range(support_sites.shape[0]):
-        for j in range(3):
-            out[at] = site_xpos[support_sites[i], j]
-            at += 1
-    for i in range(support_bodies.shape[0]):
-        for j in range(3):
-            out[at] = xpos[support_bodies[i], j]
-            at += 1
-    for i in range(segment_bodies.shape[0]):
-        for j in range(3):
-            out[at] = xpos[segment_bodies[i], j]
+            out[at] = points[rows[i], j]
             at += 1
     return at
 
