@@ -869,8 +869,9 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
         progress = (cycles - swing_start) / span  # stepping.swing_progress
         target = c._placed().target
         saved = _aimed(legs)
-        which, ends, found, point, lost = compiled(*args)
-        if lost.any():
+        count, lost_any = compiled(*args)
+        which, ends, found, point, lost = (x[:count] for x in args[-5:])  # written in place
+        if lost_any:
             landing.settle(legs, which, ends, target, found, point, lost)
         got = _aimed(legs)
         _put_back(legs, saved)
@@ -884,7 +885,7 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
             landing.compiled_aim, c.backend.compiled = kept, True
         _assert_aimed_alike(got, legs, tick)
         searched.append(len(which))
-        return which, ends, found, point, np.zeros_like(lost)  # settled already
+        return count, False  # settled already
 
     c.rigid.aim_late = both
     clock = c.stepper.compiled_clock

@@ -125,6 +125,13 @@ class RigidTick:
             float(c.above), float(c.reach),
         )  # fmt: skip
         self.outs = tuple(TickOut(chains.n_legs, chains.n_joints) for _ in range(2))
+        # The late searches' (written in place, their first rows): the legs searched, their
+        # ends, found, points and lost.
+        n = chains.n_legs
+        self.searched = (
+            np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros(n, dtype=bool),
+            np.zeros((n, 3)), np.zeros(n, dtype=bool),
+        )  # fmt: skip
         self._turn = 0  # the slab the last tick wrote
 
     def run(
@@ -148,16 +155,17 @@ class RigidTick:
         geometry, tables = self.foothold_tables, self.ray_tables
         if geometry is not None and late:  # the late searches in one compiled call too
             landing, p = self.swings.landing, self.params
-            which, ends, found, point, lost = self.aim_late(
+            count, lost = self.aim_late(
                 legs.mode, legs.swing_start, cycles, self.span, tick, target.position,
                 target.rotation, target.up,
                 p.footholds, legs.stride, legs.direction, landing.chains.attach,
                 landing.side, landing.reach, p.step_height, p.search_depth, p.clearance,
                 legs.anchor_body, legs.held_by_distance, legs.hold_found, legs.hold_point,
-                legs.hold_body, legs.touch_adjust, FAN_COS_SIN, *geometry,
+                legs.hold_body, legs.touch_adjust, FAN_COS_SIN, *geometry, *self.searched,
             )  # fmt: skip
-            if np.count_nonzero(lost) or landing.over_edges:  # a gap, an edge: landing.py
-                landing.settle(legs, which, ends, target, found, point, lost)
+            if lost or landing.over_edges:  # a gap, an edge: landing.py
+                which, ends, found, point, lost_at = (x[:count] for x in self.searched)
+                landing.settle(legs, which, ends, target, found, point, lost_at)
         elif geometry is None:
             swing = np.flatnonzero(legs.mode == SWING)
             if len(swing):

@@ -160,15 +160,23 @@ def aim_late(
     fan: np.ndarray,
     tables: Tables,
     narrow: Narrow,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    searched: np.ndarray,
+    searched_ends: np.ndarray,
+    searched_found: np.ndarray,
+    searched_point: np.ndarray,
+    searched_lost: np.ndarray,
+) -> tuple[int, bool]:
     """`Swings.aim_late` on a rigid trunk: the swinging legs (`mode` 2) late in their
     swings (their progress at the gait's `cycles`, from `swing_start` over swings of `span`
     cycles, as `stepping.swing_progress`: every third tick past half way, every tick over
     the last 15%)
     search again near their nominal ends (`Swings.end`), by `aim`. Where none is lost, each
     swing's bend toward its foothold (`touch_adjust`) is written as `Landing.aim` writes it;
-    where some are, nothing is, and the caller settles them (`Landing.settle`). Returns the
-    legs searched, their ends, found, points and lost."""
+    where some are, nothing is, and the caller settles them (`Landing.settle`). Into the
+    first rows of `searched` (L,), `searched_ends` (L, 3), `searched_found` (L,),
+    `searched_point` (L, 3) and `searched_lost` (L,): the legs searched, their ends, found,
+    points and lost (in place: a returned array is boxed anew at every call). Returns how
+    many legs were searched, and whether any foothold was lost."""
     L = mode.shape[0]
     count = 0
     late = np.zeros(L, dtype=np.bool_)
@@ -194,19 +202,22 @@ def aim_late(
                 e0 * rotation[i, 0] + e1 * rotation[i, 1] + e2 * rotation[i, 2]
             )
     if count == 0:
-        none = np.zeros(0, dtype=np.bool_)
-        return which, ends, none, ends.copy(), none
+        return 0, False
     preferred = planted_bodies(mode, anchor_body)
     found, point, lost = aim(
         which, ends, position, rotation, up, attach, side, reach, step_height, search_depth,
         clearance, preferred, held_by_distance, hold_found, hold_point, hold_body, fan,
         tables, narrow,
     )  # fmt: skip
-    if not lost.any():
-        for k in range(count):
+    lost_any = bool(lost.any())
+    for k in range(count):
+        searched[k], searched_found[k], searched_lost[k] = which[k], found[k], lost[k]
+        searched_ends[k] = ends[k]
+        searched_point[k] = point[k]
+        if not lost_any:
             for i in range(3):
                 touch_adjust[which[k], i] = point[k, i] - ends[k, i] if found[k] else 0.0
-    return which, ends, found, point, lost
+    return count, lost_any
 
 
 def warm_up(only: str | None = None) -> None:
@@ -234,5 +245,6 @@ def warm_up(only: str | None = None) -> None:
             np.eye(3),
             np.array([0.0, 0.0, 1.0]), v, np.ones(1), v, v, np.ones(1), np.full(1, 0.3), 0.02,
             0.02, 1e-3, one, np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_), v.copy(),
-            one.copy(), v.copy(), fan, tables, no_narrow,
+            one.copy(), v.copy(), fan, tables, no_narrow, one.copy(), v.copy(),
+            np.zeros(1, dtype=np.bool_), v.copy(), np.zeros(1, dtype=np.bool_),
         )  # fmt: skip
