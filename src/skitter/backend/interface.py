@@ -13,6 +13,7 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 
 from skitter.backend.shapes import SceneShapes
+from skitter.slabs import slab_views
 from skitter.units import length
 
 __all__ = [
@@ -33,7 +34,8 @@ __all__ = [
 
 class DynamicState(NamedTuple):
     """The creature's state read from the engine at a control tick (`Backend.read_state`).
-    A named tuple: immutable, and made every tick at a fifth of a frozen dataclass's cost."""
+    A named tuple, made every tick at a fifth of a frozen dataclass's cost (`tick_state`'s
+    arrays are the backend's own, valid through its next call)."""
 
     time: float
     root_pos: np.ndarray  # (3,)
@@ -67,13 +69,7 @@ class StateSlab:
     writes the flat array (kernels/state.py), and no array is made a tick."""
 
     def __init__(self, shapes: tuple[tuple[int, ...], ...]) -> None:
-        sizes = [int(np.prod(shape)) for shape in shapes]
-        self.flat = np.zeros(sum(sizes))
-        ends = np.cumsum(sizes)
-        self.views = tuple(
-            self.flat[end - size : end].reshape(shape)
-            for shape, size, end in zip(shapes, sizes, ends, strict=True)
-        )
+        self.flat, self.views = slab_views(shapes)
 
     def state(self, time: float) -> DynamicState:
         return DynamicState(time, *self.views)

@@ -25,6 +25,7 @@ from skitter.geometry import clamp
 from skitter.kernels import kernel
 from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter
+from skitter.slabs import slab_views
 
 __all__ = ["RigidTick", "TickOut", "out_shapes"]
 
@@ -66,12 +67,9 @@ class TickOut:
 
     def __init__(self, legs: int, joints: int) -> None:
         shapes = out_shapes(legs, joints)
-        self.slab = np.zeros(sum(int(np.prod(shape)) for _, shape in shapes))
-        at = 0
-        for name, shape in shapes:
-            size = int(np.prod(shape))
-            setattr(self, name, self.slab[at : at + size].reshape(shape))
-            at += size
+        self.slab, views = slab_views(tuple(shape for _, shape in shapes))
+        for (name, _), view in zip(shapes, views, strict=True):
+            setattr(self, name, view)
         self.planted = np.zeros(legs, dtype=bool)
         self.surface = np.zeros(legs, dtype=np.int64)
 
