@@ -30,10 +30,11 @@ TOLERANCE = 1e-9
 
 def _step_by_step(sim: Simulation) -> Simulation:
     """`sim` with each controller's steps 3-6 run one kernel at a time (the one compiled
-    call composing them is held to numpy in test_rigid_tick.py), so that the kernels
-    patched here are called."""
+    call composing them, on a rigid trunk or one with legs behind its root, is held to
+    numpy in test_rigid_tick.py), so that the kernels patched here are called."""
     for walker in sim.walkers:
         walker.controller.rigid = None
+        walker.controller.segmented = None
     return sim
 
 
@@ -861,7 +862,7 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
     sim = Simulation(load_run(scene))
     c = sim.walkers[0].controller
     assert c.rigid is not None
-    compiled, legs, landing = c.rigid.aim_late, c.legs, c.landing
+    compiled, legs, landing = c.rigid.searches.aim_late, c.legs, c.landing
     searched = []
 
     def both(*args: Any) -> Any:
@@ -887,7 +888,7 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
         searched.append(len(which))
         return count, False  # settled already
 
-    c.rigid.aim_late = both
+    c.rigid.searches.aim_late = both
     clock = c.stepper.compiled_clock
     assert clock is not None  # called on every tick, even where no swing is late:
     c.stepper.compiled_clock = lambda *args: (*clock(*args)[:2], True)
@@ -1013,7 +1014,9 @@ def test_compiled_trunk_equals_numpy_on_every_tick(scene: str) -> None:
 
     from skitter.control.trunk import TrunkTrain
 
-    sim = Simulation(load_run(scene))
+    # (The centipede's one compiled call updates its trunk too: here its step-by-step
+    # path runs, which calls this kernel, as where the caster cannot see every support.)
+    sim = _step_by_step(Simulation(load_run(scene)))
     train = sim.walkers[0].controller.trunk
     assert train.count and train._follow is not None
     compiled = train.update
@@ -1038,4 +1041,53 @@ def test_compiled_trunk_equals_numpy_on_every_tick(scene: str) -> None:
     sim.execute(SECONDS)
     assert ticks >= 290, ticks
     assert (standing > 0) == train.stands, (standing, train.stands)
+    assert worst <= TOLERANCE, worst
+
+
+@pytest.mark.parametrize("scene", ["centipede_bridge", "ant_bridge"])
+def test_compiled_trunk_drive_equals_numpy_on_every_tick(scene: str) -> None:
+    """kernels/trunk.py `drive` against TrunkTrain.drive in numpy, on every tick of a 2 s
+    run (the centipede's trunk standing over its feet, the ant's following): the joints'
+    targets and the segments' pulls the engine is given, and the integral, within 1e-9."""
+    from skitter.control.trunk import TrunkTrain
+
+    sim = Simulation(load_run(scene))
+    train = sim.walkers[0].controller.trunk
+    backend = sim.walkers[0].controller.backend
+    assert train.count and train._drive is not None
+    compiled = train.drive
+    worst, ticks = 0.0, 0
+
+    assert train._tables is not None
+    bodies = train._tables[3]  # the segments' rows of the engine's forces
+
+    def engine() -> tuple[np.ndarray, np.ndarray]:
+        inputs = backend.inputs()
+        return inputs.trunk_targets.copy(), inputs.wrenches[bodies, :3].copy()
+
+    def both(state: Any, dt: float) -> None:
+        nonlocal worst, ticks
+        integral = train.integral.copy()
+        last = None if train.last_error is None else train.last_error.copy()
+        compiled(state, dt)
+        got = (*engine(), train.integral.copy(), train.last_error.copy())
+        train.integral, train.last_error = integral, last
+        kept, train._drive = train._drive, None
+        try:
+            TrunkTrain.drive(train, state, dt)
+        finally:
+            train._drive = kept
+        want = (*engine(), train.integral, train.last_error)
+        for g, w in zip(got, want, strict=True):
+            worst = max(worst, float(np.abs(g - w).max()))
+        train.integral = got[2]  # go on from the compiled result, as a run would
+        train._error[...] = got[3]
+        train.last_error = train._error
+        backend.set_trunk_targets(got[0])
+        backend.apply_segment_forces(got[1])
+        ticks += 1
+
+    train.drive = both  # type: ignore[method-assign]
+    sim.execute(2.0)
+    assert ticks >= 190, ticks
     assert worst <= TOLERANCE, worst

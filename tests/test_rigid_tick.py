@@ -1,8 +1,10 @@
-"""The one compiled call for a tick's steps 3-6 on a rigid trunk (kernels/tick.py, through
-control/rigid_tick.py) against its reference: the step-by-step path with every kernel off
-(`HybridController.step_by_step` in numpy), compared on the spot on every tick of real
-runs, from the same state: the feet, the poses, the angles, the integrals, the joint
-targets and the force the engine is given."""
+"""The one compiled call for a tick's steps 3-6, on a rigid trunk (kernels/tick.py, through
+control/rigid_tick.py) and on a trunk with legs behind its root (kernels/segments.py,
+through control/segment_tick.py), against its reference: the step-by-step path with every
+kernel off (`HybridController.step_by_step` in numpy), compared on the spot on every tick
+of real runs, from the same state: the feet, the poses, the angles, the integrals, the
+trunk's segments and the legs laid on them, the joint targets and the force the engine is
+given."""
 
 from __future__ import annotations
 
@@ -48,6 +50,20 @@ def _state(c: HybridController) -> dict[str, Any]:
     inputs = c.backend.inputs()
     out["joint_targets"] = inputs.joint_targets.copy()
     out["wrenches"] = inputs.wrenches.copy()
+    if c.segment_legs.active:  # the trunk's segments and the legs laid on them
+        t = c.trunk
+        out.update(
+            {
+                "trunk.pos": t.pos.copy(),
+                "trunk.rot": t.rot.copy(),
+                "trunk.q": t.q.copy(),
+                "trunk.track": t.track.copy(),
+                "relative": c.segment_legs.relative.copy(),
+                "attach": c.chains.attach.copy(),
+                "frame": c.chains.frame.copy(),
+                "footholds": c.params.footholds.copy(),
+            }
+        )
     return out
 
 
@@ -59,6 +75,24 @@ def _restore(c: HybridController, saved: dict[str, Any], body: Any) -> None:
     c.follow.pid.integral[:] = saved["force_integral"]
     c.follow.prev_kin_pos = saved["prev_kin_pos"].copy()
     c.body = body
+    if c.segment_legs.active:
+        t = c.trunk
+        t.pos[...], t.rot[...], t.q[...] = saved["trunk.pos"], saved["trunk.rot"], saved["trunk.q"]
+        t.track = saved["trunk.track"].copy()
+        c.segment_legs.relative[...] = saved["relative"]
+        c.chains.attach[...], c.chains.frame[...] = saved["attach"], saved["frame"]
+        c.params.footholds[...] = saved["footholds"]
+
+
+def _numpy_steps(c: HybridController, state: Any, walking: bool) -> tuple[Any, Any]:
+    """`step_by_step` with every kernel off: the reference."""
+    chains, backend, follow = c.chains, c.backend, c.trunk._follow
+    c.compiled, backend.compiled, c.trunk._follow = False, False, None
+    c.chains = replace(chains, compiled=False)
+    try:
+        return c.step_by_step(c._placed(), state, walking, c.legs.planted)
+    finally:
+        c.compiled, backend.compiled, c.chains, c.trunk._follow = True, True, chains, follow
 
 
 @pytest.mark.parametrize("scene", ["bridge", "thread", "grass", "wall"])
@@ -82,13 +116,7 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
         got["reached"], got["force"] = reached, force
         got["planted"], got["anchors"], got["surface"] = planted, anchors, surface
         _restore(c, before, replace(kept))
-        chains, backend = c.chains, c.backend
-        c.compiled, backend.compiled = False, False
-        c.chains = replace(chains, compiled=False)
-        try:
-            want_reached, want_force = c.step_by_step(c._placed(), state, True, legs.planted)
-        finally:
-            c.compiled, backend.compiled, c.chains = True, True, chains
+        want_reached, want_force = _numpy_steps(c, state, True)
         want = _state(c)
         want["reached"], want["force"] = want_reached, want_force
         planted = c.legs.planted  # the record's, as `HybridController.tick` takes them
@@ -110,6 +138,46 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
     result = sim.execute(SECONDS)
     assert result.status == "ok"
     # Every tick compared, with legs in swing on most of them.
+    assert len(compared) >= round(SECONDS * sim.scene.sim.control_hz) - 1
+    assert sum(n > 0 for n in compared) > 0.5 * len(compared)
+
+
+@pytest.mark.parametrize("scene", ["centipede_bridge", "centipede_curve"])
+def test_segment_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
+    """The centipede's tick: on the bridge's moving boards, and turning along a curve (its
+    heading turned as walked)."""
+    sim = Simulation(load_run(scene))
+    c = sim.walkers[0].controller
+    assert c.segmented is not None and c.rigid is None
+    compiled_run = c.segmented.run
+    compared: list[int] = []
+
+    def both(
+        body: Any, legs: Any, cycles: float, state: Any, tick: int, late: bool, turn: float
+    ) -> Any:
+        before, kept = _state(c), replace(body, q_before=body.q_before.copy())
+        result = compiled_run(body, legs, cycles, state, tick, late, turn)
+        got = _state(c)
+        got["reached"], got["force"] = result[0], result[1]
+        _restore(c, before, replace(kept))
+        # The reference turns the heading by the yaw rate walked when walking, else not.
+        walking = turn == float(c.walk.value[2]) * c.params.dt
+        want_reached, want_force = _numpy_steps(c, state, walking)
+        want = _state(c)
+        want["reached"], want["force"] = want_reached, want_force
+        bad = state_differences(c.backend, got, want, TOLERANCE)
+        shown = " ".join(f"{k}: {got[k]} vs {want[k]}" for k in bad)
+        assert not bad, f"{scene} tick {tick}: {shown}"
+        assert np.array_equal(result[2], c.legs.planted)
+        compared.append(int((c.legs.mode == 2).sum()))
+        _restore(c, got, body)
+        c.backend.set_joint_targets(got["joint_targets"])
+        c.backend.apply_root_force(result[1])
+        return result
+
+    c.segmented.run = both  # type: ignore[method-assign]
+    result = sim.execute(SECONDS)
+    assert result.status in ("ok", "arrived")
     assert len(compared) >= round(SECONDS * sim.scene.sim.control_hz) - 1
     assert sum(n > 0 for n in compared) > 0.5 * len(compared)
 

@@ -293,6 +293,12 @@ class Backend(Protocol):
         leg lacks) and the root body's row."""
         ...
 
+    def trunk_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Where `set_trunk_targets` and `apply_segment_forces` write, for a compiled kernel
+        to write there too: the engine's actuator controls and forces on bodies, as
+        `drive_tables`; each segment's yaw and pitch control (B-1, 2) and body (B-1,)."""
+        ...
+
     def set_appendage_targets(self, q: np.ndarray) -> None:
         """Targets (N,) of every appendage joint, flat (chain by chain, joint by joint)."""
         ...

@@ -533,6 +533,13 @@ class MujocoCreature:
         world = self.world
         return world.ctrl, self._actuator_slots, world.forces, int(self.handle.root_body)
 
+    def trunk_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        # The arrays `set_trunk_targets` and `apply_segment_forces` write.
+        h = self.handle
+        actuators = np.ascontiguousarray(h.trunk_actuators, np.int64).reshape(-1, 2)
+        bodies = np.ascontiguousarray(h.seg_bodies, np.int64)
+        return self.world.ctrl, actuators, self.world.forces, bodies
+
     def set_appendage_targets(self, q: np.ndarray) -> None:
         self.world.ctrl[self.handle.app_actuators] = q
 
@@ -1197,6 +1204,9 @@ class MujocoBackend:
 
     def foot_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         return self.creatures[0].foot_tables()
+
+    def trunk_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return self.creatures[0].trunk_tables()
 
     def set_appendage_targets(self, q: np.ndarray) -> None:
         self.creatures[0].set_appendage_targets(q)

@@ -43,6 +43,7 @@ from skitter.control.params import StepParams
 from skitter.control.placement import place
 from skitter.control.rigid_tick import RigidTick
 from skitter.control.segment_legs import SegmentLegs
+from skitter.control.segment_tick import SegmentTick
 from skitter.control.stepping import Stepper, swing_progress
 from skitter.control.swing import Swings
 from skitter.control.trunk import TrunkTrain
@@ -157,6 +158,15 @@ class HybridController:
                 self.joints, self.follow, self.clearance,
             )  # fmt: skip
             self.rigid = rigid if rigid.ray_tables is not None else None
+        # And on a trunk with legs behind its root (segment_tick.py), where the caster sees
+        # every support.
+        self.segmented: SegmentTick | None = None
+        if self.compiled and self.segment_legs.active:
+            segmented = SegmentTick(
+                backend, params, chains, self.smoothing, self.swings, self.joints,
+                self.follow, self.clearance, self.trunk, self.segment_legs,
+            )  # fmt: skip
+            self.segmented = segmented if segmented.ray_tables is not None else None
         self.body: KinematicBody | None = None  # set by place()
         self._ticks = 0
         # Round a thin slab's edge (fold.py): only where the walk goes over edges.
@@ -198,14 +208,19 @@ class HybridController:
             self.walk.follow(legs)
             self.segment_legs.steer(legs.direction, self.walk.own_direction)
             self.stepper.advance(legs, body.target, body.posture, self._ticks)
-        # 3-6. Foot targets, posture, IK and drive: in one compiled call on a rigid trunk.
+        # 3-6. Foot targets, posture, IK and drive: in one compiled call.
         # (The touch-downs and lift-offs of this tick are done: the legs planted now stay.)
+        late = self.stepper.late_swings if walking else True  # a swing may search
         if self.rigid is not None:
-            late = self.stepper.late_swings if walking else True  # a swing may search
             kin_feet, force, planted, anchors, surface = self.rigid.run(
                 body, legs, self.clock.cycles, state, self._ticks, late
             )
             self.trunk.update(body.posture)
+        elif self.segmented is not None:
+            turn = float(self.walk.value[2]) * self.params.dt if walking else 0.0
+            kin_feet, force, planted, anchors, surface = self.segmented.run(
+                body, legs, self.clock.cycles, state, self._ticks, late, turn
+            )
         else:
             planted = legs.planted
             kin_feet, force = self.step_by_step(body, state, walking, planted)

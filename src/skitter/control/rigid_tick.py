@@ -17,17 +17,16 @@ from skitter.backend.interface import Backend, DynamicState
 from skitter.control.body import KinematicBody
 from skitter.control.clearance import Clearance
 from skitter.control.drive import BodyFollow, JointDrive
-from skitter.control.legs import SWING, LegState
+from skitter.control.late_search import LateSearches
+from skitter.control.legs import LegState
 from skitter.control.params import IK_SWEEPS, StepParams
 from skitter.control.swing import Swings
-from skitter.footholds import FAN_COS_SIN
-from skitter.geometry import clamp
 from skitter.kernels import kernel
 from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter
 from skitter.slabs import slab_views
 
-__all__ = ["RigidTick", "TickOut", "out_shapes"]
+__all__ = ["RigidTick", "TickOut", "out_shapes", "take_out"]
 
 
 def out_shapes(legs: int, joints: int) -> tuple[tuple[str, tuple[int, ...]], ...]:
@@ -92,12 +91,10 @@ class RigidTick:
         self.backend = backend
         self.params = params
         self.span = 1.0 - params.duty  # a swing's length in gait cycles (swing_progress)
-        self.swings = swings
         self.smoothing = smoothing
         self.joints = joints
         self.follow = follow
         self.run_kernel = kernel("tick", "rigid_tick")
-        self.aim_late = kernel("landing", "aim_late")
         self.xpos, self.xmat = backend.body_poses()
         self.drive = backend.drive_tables()  # the kernel sets the joint targets and force
         p = params
@@ -113,23 +110,15 @@ class RigidTick:
         self.chain_tables = (chains.attach, chains.frame, axes, lengths, lo, hi)
         # The supports' geometry, resolved once (views the engine keeps current): the
         # caster's for the swing moves (None where it cannot see every support: then the
-        # step-by-step path runs), and the foothold search's (None with a cloth to see:
-        # then the late searches are numpy's).
+        # step-by-step path runs).
         self.ray_tables = backend.ray_tables(cloth=False)
-        self.foothold_tables = backend.foothold_tables()
+        self.searches = LateSearches(backend, params, swings)
         c = clearance
         self.clear = (
             np.ascontiguousarray(c.centre, np.float64), c.keep.astype(np.float64),
             float(c.above), float(c.reach),
         )  # fmt: skip
         self.outs = tuple(TickOut(chains.n_legs, chains.n_joints) for _ in range(2))
-        # The late searches' (written in place, their first rows): the legs searched, their
-        # ends, found, points and lost.
-        n = chains.n_legs
-        self.searched = (
-            np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros(n, dtype=bool),
-            np.zeros((n, 3)), np.zeros(n, dtype=bool),
-        )  # fmt: skip
         self._turn = 0  # the slab the last tick wrote
 
     def run(
@@ -147,28 +136,10 @@ class RigidTick:
         views of this tick's slab (`TickOut`), the feet the kinematic legs reach (L, 3)
         and the force (3,); and for the tick's record which legs are planted (L,), their
         feet (L, 3, NaN elsewhere) and the surface under each (L,, -1 elsewhere). Without
-        `late` no swing searches again this tick (the gait clock's kernel says so:
-        kernels/stepping.py `clock`), and the compiled searches are not called."""
+        `late` no swing searches again this tick (late_search.py)."""
         target = body.target
-        geometry, tables = self.foothold_tables, self.ray_tables
-        if geometry is not None and late:  # the late searches in one compiled call too
-            landing, p = self.swings.landing, self.params
-            count, lost = self.aim_late(
-                legs.mode, legs.swing_start, cycles, self.span, tick, target.position,
-                target.rotation, target.up,
-                p.footholds, legs.stride, legs.direction, landing.chains.attach,
-                landing.side, landing.reach, p.step_height, p.search_depth, p.clearance,
-                legs.anchor_body, legs.held_by_distance, legs.hold_found, legs.hold_point,
-                legs.hold_body, legs.touch_adjust, FAN_COS_SIN, *geometry, *self.searched,
-            )  # fmt: skip
-            if lost or landing.over_edges:  # a gap, an edge: landing.py
-                which, ends, found, point, lost_at = (x[:count] for x in self.searched)
-                landing.settle(legs, which, ends, target, found, point, lost_at)
-        elif geometry is None:
-            swing = np.flatnonzero(legs.mode == SWING)
-            if len(swing):
-                u = clamp((cycles - legs.swing_start[swing]) / self.span, 0.0, 1.0)
-                self.swings.aim_late(legs, swing, u, target, tick)
+        self.searches.run(legs, target, cycles, tick, late)
+        tables = self.ray_tables
         joints, follow = self.joints.integral, self.follow
         self._turn ^= 1
         out = self.outs[self._turn]
@@ -187,9 +158,19 @@ class RigidTick:
             body.posture.rotation, *self.clear, legs.surface, *self.drive, out.slab,
             out.planted, out.surface,
         )  # fmt: skip
-        legs.feet = out.feet
-        body.target = Posture(out.position, out.forward, out.up, line, out.frame)
-        body.posture = Posture(out.k_position, out.k_forward, out.k_up, frame=out.k_frame)
-        body.q_before, body.q, body.chain = body.q, out.q, (out.points, out.joint_axes)
-        body.base_pos, body.base_rot = out.base_pos, out.base_rot
-        return out.reached, out.force, out.planted, out.anchors, out.surface
+        return take_out(out, body, legs, line)
+
+
+def take_out(
+    out: TickOut, body: KinematicBody, legs: LegState, line: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Put what a compiled tick wrote into `out` where the step-by-step path leaves it
+    (the feet, the target pose of line weight `line` and the kinematic one, the angles,
+    chains and bases). Returns the feet reached, the force, the planted legs, their feet
+    and the surfaces under them, as `RigidTick.run` does."""
+    legs.feet = out.feet
+    body.target = Posture(out.position, out.forward, out.up, line, out.frame)
+    body.posture = Posture(out.k_position, out.k_forward, out.k_up, frame=out.k_frame)
+    body.q_before, body.q, body.chain = body.q, out.q, (out.points, out.joint_axes)
+    body.base_pos, body.base_rot = out.base_pos, out.base_rot
+    return out.reached, out.force, out.planted, out.anchors, out.surface

@@ -35,6 +35,7 @@ import numpy as np
 
 from skitter.control.trunk import TrunkTrain
 from skitter.geometry import frame_from_forward_up, unit
+from skitter.kernels import kernel
 from skitter.kinematics import LegChains
 from skitter.posture import Posture
 
@@ -71,6 +72,8 @@ class SegmentLegs:
         self.frame = chains.frame[self.legs].copy()
         self.holds = own_footholds[self.legs].copy()
         self.relative = np.tile(np.eye(3), (len(self.legs), 1, 1))  # segment -> root frame
+        # `steer` by its compiled kernel (kernels/segments.py), unless the kernels are off.
+        self._steer = kernel("segments", "steer") if chains.compiled else None
 
     def root_pose(
         self,
@@ -138,5 +141,9 @@ class SegmentLegs:
     def steer(self, direction: np.ndarray, own_direction: np.ndarray) -> None:
         """Turn the ellipses of the legs behind the root, laid in their segments' frames
         (`own_direction`), into the root's frame (`direction`, written in place)."""
-        if self.active:
-            direction[self.legs] = (self.relative @ own_direction[self.legs, :, None])[:, :, 0]
+        if not self.active:
+            return
+        if self._steer is not None:
+            self._steer(direction, own_direction, self.legs, self.relative)
+            return
+        direction[self.legs] = (self.relative @ own_direction[self.legs, :, None])[:, :, 0]

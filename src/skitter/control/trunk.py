@@ -84,18 +84,27 @@ class TrunkTrain:
         self.limits = np.array([[j.yaw_limit, j.pitch_limit] for j in joints if j is not None])
         kp, ki, kd = morphology.body_pid.for_mass(1.0)
         self.gains = (kp, ki, kd)
+        self._gains = np.array(self.gains, dtype=float)
         self.integral_limit = morphology.body_pid.integral_limit
         self.integral = np.zeros((k, 3))
         self.last_error: np.ndarray | None = None
         self.track = np.zeros((0, 3))
         self.step = 0.05 * float(self.spacing.min())  # a new track point every so far
         self.body_height = morphology.posture.body_height
-        # `update` by its compiled kernel (kernels/trunk.py), unless the kernels are off.
+        # `update` and `drive` by their compiled kernels (kernels/trunk.py), unless the
+        # kernels are off; `drive`'s writing where the engine reads.
         self._follow = kernel("trunk", "follow") if compiled else None
+        self._drive = kernel("trunk", "drive") if compiled else None
+        self._error = np.zeros((k, 3))  # the compiled drive's last error, kept in place
+        self._tables = backend.trunk_tables() if compiled else None
         if compiled:
             self._frame_quats = kernel("display", "frame_quats")
-        self._read = self._smeared if self.stands else self._distances
+        self.read = self._smeared if self.stands else self._distances  # the distances read
         self._no_floor = np.zeros((k, 3))
+        # How much track the segments read (their last's lookback, smeared), and how many
+        # times each distance is read (the smear's).
+        self.need = float(self.behind[-1] + self.lookback[-1]) + self.smear_reach
+        self.smears = len(_SMEAR) if self.stands else 1
 
     def place(self, root: Posture) -> None:
         """Lay the segments straight behind the root at rest, and their track with them."""
@@ -119,12 +128,12 @@ class TrunkTrain:
         below their `floor` (the lowest places their joints may take, clearance.py)."""
         if not self.count:
             return
-        need = float(self.behind[-1] + self.lookback[-1]) + self.smear_reach
+        need = self.need
         if self._follow is not None:
             self.track, self.pos, rot, q = self._follow(
                 root.position, root.up, np.ascontiguousarray(root.rotation), self.track,
-                self.step, need, self.smear_reach, self.stands, self._read,
-                len(_SMEAR) if self.stands else 1, self.count,
+                self.step, need, self.smear_reach, self.stands, self.read, self.smears,
+                self.count,
                 _NO_FEET if touched is None else np.ascontiguousarray(touched),
                 self._no_floor if floor is None else np.ascontiguousarray(floor),
                 floor is not None, self.over, self.count_over, self.body_height, self.limits,
@@ -246,6 +255,15 @@ class TrunkTrain:
         """Aim the dynamic joints at the kinematic angles and pull each dynamic segment after
         its kinematic joint: mass × (kp e + ki ∫e + kd ė), normal to gravity."""
         if not self.count:
+            return
+        if self._drive is not None and self._tables is not None:
+            known = self.last_error is not None
+            self._drive(
+                self.q, self.pos, state.segment_pos, self.world_up, self.vertical,
+                self._error, known, self.integral, self.integral_limit, self._gains,
+                self.mass, dt, *self._tables,
+            )  # fmt: skip
+            self.last_error = self._error
             return
         self.backend.set_trunk_targets(self.q)
         error = self.pos - state.segment_pos

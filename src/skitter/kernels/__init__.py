@@ -39,6 +39,7 @@ MODULES = (
     "display",
     "status",
     "trunk",
+    "segments",
     "surfaces",
     "state",
     "record",

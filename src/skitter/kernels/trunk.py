@@ -1,11 +1,12 @@
 """The trunk behind the root, compiled: `TrunkTrain.update` in one call (control/trunk.py):
 the root's track brought up to its new place, each segment's joint read off it (smeared
 over a segment's length where segments carry legs), standing over its feet, and its yaw
-and pitch toward the segment ahead.
+and pitch toward the segment ahead; and `TrunkTrain.drive`: the joints' targets and each
+segment's pull after its kinematic joint, written where the engine reads them.
 
-The numpy reference is `TrunkTrain.update` with the kernels off, which this mirrors step
-for step; only the rounding of numpy's sums and products differs (~1e-16), and the tests
-hold the two within 1e-9 on every tick of walks.
+The numpy references are `TrunkTrain.update` and `drive` with the kernels off, which these
+mirror step for step; only the rounding of numpy's sums and products differs (~1e-16),
+and the tests hold the two within 1e-9 on every tick of walks.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["follow", "warm_up"]
+__all__ = ["drive", "follow", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -227,9 +228,52 @@ def follow(
     return kept, joints, rot, q
 
 
+@njit(cache=True, nogil=True)
+def drive(
+    q: np.ndarray,
+    pos: np.ndarray,
+    dynamic_pos: np.ndarray,
+    world_up: np.ndarray,
+    vertical: bool,
+    last_error: np.ndarray,
+    rate_known: bool,
+    integral: np.ndarray,
+    limit: float,
+    gains: np.ndarray,
+    mass: np.ndarray,
+    dt: float,
+    ctrl: np.ndarray,
+    actuators: np.ndarray,
+    forces: np.ndarray,
+    bodies: np.ndarray,
+) -> None:
+    """`TrunkTrain.drive`: each segment's yaw and pitch `q` (count, 2) set at its
+    `actuators`' controls, and the pull after its kinematic joint `pos` from its dynamic
+    one `dynamic_pos`, mass × (kp e + ki ∫e + kd ė) (normal to `world_up` unless
+    `vertical`), set at its body's row of `forces`. `last_error` (the rate's, where
+    `rate_known`) and `integral` (clamped to ±`limit`) are updated in place."""
+    kp, ki, kd = gains[0], gains[1], gains[2]
+    for b in range(q.shape[0]):
+        ctrl[actuators[b, 0]] = q[b, 0]
+        ctrl[actuators[b, 1]] = q[b, 1]
+        e0 = pos[b, 0] - dynamic_pos[b, 0]
+        e1 = pos[b, 1] - dynamic_pos[b, 1]
+        e2 = pos[b, 2] - dynamic_pos[b, 2]
+        if not vertical:
+            s = e0 * world_up[0] + e1 * world_up[1] + e2 * world_up[2]
+            e0, e1, e2 = e0 - s * world_up[0], e1 - s * world_up[1], e2 - s * world_up[2]
+        error = (e0, e1, e2)
+        for c in range(3):
+            rate = (error[c] - last_error[b, c]) / dt if rate_known else 0.0
+            last_error[b, c] = error[c]
+            value = integral[b, c] + error[c] * dt
+            integral[b, c] = min(max(value, -limit), limit)
+            forces[bodies[b], c] = mass[b] * (kp * error[c] + ki * integral[b, c] + kd * rate)
+
+
 def warm_up(only: str | None = None) -> None:
-    """Build it for the argument types every call passes: two segments behind a root on a
-    straight track, standing over two feet and not."""
+    """Build them for the argument types every call passes: two segments behind a root on
+    a straight track, standing over two feet and not, driven."""
     track = np.zeros((4, 6))
     track[:, 0] = -0.01 * np.arange(4)
     track[:, 5] = 1.0
@@ -239,3 +283,9 @@ def warm_up(only: str | None = None) -> None:
             stands, np.array([0.01, 0.02, 0.02, 0.03]), 1, 2, feet, np.zeros((2, 3)), False,
             np.ones((2, 2)), np.ones(2), 0.01, np.ones((2, 2)),
         )  # fmt: skip
+    two = np.zeros((2, 3))
+    drive(
+        np.zeros((2, 2)), two, two, np.array([0.0, 0.0, 1.0]), False, two.copy(), True,
+        two.copy(), 1.0, np.ones(3), np.ones(2), 0.01, np.zeros(4),
+        np.arange(4, dtype=np.int64).reshape(2, 2), np.zeros((3, 3)), np.arange(1, 3),
+    )  # fmt: skip
