@@ -303,6 +303,11 @@ class Backend(Protocol):
         """Targets (N,) of every appendage joint, flat (chain by chain, joint by joint)."""
         ...
 
+    def appendage_tables(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where `set_appendage_targets` writes, for a compiled kernel to write there too:
+        the engine's actuator controls, as `drive_tables`, and each appendage joint's (N,)."""
+        ...
+
     def inputs(self) -> EngineInputs:
         """A copy of the inputs set now (joint targets, applied forces, foot attachments)."""
         ...

@@ -543,6 +543,10 @@ class MujocoCreature:
     def set_appendage_targets(self, q: np.ndarray) -> None:
         self.world.ctrl[self.handle.app_actuators] = q
 
+    def appendage_tables(self) -> tuple[np.ndarray, np.ndarray]:
+        # The array `set_appendage_targets` writes, and where.
+        return self.world.ctrl, np.ascontiguousarray(self.handle.app_actuators, np.int64)
+
     def inputs(self) -> EngineInputs:
         d, eqs = self.data, self.handle.foot_eqs
         return EngineInputs(
@@ -1210,6 +1214,9 @@ class MujocoBackend:
 
     def set_appendage_targets(self, q: np.ndarray) -> None:
         self.creatures[0].set_appendage_targets(q)
+
+    def appendage_tables(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.creatures[0].appendage_tables()
 
     def inputs(self) -> EngineInputs:
         return self.creatures[0].inputs()

@@ -44,6 +44,12 @@ class Appendages:
         self._tables = (axes, lengths)
         # kernels/display.py's, unless the kernels are off (the numpy path needs no numba).
         self._compiled = kernel("display", "chain_poses") if backend.compiled else None
+        # The sway by kernels/drive.py, written where the engine reads it, into one of two
+        # arrays in turn (a tick's angles hold through the next tick, as its other arrays).
+        self._sway_kernel = kernel("drive", "sway") if backend.compiled else None
+        self._targets = backend.appendage_tables() if backend.compiled else None
+        self._angles = (np.zeros(len(self._rest)), np.zeros(len(self._rest)))
+        self._turn = 0
 
     def angles(self, time: float) -> np.ndarray:
         """Every appendage joint's angle at `time` (s), flat."""
@@ -51,9 +57,17 @@ class Appendages:
 
     def drive(self, time: float) -> None:
         """Aim the dynamic appendages at this moment's angles."""
-        if self.count:
-            self.q = self.angles(time)
-            self.backend.set_appendage_targets(self.q)
+        if not self.count:
+            return
+        if self._sway_kernel is not None and self._targets is not None:
+            self._turn ^= 1
+            q = self.q = self._angles[self._turn]
+            self._sway_kernel(
+                time, self._rest, self._sway, self._omega, self._phase, q, *self._targets
+            )
+            return
+        self.q = self.angles(time)
+        self.backend.set_appendage_targets(self.q)
 
     def copy_poses(self, posture: Posture) -> tuple[np.ndarray, np.ndarray]:
         """The kinematic copy's appendage segments on the kinematic body at the last

@@ -1,7 +1,8 @@
 """The dynamic model driven after the kinematic one, compiled: the joint targets with their
 integral term (`JointDrive.drive`), the body's PID force (`BodyFollow.force`), the grip's
 torque on a line of footholds (`Grip.torque`) and its wrenches on the engine's bodies
-(`MujocoBackend.grip`).
+(`MujocoBackend.grip`); the appendages' sway (`Appendages.drive`, to the bit: numpy's sine
+of a float64 array is libm's, as the compiled one is).
 
 The numpy references are those three in control/drive.py (filters.PID), which this mirrors
 operation for operation: the same clamped integrals, the same projection of the force's
@@ -22,7 +23,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-__all__ = ["body_force", "grip_torque", "grip_wrenches", "joint_targets", "warm_up"]
+__all__ = ["body_force", "grip_torque", "grip_wrenches", "joint_targets", "sway", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -189,10 +190,31 @@ def grip_wrenches(
     return n
 
 
+@njit(cache=True, nogil=True)
+def sway(
+    time: float,
+    rest: np.ndarray,
+    amplitude: np.ndarray,
+    omega: np.ndarray,
+    phase: np.ndarray,
+    q: np.ndarray,
+    ctrl: np.ndarray,
+    actuators: np.ndarray,
+) -> None:
+    """Every appendage joint's angle at `time`, rest + amplitude × sin(omega t + phase),
+    into `q` and at its `actuators`' controls (`Appendages.drive`)."""
+    for k in range(q.shape[0]):
+        q[k] = rest[k] + amplitude[k] * math.sin(omega[k] * time + phase[k])
+        ctrl[actuators[k]] = q[k]
+
+
 def warm_up(only: str | None = None) -> None:
-    """Build the three for the argument types every call passes. Only `only` where it names
+    """Build them for the argument types every call passes. Only `only` where it names
     one of them (`kernels.kernel` asks for the one it hands out)."""
-    every = only not in ("joint_targets", "body_force", "grip_torque", "grip_wrenches")
+    every = only not in ("joint_targets", "body_force", "grip_torque", "grip_wrenches", "sway")
+    if every or only == "sway":
+        one = np.ones(2)
+        sway(0.1, one, one, one, one, np.zeros(2), np.zeros(3), np.arange(2))
     if every or only == "joint_targets":
         q = np.zeros((1, 1))
         joint_targets(q, q, q.copy(), q, 0.2, 0.01)
