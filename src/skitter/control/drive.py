@@ -164,8 +164,9 @@ class Grip:
         kp, kd = self.gains
         if self.compiled is not None:
             torque: np.ndarray = self.compiled(
-                state.root_up, up, before, state.root_angvel, dt, kp, kd, line_weight
-            )
+                state.root_up, up, before, state.root_frame, state.root_spin, dt, kp, kd,
+                line_weight,
+            )  # fmt: skip
         else:
             dyn_up = state.root_up
             axis = cross(dyn_up, up)

@@ -124,21 +124,27 @@ def grip_torque(
     dyn_up: np.ndarray,
     kin_up: np.ndarray,
     kin_up_before: np.ndarray,
-    angvel: np.ndarray,
+    root_frame: np.ndarray,
+    root_spin: np.ndarray,
     dt: float,
     kp: float,
     kd: float,
     line_weight: float,
 ) -> np.ndarray:
     """The grip's PD torque (3,) tipping the dynamic up `dyn_up` onto the kinematic up
-    `kin_up` (`kin_up_before` a tick ago), less the spin about `dyn_up`, × `line_weight`."""
+    `kin_up` (`kin_up_before` a tick ago), less the spin about `dyn_up`, × `line_weight`.
+    The root's angular velocity is `root_frame` @ `root_spin` (`DynamicState.root_angvel`),
+    each row's dot product fused in the order BLAS's gemv takes it on a 3-vector."""
     axis = _cross(dyn_up, kin_up)
     sin = math.sqrt(_blas_dot(axis, axis))
     angle = math.atan2(sin, _blas_dot(dyn_up, kin_up)) / max(sin, 1e-12)
     turn = _cross(kin_up_before, kin_up)
     spin = np.empty(3)
+    w0, w1, w2 = root_spin[0], root_spin[1], root_spin[2]
     for c in range(3):
-        spin[c] = angvel[c] - turn[c] / dt
+        r = root_frame[c]
+        angvel = _fma(r[2], w2, _fma(r[0], w0, r[1] * w1))
+        spin[c] = angvel - turn[c] / dt
     along = _blas_dot(spin, dyn_up)
     torque = np.empty(3)
     for c in range(3):
@@ -223,7 +229,7 @@ def warm_up(only: str | None = None) -> None:
         body_force(v, v, v, v, v.copy(), np.ones(3), 1.0, np.array([0.0, 0.0, 1.0]), False, v, 0.01)
     if every or only == "grip_torque":
         up = np.array([0.0, 0.0, 1.0])
-        grip_torque(up, up, up, np.zeros(3), 0.01, 1.0, 0.1, 1.0)
+        grip_torque(up, up, up, np.eye(3), np.zeros(3), 0.01, 1.0, 0.1, 1.0)
     if every or only == "grip_wrenches":
         torques = np.zeros((3, 6))[:, 3:]  # strided, as the engine's xfrc_applied[:, 3:]
         held = np.full((1, 2), -1, dtype=np.int64)
