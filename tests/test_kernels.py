@@ -1091,3 +1091,58 @@ def test_compiled_trunk_drive_equals_numpy_on_every_tick(scene: str) -> None:
     sim.execute(2.0)
     assert ticks >= 190, ticks
     assert worst <= TOLERANCE, worst
+
+
+def test_least_axis_is_the_least_eigenvector_of_every_scatter() -> None:
+    """kernels/segments.py `least_axis` (Jacobi rotations) against numpy's `eigh` on the
+    scatter of random point clouds: flat ones (a plane's feet, as the centipede's root
+    fits), round ones, lines, a single point and axis-aligned ones with tied eigenvalues:
+    the least eigenvector within 1e-12 (up to its sign), or where eigenvalues tie, a
+    unit vector of the least eigenvalue's space."""
+    from skitter.kernels.segments import least_axis
+
+    rng = np.random.default_rng(7)
+    clouds = [rng.normal(size=(9, 3)) * [1.0, 1.0, 0.01] for _ in range(200)]
+    clouds += [rng.normal(size=(6, 3)) for _ in range(200)]
+    clouds += [rng.normal(size=(5, 1)) * rng.normal(size=3) for _ in range(50)]  # lines
+    clouds += [np.ones((4, 3)), np.diag([1.0, 2.0, 2.0]), np.eye(3)]
+    for points in clouds:
+        spread = points - points.mean(axis=0)
+        m = spread.T @ spread
+        values, vectors = np.linalg.eigh(m)
+        got = least_axis(m)
+        assert abs(np.linalg.norm(got) - 1.0) < 1e-12
+        scale = max(values[-1], 1e-300)
+        # Of the least eigenvalue: m v = λ v (relative to the scatter's size).
+        assert np.linalg.norm(m @ got - values[0] * got) <= 1e-12 * scale + 1e-300
+        if values[1] - values[0] > 1e-6 * scale:  # a distinct least axis: numpy's, to a sign
+            want = vectors[:, 0]
+            assert np.abs(got - np.sign(got @ want) * want).max() < 1e-12
+
+
+@pytest.mark.parametrize("scene", ["scorpion_slope", "ant_bridge"])
+def test_compiled_sway_equals_numpy_on_every_tick(scene: str) -> None:
+    """kernels/drive.py `sway` against `Appendages.angles` (numpy), on every tick of a 1 s
+    run: the angles and the engine's targets to the bit; and a tick's angles hold through
+    the next tick (two arrays in turn)."""
+    sim = Simulation(load_run(scene))
+    appendages = sim.walkers[0].controller.appendages
+    backend = sim.walkers[0].controller.backend
+    assert appendages.count and appendages._sway_kernel is not None
+    compiled = appendages.drive
+    kept: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def both(time: float) -> None:
+        compiled(time)
+        want = appendages.angles(time)
+        assert np.array_equal(appendages.q, want)
+        assert np.array_equal(backend.inputs().appendage_targets, want)
+        if kept:  # the last tick's array is not this tick's, and still holds its angles
+            last, values = kept[-1]
+            assert last is not appendages.q and np.array_equal(last, values)
+        kept.append((appendages.q, appendages.q.copy()))
+
+    appendages.drive = both  # type: ignore[method-assign]
+    sim.execute(1.0)
+    assert len(kept) >= 95
+    assert len({id(q) for q, _ in kept}) == 2
