@@ -86,13 +86,18 @@ def _restore(c: HybridController, saved: dict[str, Any], body: Any) -> None:
 
 def _numpy_steps(c: HybridController, state: Any, walking: bool) -> tuple[Any, Any]:
     """`step_by_step` with every kernel off: the reference."""
-    chains, backend, follow = c.chains, c.backend, c.trunk._follow
-    c.compiled, backend.compiled, c.trunk._follow = False, False, None
+    chains, backend, trunk = c.chains, c.backend, c.trunk
+    follow = trunk._follow if trunk.count else None  # (a trunk of the root alone has none)
+    c.compiled, backend.compiled = False, False
     c.chains = replace(chains, compiled=False)
+    if trunk.count:
+        trunk._follow = None
     try:
         return c.step_by_step(c._placed(), state, walking, c.legs.planted)
     finally:
-        c.compiled, backend.compiled, c.chains, c.trunk._follow = True, True, chains, follow
+        c.compiled, backend.compiled, c.chains = True, True, chains
+        if trunk.count:
+            trunk._follow = follow
 
 
 @pytest.mark.parametrize("scene", ["bridge", "thread", "grass", "wall"])
