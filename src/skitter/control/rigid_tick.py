@@ -71,6 +71,10 @@ class TickOut:
             setattr(self, name, view)
         self.planted = np.zeros(legs, dtype=bool)
         self.surface = np.zeros(legs, dtype=np.int64)
+        # The poses on these views, made once (a frozen dataclass costs microseconds cold,
+        # after the kernel): the target's made anew only where its line weight changed.
+        self.target = Posture(self.position, self.forward, self.up, 0.0, self.frame)
+        self.kinematic = Posture(self.k_position, self.k_forward, self.k_up, frame=self.k_frame)
 
 
 class RigidTick:
@@ -169,8 +173,9 @@ def take_out(
     chains and bases). Returns the feet reached, the force, the planted legs, their feet
     and the surfaces under them, as `RigidTick.run` does."""
     legs.feet = out.feet
-    body.target = Posture(out.position, out.forward, out.up, line, out.frame)
-    body.posture = Posture(out.k_position, out.k_forward, out.k_up, frame=out.k_frame)
+    if out.target.line_weight != line:
+        out.target = Posture(out.position, out.forward, out.up, line, out.frame)
+    body.target, body.posture = out.target, out.kinematic
     body.q_before, body.q, body.chain = body.q, out.q, (out.points, out.joint_axes)
     body.base_pos, body.base_rot = out.base_pos, out.base_rot
     return out.reached, out.force, out.planted, out.anchors, out.surface
