@@ -26,10 +26,9 @@ import numpy as np
 from numba import njit
 
 from skitter.kernels.ccd import pose_legs
-from skitter.kernels.drive import body_force, joint_targets
 from skitter.kernels.posture import _frame, _unit3
 from skitter.kernels.rays import Tables, example_tables, hits
-from skitter.kernels.tick import PLANTED, SWING, _put, foot_targets
+from skitter.kernels.tick import SWING, drive_and_write, foot_targets
 from skitter.kernels.trunk import follow
 
 __all__ = ["least_axis", "segment_tick", "steer", "warm_up"]
@@ -452,42 +451,13 @@ def segment_tick(
         k_pos, t_frame, seg_pos, seg_rot, seg_legs, follower, own_attach, own_frame,
         own_holds, relative, attach, frame, footholds, True,
     )  # fmt: skip
-    targets = joint_targets(q_new, joint_q, joint_integral, i_ratio, joint_limit, dt)
-    force = body_force(
-        k_pos, prev_kin_pos, root_pos, root_vel, force_integral, gains, force_limit, world_up,
-        vertical, feedforward, dt,
+    drive_and_write(
+        mode, surface, feet, q_new, joint_q, joint_integral, i_ratio, joint_limit, dt, k_pos,
+        prev_kin_pos, root_pos, root_vel, force_integral, gains, force_limit, world_up,
+        vertical, feedforward, ctrl, actuators, forces, root_body,
+        (position, fwd, up, t_frame, k_fwd, k_up, k_frame),
+        (points, joint_axes, base_pos, base_rot, reached), out, planted_out, under_out,
     )  # fmt: skip
-    prev_kin_pos[:] = k_pos
-    for leg in range(targets.shape[0]):
-        for k in range(targets.shape[1]):
-            if actuators[leg, k] >= 0:
-                ctrl[actuators[leg, k]] = targets[leg, k]
-    for i in range(3):
-        forces[root_body, i] = force[i]
-    anchors = np.full_like(feet, np.nan)
-    for leg in range(L):
-        planted = mode[leg] == PLANTED
-        planted_out[leg] = planted
-        under_out[leg] = surface[leg] if planted else -1
-        if planted:
-            anchors[leg] = feet[leg]
-    at = _put(out, 0, feet)
-    at = _put(out, at, position)
-    at = _put(out, at, fwd)
-    at = _put(out, at, up)
-    at = _put(out, at, t_frame)
-    at = _put(out, at, k_pos)
-    at = _put(out, at, k_fwd)
-    at = _put(out, at, k_up)
-    at = _put(out, at, k_frame)
-    at = _put(out, at, q_new)
-    at = _put(out, at, points)
-    at = _put(out, at, joint_axes)
-    at = _put(out, at, base_pos)
-    at = _put(out, at, base_rot)
-    at = _put(out, at, reached)
-    at = _put(out, at, force)
-    _put(out, at, anchors)
     return kept
 
 

@@ -25,7 +25,10 @@ from skitter.kernels.posture import _dot, _frame, _unit, follow_feet
 from skitter.kernels.rays import Tables, example_tables, hits
 from skitter.kernels.swing import arc_points, clear_moves
 
-__all__ = ["HANGING", "PLANTED", "SEARCH", "SWING", "rigid_tick", "root_floor", "warm_up"]
+__all__ = [
+    "HANGING", "PLANTED", "SEARCH", "SWING", "drive_and_write", "rigid_tick", "root_floor",
+    "warm_up",
+]  # fmt: skip
 
 # control/legs.py LegMode, as the kernel reads it.
 PLANTED, HANGING, SWING, SEARCH = 0, 1, 2, 3
@@ -167,6 +170,90 @@ def root_floor(
 
 
 @njit(cache=True, nogil=True)
+def drive_and_write(
+    mode: np.ndarray,
+    surface: np.ndarray,
+    feet: np.ndarray,
+    q_new: np.ndarray,
+    joint_q: np.ndarray,
+    joint_integral: np.ndarray,
+    i_ratio: np.ndarray,
+    joint_limit: float,
+    dt: float,
+    k_pos: np.ndarray,
+    prev_kin_pos: np.ndarray,
+    root_pos: np.ndarray,
+    root_vel: np.ndarray,
+    force_integral: np.ndarray,
+    gains: np.ndarray,
+    force_limit: float,
+    world_up: np.ndarray,
+    vertical: bool,
+    feedforward: np.ndarray,
+    ctrl: np.ndarray,
+    actuators: np.ndarray,
+    forces: np.ndarray,
+    root_body: int,
+    poses: tuple[
+        np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray
+    ],
+    chain: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    out: np.ndarray,
+    planted_out: np.ndarray,
+    under_out: np.ndarray,
+) -> None:
+    """Step 6 and the record of a compiled tick (`rigid_tick`, kernels/segments.py
+    `segment_tick`): the joint targets toward the angles `q_new` and the body force toward
+    the kinematic root `k_pos`, written where the engine reads them (`ctrl` at each joint
+    slot's `actuators`, -1: none; `forces` at `root_body`); which legs are planted and the
+    surface under each into `planted_out` and `under_out`; and into `out`, in
+    control/rigid_tick.py `out_shapes`'s order, the feet, the target's position, forward,
+    up and frame and the kinematic ones (`poses`, the kinematic position `k_pos`), the
+    angles, the chain's points and axes, the bases and the feet reached (`chain`), the
+    force and the planted feet (NaN elsewhere)."""
+    targets = joint_targets(q_new, joint_q, joint_integral, i_ratio, joint_limit, dt)
+    force = body_force(
+        k_pos, prev_kin_pos, root_pos, root_vel, force_integral, gains, force_limit, world_up,
+        vertical, feedforward, dt,
+    )  # fmt: skip
+    prev_kin_pos[:] = k_pos
+    for leg in range(targets.shape[0]):
+        for k in range(targets.shape[1]):
+            if actuators[leg, k] >= 0:
+                ctrl[actuators[leg, k]] = targets[leg, k]
+    for i in range(3):
+        forces[root_body, i] = force[i]
+    anchors = np.full_like(feet, np.nan)
+    for leg in range(feet.shape[0]):
+        planted = mode[leg] == PLANTED
+        planted_out[leg] = planted
+        under_out[leg] = surface[leg] if planted else -1
+        if planted:
+            anchors[leg] = feet[leg]
+    position, fwd, up, t_frame, k_fwd, k_up, k_frame = poses
+    points, joint_axes, base_pos, base_rot, reached = chain
+    # `out_shapes`'s order (each a separate call: a tuple of arrays of several ranks cannot
+    # be looped over in numba).
+    at = _put(out, 0, feet)
+    at = _put(out, at, position)
+    at = _put(out, at, fwd)
+    at = _put(out, at, up)
+    at = _put(out, at, t_frame)
+    at = _put(out, at, k_pos)
+    at = _put(out, at, k_fwd)
+    at = _put(out, at, k_up)
+    at = _put(out, at, k_frame)
+    at = _put(out, at, q_new)
+    at = _put(out, at, points)
+    at = _put(out, at, joint_axes)
+    at = _put(out, at, base_pos)
+    at = _put(out, at, base_rot)
+    at = _put(out, at, reached)
+    at = _put(out, at, force)
+    _put(out, at, anchors)
+
+
+@njit(cache=True, nogil=True)
 def rigid_tick(
     t_pos: np.ndarray,
     t_rot: np.ndarray,
@@ -291,43 +378,13 @@ def rigid_tick(
         k_pos, k_frame, attach, frame, axes, lengths, lo, hi, feet, q, q_before, sweeps,
         tolerance,
     )  # fmt: skip
-    targets = joint_targets(q_new, joint_q, joint_integral, i_ratio, joint_limit, dt)
-    force = body_force(
-        k_pos, prev_kin_pos, root_pos, root_vel, force_integral, gains, force_limit, world_up,
-        vertical, feedforward, dt,
+    drive_and_write(
+        mode, surface, feet, q_new, joint_q, joint_integral, i_ratio, joint_limit, dt, k_pos,
+        prev_kin_pos, root_pos, root_vel, force_integral, gains, force_limit, world_up,
+        vertical, feedforward, ctrl, actuators, forces, root_body,
+        (position, fwd, up, t_frame, k_fwd, k_up, k_frame),
+        (points, joint_axes, base_pos, base_rot, reached), out, planted_out, under_out,
     )  # fmt: skip
-    prev_kin_pos[:] = k_pos
-    for leg in range(targets.shape[0]):
-        for k in range(targets.shape[1]):
-            if actuators[leg, k] >= 0:
-                ctrl[actuators[leg, k]] = targets[leg, k]
-    for i in range(3):
-        forces[root_body, i] = force[i]
-    anchors = np.full_like(feet, np.nan)
-    for leg in range(feet.shape[0]):
-        planted_out[leg] = planted[leg]
-        under_out[leg] = surface[leg] if planted[leg] else -1
-        if planted[leg]:
-            anchors[leg] = feet[leg]
-    # `out_shapes`'s order (each a separate call: a tuple of arrays of several ranks cannot
-    # be looped over in numba).
-    at = _put(out, 0, feet)
-    at = _put(out, at, position)
-    at = _put(out, at, fwd)
-    at = _put(out, at, up)
-    at = _put(out, at, t_frame)
-    at = _put(out, at, k_pos)
-    at = _put(out, at, k_fwd)
-    at = _put(out, at, k_up)
-    at = _put(out, at, k_frame)
-    at = _put(out, at, q_new)
-    at = _put(out, at, points)
-    at = _put(out, at, joint_axes)
-    at = _put(out, at, base_pos)
-    at = _put(out, at, base_rot)
-    at = _put(out, at, reached)
-    at = _put(out, at, force)
-    _put(out, at, anchors)
     return line
 
 
