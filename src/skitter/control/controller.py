@@ -150,7 +150,7 @@ class HybridController:
         self.display = KinematicDisplay(backend, chains, self.appendages, self.trunk)
         self.has_copies = self.display.has_copies  # appendage or trunk copies to record
         # Steps 3-6 in one compiled call on a rigid trunk (rigid_tick.py); the step-by-step
-        # path below is its reference, and runs on a trunk with legs behind its root.
+        # path below is its reference, and runs where the caster cannot see every support.
         self.rigid: RigidTick | None = None
         if self.compiled and not self.segment_legs.active:
             rigid = RigidTick(
@@ -244,8 +244,9 @@ class HybridController:
         self, body: KinematicBody, state: DynamicState, walking: bool, planted: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Steps 3-6 one by one, each by its compiled kernel or its numpy reference: the
-        reference of the one compiled call (rigid_tick.py), and the path of a trunk with
-        legs behind its root. Returns the feet the kinematic legs reach and the body force."""
+        reference of the one compiled call (rigid_tick.py on a rigid trunk, segment_tick.py
+        on one with legs behind its root), and the path where the compiled caster cannot
+        see every support. Returns the feet the kinematic legs reach and the body force."""
         legs, params, backend = self.legs, self.params, self.backend
         # 3. Foot targets. The anchors are read from the engine first: on a trunk with
         # legs behind the root, every foot's last one (segment_legs.py).

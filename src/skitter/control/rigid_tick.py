@@ -1,10 +1,9 @@
 """Steps 3-6 of a tick on a rigid trunk in one compiled call (kernels/tick.py).
 
 The controller's step-by-step path (swing.py, body.py, drive.py) is the reference: it runs
-with the kernels off, on a trunk with legs behind its root, and where the supports' shapes
-are not all the compiled caster's. Here the queries of those steps are answered first (the
-late foothold searches, `Swings.aim_late`: by kernels/landing.py where no cloth is seen,
-with numpy's help past a gap); the rest reads only arrays: the leg state, the
+with the kernels off, and where the supports' shapes are not all the compiled caster's. Here
+the queries of those steps are answered first (the late foothold searches,
+late_search.py); the rest reads only arrays: the leg state, the
 engine's body poses and geometry tables, the posture filter's state, the integrals. What
 the kernel returns is put back where the step-by-step path would leave it.
 """
