@@ -28,7 +28,7 @@ from numba import njit
 from skitter.kernels.ccd import pose_legs
 from skitter.kernels.posture import _frame, _unit3
 from skitter.kernels.rays import Tables, example_tables, hits
-from skitter.kernels.tick import SWING, drive_and_write, foot_targets
+from skitter.kernels.tick import SWING, anchor_world, drive_and_write, foot_targets
 from skitter.kernels.trunk import follow
 
 __all__ = ["least_axis", "segment_tick", "steer", "warm_up"]
@@ -381,13 +381,7 @@ def segment_tick(
     L = mode.shape[0]
     touched = np.empty((L, 3))  # where each foot stands or lifted off (Backend.to_world)
     for leg in range(L):
-        b = anchor_body[leg]
-        for i in range(3):
-            touched[leg, i] = xpos[b, i] + (
-                xmat[b, 3 * i] * anchor_local[leg, 0]
-                + xmat[b, 3 * i + 1] * anchor_local[leg, 1]
-                + xmat[b, 3 * i + 2] * anchor_local[leg, 2]
-            )
+        anchor_world(xpos, xmat, anchor_body[leg], anchor_local[leg], touched[leg])
     feet = foot_targets(
         t_pos, t_rot, mode, last_feet, free_feet, anchor_body, anchor_local, hold_rel,
         swing_start, cycles, span, stride, direction, liftoff_offset, touch_adjust,

@@ -26,8 +26,8 @@ from skitter.kernels.rays import Tables, example_tables, hits
 from skitter.kernels.swing import arc_points, clear_moves
 
 __all__ = [
-    "HANGING", "PLANTED", "SEARCH", "SWING", "drive_and_write", "rigid_tick", "root_floor",
-    "warm_up",
+    "HANGING", "PLANTED", "SEARCH", "SWING", "anchor_world", "drive_and_write", "rigid_tick",
+    "root_floor", "warm_up",
 ]  # fmt: skip
 
 # control/legs.py LegMode, as the kernel reads it.
@@ -41,6 +41,20 @@ def _put(out: np.ndarray, at: int, values: np.ndarray) -> int:
         out[at] = v
         at += 1
     return at
+
+
+@njit(cache=True, nogil=True, inline="always")
+def anchor_world(
+    xpos: np.ndarray, xmat: np.ndarray, body: int, local: np.ndarray, out: np.ndarray
+) -> None:
+    """The point `local` (3,) of body `body` in the world, into `out` (3,): the engine's
+    body pose (`xpos`, row-major frames `xmat`) on it, as `Backend.to_world` takes it."""
+    for i in range(3):
+        out[i] = xpos[body, i] + (
+            xmat[body, 3 * i] * local[0]
+            + xmat[body, 3 * i + 1] * local[1]
+            + xmat[body, 3 * i + 2] * local[2]
+        )
 
 
 @njit(cache=True, nogil=True)
@@ -79,14 +93,8 @@ def foot_targets(
     n_air = 0
     for leg in range(L):
         m = mode[leg]
-        if m == PLANTED:  # on its anchor: the body's pose (row-major frame) on the point
-            b = anchor_body[leg]
-            for i in range(3):
-                feet[leg, i] = xpos[b, i] + (
-                    xmat[b, 3 * i] * anchor_local[leg, 0]
-                    + xmat[b, 3 * i + 1] * anchor_local[leg, 1]
-                    + xmat[b, 3 * i + 2] * anchor_local[leg, 2]
-                )
+        if m == PLANTED:  # on its anchor
+            anchor_world(xpos, xmat, anchor_body[leg], anchor_local[leg], feet[leg])
         elif m == HANGING:  # held still in the body's frame
             for i in range(3):
                 feet[leg, i] = t_pos[i] + (
