@@ -25,7 +25,7 @@ from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter
 from skitter.slabs import slab_views
 
-__all__ = ["RigidTick", "TickOut", "out_shapes", "take_out"]
+__all__ = ["CompiledTick", "RigidTick", "TickOut", "out_shapes", "take_out"]
 
 
 def out_shapes(legs: int, joints: int) -> tuple[tuple[str, tuple[int, ...]], ...]:
@@ -76,7 +76,53 @@ class TickOut:
         self.kinematic = Posture(self.k_position, self.k_forward, self.k_up, frame=self.k_frame)
 
 
-class RigidTick:
+class CompiledTick:
+    """What both compiled ticks hold (this one's on a rigid trunk, segment_tick.py's on one
+    with legs behind its root): the kernel named `name`, the engine's tables it reads and
+    writes, the late searches before it, the constants of the swings and the chains, and
+    its two output slabs, taken in turn (`next_out`)."""
+
+    def __init__(
+        self,
+        backend: Backend,
+        params: StepParams,
+        chains: LegChains,
+        smoothing: PostureFilter,
+        swings: Swings,
+        joints: JointDrive,
+        follow: BodyFollow,
+        name: tuple[str, str],
+        cloth: bool,
+    ) -> None:
+        self.params = params
+        self.span = 1.0 - params.duty  # a swing's length in gait cycles (swing_progress)
+        self.smoothing = smoothing
+        self.joints = joints
+        self.follow = follow
+        self.run_kernel = kernel(*name)
+        self.xpos, self.xmat = backend.body_poses()
+        self.drive = backend.drive_tables()  # the kernel sets the joint targets and force
+        # The supports' geometry, resolved once (views the engine keeps current): None
+        # where the caster cannot see every support (cloths too, where `cloth`): then the
+        # step-by-step path runs.
+        self.ray_tables = backend.ray_tables(cloth=cloth)
+        self.searches = LateSearches(backend, params, swings)
+        p = params
+        self.swing_constants = (
+            p.footholds, p.step_height, p.search_depth, p.touch_slack, p.clearance,
+        )  # fmt: skip
+        axes, lengths, lo, hi = chains.kernel_tables
+        self.chain_tables = (chains.attach, chains.frame, axes, lengths, lo, hi)
+        self.outs = tuple(TickOut(chains.n_legs, chains.n_joints) for _ in range(2))
+        self._turn = 0  # the slab the last tick wrote
+
+    def next_out(self) -> TickOut:
+        """The slab this tick writes: not the last tick's, whose arrays still hold."""
+        self._turn ^= 1
+        return self.outs[self._turn]
+
+
+class RigidTick(CompiledTick):
     """The compiled foot targets, posture, IK and drive of one controller."""
 
     def __init__(
@@ -91,38 +137,17 @@ class RigidTick:
         follow: BodyFollow,
         clearance: Clearance,
     ) -> None:
-        self.backend = backend
-        self.params = params
-        self.span = 1.0 - params.duty  # a swing's length in gait cycles (swing_progress)
-        self.smoothing = smoothing
-        self.joints = joints
-        self.follow = follow
-        self.run_kernel = kernel("tick", "rigid_tick")
-        self.xpos, self.xmat = backend.body_poses()
-        self.drive = backend.drive_tables()  # the kernel sets the joint targets and force
-        p = params
-        self.swing_constants = (
-            p.footholds,
-            p.step_height,
-            p.search_depth,
-            p.touch_slack,
-            p.clearance,
-        )
-        self.layout = (layout.ring, layout.forward_weights, p.body_height)
-        axes, lengths, lo, hi = chains.kernel_tables
-        self.chain_tables = (chains.attach, chains.frame, axes, lengths, lo, hi)
-        # The supports' geometry, resolved once (views the engine keeps current): the
-        # caster's for the swing moves (None where it cannot see every support: then the
-        # step-by-step path runs).
-        self.ray_tables = backend.ray_tables(cloth=False)
-        self.searches = LateSearches(backend, params, swings)
+        # The swing moves' caster need not see cloths (a swing presses one aside).
+        super().__init__(
+            backend, params, chains, smoothing, swings, joints, follow, ("tick", "rigid_tick"),
+            cloth=False,
+        )  # fmt: skip
+        self.layout = (layout.ring, layout.forward_weights, params.body_height)
         c = clearance
         self.clear = (
             np.ascontiguousarray(c.centre, np.float64), c.keep.astype(np.float64),
             float(c.above), float(c.reach),
         )  # fmt: skip
-        self.outs = tuple(TickOut(chains.n_legs, chains.n_joints) for _ in range(2))
-        self._turn = 0  # the slab the last tick wrote
 
     def run(
         self,
@@ -144,8 +169,7 @@ class RigidTick:
         self.searches.run(legs, target, cycles, tick, late)
         tables = self.ray_tables
         joints, follow = self.joints.integral, self.follow
-        self._turn ^= 1
-        out = self.outs[self._turn]
+        out = self.next_out()
         line = self.run_kernel(
             target.position, target.rotation, legs.mode, legs.feet, legs.free_feet,
             legs.anchor_body, legs.anchor_local, legs.hold_rel, legs.swing_start, cycles,

@@ -17,21 +17,19 @@ from skitter.backend.interface import Backend, DynamicState
 from skitter.control.body import KinematicBody
 from skitter.control.clearance import Clearance
 from skitter.control.drive import BodyFollow, JointDrive
-from skitter.control.late_search import LateSearches
 from skitter.control.legs import LegState
 from skitter.control.params import IK_SWEEPS, StepParams
-from skitter.control.rigid_tick import TickOut, take_out
+from skitter.control.rigid_tick import CompiledTick, take_out
 from skitter.control.segment_legs import SegmentLegs
 from skitter.control.swing import Swings
 from skitter.control.trunk import TrunkTrain
-from skitter.kernels import kernel
 from skitter.kinematics import LegChains
 from skitter.posture import PostureFilter
 
 __all__ = ["SegmentTick"]
 
 
-class SegmentTick:
+class SegmentTick(CompiledTick):
     """The compiled foot targets, trunk, posture, IK and drive of one controller whose
     trunk carries legs behind its root."""
 
@@ -48,26 +46,14 @@ class SegmentTick:
         trunk: TrunkTrain,
         segment_legs: SegmentLegs,
     ) -> None:
-        self.params = params
-        self.span = 1.0 - params.duty  # a swing's length in gait cycles (swing_progress)
-        self.smoothing = smoothing
-        self.joints = joints
-        self.follow = follow
-        self.trunk = trunk
-        self.run_kernel = kernel("segments", "segment_tick")
-        self.xpos, self.xmat = backend.body_poses()
-        self.drive = backend.drive_tables()  # the kernel sets the joint targets and force
-        # The supports' geometry (views the engine keeps current); None where the caster
-        # cannot see every support, cloths included (the floors see them): then the
-        # step-by-step path runs.
-        self.ray_tables = backend.ray_tables(cloth=True)
-        self.searches = LateSearches(backend, params, swings)
-        p = params
-        self.swing_constants = (
-            p.footholds, p.step_height, p.search_depth, p.touch_slack, p.clearance,
+        # The trunk's floors see cloths too, as the step-by-step path's do.
+        super().__init__(
+            backend, params, chains, smoothing, swings, joints, follow,
+            ("segments", "segment_tick"), cloth=True,
         )  # fmt: skip
+        self.trunk = trunk
         near = segment_legs
-        self.root_rule = (near.near, near.front, near.offset, p.body_height)
+        self.root_rule = (near.near, near.front, near.offset, params.body_height)
         c = clearance
         self.floors = (
             c.segment.astype(np.int64), np.ascontiguousarray(c.centre, np.float64),
@@ -78,14 +64,11 @@ class SegmentTick:
             t.step, t.need, t.smear_reach, t.stands, t.read, t.smears, t.over, t.count_over,
             t.limits,
         )  # fmt: skip
+        # The attach and frame rows of the legs behind (in `chain_tables`) are laid in
+        # place, each tick.
         self.laid = (
             near.legs, near.follower, near.attach, near.frame, near.holds, near.relative,
         )  # fmt: skip
-        axes, lengths, lo, hi = chains.kernel_tables
-        # The attach and frame rows of the legs behind are laid in place, each tick.
-        self.chain_tables = (chains.attach, chains.frame, axes, lengths, lo, hi)
-        self.outs = tuple(TickOut(chains.n_legs, chains.n_joints) for _ in range(2))
-        self._turn = 0  # the slab the last tick wrote
 
     def run(
         self,
@@ -102,8 +85,7 @@ class SegmentTick:
         target, posture, trunk = body.target, body.posture, self.trunk
         self.searches.run(legs, target, cycles, tick, late)
         joints, follow = self.joints.integral, self.follow
-        self._turn ^= 1
-        out = self.outs[self._turn]
+        out = self.next_out()
         trunk.track = self.run_kernel(
             target.position, target.rotation, legs.mode, legs.feet, legs.free_feet,
             legs.anchor_body, legs.anchor_local, legs.hold_rel, legs.swing_start, cycles,

@@ -83,8 +83,7 @@ class TrunkTrain:
         self._before = np.empty((k, 3, 3))  # each segment's frame ahead of it
         self.limits = np.array([[j.yaw_limit, j.pitch_limit] for j in joints if j is not None])
         kp, ki, kd = morphology.body_pid.for_mass(1.0)
-        self.gains = (kp, ki, kd)
-        self._gains = np.array(self.gains, dtype=float)
+        self.gains = np.array([kp, ki, kd], dtype=float)  # per kg
         self.integral_limit = morphology.body_pid.integral_limit
         self.integral = np.zeros((k, 3))
         self.last_error: np.ndarray | None = None
@@ -260,7 +259,7 @@ class TrunkTrain:
             known = self.last_error is not None
             self._drive(
                 self.q, self.pos, state.segment_pos, self.world_up, self.vertical,
-                self._error, known, self.integral, self.integral_limit, self._gains,
+                self._error, known, self.integral, self.integral_limit, self.gains,
                 self.mass, dt, *self._tables,
             )  # fmt: skip
             self.last_error = self._error

@@ -27,8 +27,8 @@ from numba import njit
 
 from skitter.kernels.ccd import pose_legs
 from skitter.kernels.posture import _frame, _unit3
-from skitter.kernels.rays import Tables, example_tables, hits
-from skitter.kernels.tick import SWING, anchor_world, drive_and_write, foot_targets
+from skitter.kernels.rays import Tables, example_tables
+from skitter.kernels.tick import SWING, anchor_world, drive_and_write, foot_targets, part_floors
 from skitter.kernels.trunk import follow
 
 __all__ = ["least_axis", "segment_tick", "steer", "warm_up"]
@@ -91,38 +91,21 @@ def _floors(
     """`Clearance.floors` for the root at `root_pos`, `root_rot` and its followers at
     `seg_pos`, `seg_rot`: each segment's lowest place (B, 3; NaN where no support lies
     under it) and the support points found under the root's parts (G, 3)."""
-    K = centre.shape[0]
-    B = seg_pos.shape[0] + 1
-    origins = np.empty((K, 3))
-    down = np.empty((K, 3))
-    for k in range(K):
-        b = part_segment[k]
-        R = root_rot if b == 0 else seg_rot[b - 1]
-        p = root_pos if b == 0 else seg_pos[b - 1]
-        for i in range(3):
-            at = p[i] + (R[i, 0] * centre[k, 0] + R[i, 1] * centre[k, 1] + R[i, 2] * centre[k, 2])
-            origins[k, i] = at + above * R[i, 2]
-            down[k, i] = -R[i, 2]
-    dist, _bodies, points, _normals = hits(origins, down, tables, reach)
-    worst = np.full(B, -np.inf)
-    n_ground = 0
-    for k in range(K):
-        if np.isfinite(dist[k]):
-            b = part_segment[k]
-            worst[b] = max(worst[b], keep[k] + above - dist[k])
-            if b == 0:
-                n_ground += 1
-    floor = np.full((B, 3), np.nan)
-    for b in range(B):
+    worst, dist, points = part_floors(
+        root_pos, root_rot, seg_pos, seg_rot, part_segment, centre, keep, above, reach, tables
+    )
+    floor = np.full((worst.shape[0], 3), np.nan)
+    for b in range(worst.shape[0]):
         if np.isfinite(worst[b]):
             R = root_rot if b == 0 else seg_rot[b - 1]
             p = root_pos if b == 0 else seg_pos[b - 1]
             for i in range(3):
                 floor[b, i] = p[i] + worst[b] * R[i, 2]
-    ground = np.empty((n_ground, 3))
+    under_root = (part_segment == 0) & np.isfinite(dist)
+    ground = np.empty((int(under_root.sum()), 3))
     g = 0
-    for k in range(K):
-        if part_segment[k] == 0 and np.isfinite(dist[k]):
+    for k in range(dist.shape[0]):
+        if under_root[k]:
             ground[g] = points[k]
             g += 1
     return floor, ground

@@ -26,8 +26,8 @@ from skitter.kernels.rays import Tables, example_tables, hits
 from skitter.kernels.swing import arc_points, clear_moves
 
 __all__ = [
-    "HANGING", "PLANTED", "SEARCH", "SWING", "anchor_world", "drive_and_write", "rigid_tick",
-    "root_floor", "warm_up",
+    "HANGING", "PLANTED", "SEARCH", "SWING", "anchor_world", "drive_and_write", "part_floors",
+    "rigid_tick", "root_floor", "warm_up",
 ]  # fmt: skip
 
 # control/legs.py LegMode, as the kernel reads it.
@@ -145,6 +145,45 @@ def foot_targets(
 
 
 @njit(cache=True, nogil=True)
+def part_floors(
+    root_pos: np.ndarray,
+    root_rot: np.ndarray,
+    seg_pos: np.ndarray,
+    seg_rot: np.ndarray,
+    part_segment: np.ndarray,
+    centre: np.ndarray,
+    keep: np.ndarray,
+    above: float,
+    reach: float,
+    tables: Tables,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`Clearance.floors`' rays: for the root at `root_pos`, `root_rot` and the segments
+    behind it at `seg_pos`, `seg_rot`, a ray down (along each part's segment's up) from
+    `above` over each part's sample `centre` (K, 3, its segment's frame; `part_segment`
+    (K,), 0 the root). Returns how far along its up each segment (B,) must move for its
+    parts to keep `keep` (K,) above the support under them (-inf where none lies under
+    them), and each ray's distance (inf: a miss) and point."""
+    K = centre.shape[0]
+    origins = np.empty((K, 3))
+    down = np.empty((K, 3))
+    for k in range(K):
+        b = part_segment[k]
+        R = root_rot if b == 0 else seg_rot[b - 1]
+        p = root_pos if b == 0 else seg_pos[b - 1]
+        for i in range(3):
+            at = p[i] + (R[i, 0] * centre[k, 0] + R[i, 1] * centre[k, 1] + R[i, 2] * centre[k, 2])
+            origins[k, i] = at + above * R[i, 2]
+            down[k, i] = -R[i, 2]
+    dist, _bodies, points, _normals = hits(origins, down, tables, reach)
+    worst = np.full(seg_pos.shape[0] + 1, -np.inf)
+    for k in range(K):
+        if np.isfinite(dist[k]):
+            b = part_segment[k]
+            worst[b] = max(worst[b], keep[k] + above - dist[k])
+    return worst, dist, points
+
+
+@njit(cache=True, nogil=True)
 def root_floor(
     position: np.ndarray,
     rotation: np.ndarray,
@@ -157,24 +196,11 @@ def root_floor(
     """`Clearance.floors` for a rigid trunk: how far along its up (`rotation[:, 2]`) the
     root at `position` must move for its parts (sampled at `samples` (K, 3), root frame)
     to keep `keep` (K,) above the support under them; -inf where none lies under them."""
-    K = samples.shape[0]
-    origins = np.empty((K, 3))
-    down = np.empty((K, 3))
-    for k in range(K):
-        for i in range(3):
-            centre = position[i] + (
-                rotation[i, 0] * samples[k, 0]
-                + rotation[i, 1] * samples[k, 1]
-                + rotation[i, 2] * samples[k, 2]
-            )
-            origins[k, i] = centre + above * rotation[i, 2]
-            down[k, i] = -rotation[i, 2]
-    dist, _bodies, _points, _normals = hits(origins, down, tables, reach)
-    worst = -np.inf
-    for k in range(K):
-        if np.isfinite(dist[k]):
-            worst = max(worst, keep[k] + above - dist[k])
-    return worst
+    worst, _dist, _points = part_floors(
+        position, rotation, np.empty((0, 3)), np.empty((0, 3, 3)),
+        np.zeros(samples.shape[0], dtype=np.int64), samples, keep, above, reach, tables,
+    )  # fmt: skip
+    return worst[0]
 
 
 @njit(cache=True, nogil=True)
