@@ -17,6 +17,9 @@ import pytest
 from seams import body_differences, state_differences
 from skitter.config.load import load_run
 from skitter.control.controller import HybridController
+from skitter.control.legs import LegMode, LegState
+from skitter.kernels import LEG_FLAGS, LEG_INTS, LEG_SCALARS, LEG_VECTORS
+from skitter.kernels.constants import FLOATS, constant_views, constants_size
 from skitter.simulation import Simulation
 
 SECONDS = 3.0
@@ -230,3 +233,47 @@ def test_a_ticks_arrays_hold_their_values_through_the_next_tick() -> None:
     sim.hooks.after_tick.append(after_tick)
     assert sim.execute(3.0).status == "ok"
     assert sum(checked) > 40  # ticks while walking among them
+
+
+def test_a_legs_fields_are_rows_of_its_stacks_and_assigning_one_writes_its_row() -> None:
+    """The rigid tick's kernel reads the legs' state from its four stacks (control/legs.py):
+    a field rebound would leave the kernel reading the old row, so assigning one writes it."""
+    legs = LegState.standing(6)
+    for names, stack in zip(
+        (LEG_VECTORS, LEG_SCALARS, LEG_INTS, LEG_FLAGS),
+        (legs.vectors, legs.scalars, legs.ints, legs.flags),
+        strict=True,
+    ):
+        for row, name in enumerate(names):
+            assert np.shares_memory(getattr(legs, name), stack[row]), name
+    feet = np.arange(18.0).reshape(6, 3)
+    legs.feet = feet
+    legs.stride = np.full(6, 0.25)
+    assert np.array_equal(legs.vectors[LEG_VECTORS.index("feet")], feet)
+    assert np.array_equal(legs.scalars[LEG_SCALARS.index("stride")], np.full(6, 0.25))
+    assert (legs.mode == LegMode.HANGING).all() and (legs.surface == -1).all()
+    with pytest.raises(ValueError):
+        legs.feet = np.zeros((5, 3))  # another leg count: refused, not rebound
+
+
+@pytest.mark.parametrize("scene", ["bridge", "ant_bridge"])
+def test_the_rigid_ticks_constants_are_the_controllers_own(scene: str) -> None:
+    """The flat array of the rigid tick's constants (kernels/constants.py) holds exactly
+    the controller's footholds, chains, gains and parts, and its numbers, in its order."""
+    c = Simulation(load_run(scene)).walkers[0].controller
+    assert c.rigid is not None
+    L, J = c.chains.n_legs, c.chains.n_joints
+    views = constant_views(c.rigid.constants, L, J, c.rigid.samples)
+    assert len(c.rigid.constants) == constants_size(L, J, c.rigid.samples)
+    numbers = dict(zip(FLOATS, views[0], strict=True))
+    assert numbers["span"] == 1.0 - c.params.duty and numbers["dt"] == c.params.dt
+    assert numbers["tolerance"] == c.params.ik_tolerance
+    assert numbers["body_height"] == c.params.body_height
+    axes, lengths, lo, hi = c.chains.kernel_tables
+    want = (
+        c.params.footholds, c.layout.forward_weights, c.chains.attach, c.chains.frame, axes,
+        lengths, lo, hi, c.joints.i_ratio, c.follow.gains, c.follow.world_up,
+        c.follow.weight_feedforward, c.clearance.centre, c.clearance.keep,
+    )  # fmt: skip
+    for got, array in zip(views[1:], want, strict=True):
+        assert got.shape == np.shape(array) and np.array_equal(got, array)

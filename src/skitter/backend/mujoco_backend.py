@@ -343,6 +343,9 @@ class MujocoCreature:
         # The control loop's states (`tick_state`): two slabs, taken in turn.
         self._tick_slabs = (StateSlab(self._state_shapes), StateSlab(self._state_shapes))
         self._tick_turn = 0
+        # The read's arguments into each (views kept current): gathered once, as each
+        # attribute read costs a few tenths of a µs after the engine's steps.
+        self._tick_reads = tuple(self._read_arguments(slab) for slab in self._tick_slabs)
         # Its bodies (the root and everything under it, parents first) and the mocap body
         # of each one's kinematic copy (-1 where it has none), for recording whole poses.
         m, p = self.model, handle.prefix
@@ -438,19 +441,26 @@ class MujocoCreature:
         boxed anew, about half a microsecond each after the engine's steps."""
         if not self.world.compiled:
             return self.read_state_reference()
-        self._tick_turn ^= 1
-        return self._read_into(self._tick_slabs[self._tick_turn])
+        turn = self._tick_turn = self._tick_turn ^ 1
+        if self._read_kernel is None:
+            self._read_kernel = kernel("state", "read_state")
+        self._read_kernel(*self._tick_reads[turn])
+        return self._tick_slabs[turn].state(float(self.data.time))
 
     def _read_into(self, slab: StateSlab) -> DynamicState:
         if self._read_kernel is None:
             self._read_kernel = kernel("state", "read_state")
+        self._read_kernel(*self._read_arguments(slab))
+        return slab.state(float(self.data.time))
+
+    def _read_arguments(self, slab: StateSlab) -> tuple[Any, ...]:
+        """kernels/state.py `read_state`'s arguments, to read the state into `slab`."""
         h = self.handle
-        self._read_kernel(
+        return (
             self._qpos, self._qvel, self._xpos, self._xmat, self._site_xpos, h.root_body,
             h.root_qpos, h.root_dof, self._joint_slots, h.foot_sites, *self._support_points,
             h.seg_bodies, slab.flat,
         )  # fmt: skip
-        return slab.state(float(self.data.time))
 
     def read_state_reference(self) -> DynamicState:
         """`read_state` in numpy: the kernel's reference."""

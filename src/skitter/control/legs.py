@@ -1,7 +1,9 @@
 """Leg state: what each leg is doing (`LegMode`) and its per-leg quantities, as arrays over legs.
 
-A structure of arrays, so every step of a tick works on all legs at once (and a compiled
-kernel can later take the arrays as they are).
+A structure of arrays, so every step of a tick works on all legs at once. The arrays are
+stacked by kind (`LegState.vectors`, `scalars`, `ints`, `flags`), each field a view of its
+row, so that the rigid tick's kernel takes three arrays where it took thirteen
+(kernels/tick.py); assigning a field writes into its row.
 """
 
 from __future__ import annotations
@@ -10,6 +12,8 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 
 import numpy as np
+
+from skitter.kernels import LEG_FLAGS, LEG_INTS, LEG_SCALARS, LEG_VECTORS
 
 __all__ = ["HANGING", "PLANTED", "SEARCH", "SWING", "LegMode", "LegState"]
 
@@ -28,6 +32,15 @@ class LegMode(IntEnum):
 # The modes as plain ints, for the hot loop: reading an enum member goes through its
 # metaclass, about a microsecond each time.
 PLANTED, HANGING, SWING, SEARCH = (int(m) for m in LegMode)
+
+# The stacks: their rows' fields, dtype and each row's shape after the legs' axis.
+_STACKS = (
+    (LEG_VECTORS, np.float64, (3,)),
+    (LEG_SCALARS, np.float64, ()),
+    (LEG_INTS, np.int64, ()),
+    (LEG_FLAGS, np.bool_, ()),
+)
+_STACKED = frozenset(name for names, _, _ in _STACKS for name in names)
 
 
 @dataclass
@@ -62,6 +75,24 @@ class LegState:
 
     def __post_init__(self) -> None:
         self.n_legs = len(self.mode)
+        stacks = []
+        for names, dtype, row_shape in _STACKS:
+            stack = np.empty((len(names), self.n_legs, *row_shape), dtype)
+            for row, name in zip(stack, names, strict=True):
+                row[...] = getattr(self, name)
+                object.__setattr__(self, name, row)
+            stacks.append(stack)
+        self.vectors: np.ndarray = stacks[0]  # (rows of LEG_VECTORS, L, 3)
+        self.scalars: np.ndarray = stacks[1]  # (rows of LEG_SCALARS, L)
+        self.ints: np.ndarray = stacks[2]  # (rows of LEG_INTS, L)
+        self.flags: np.ndarray = stacks[3]  # (rows of LEG_FLAGS, L)
+
+    def __setattr__(self, name: str, value: object) -> None:
+        # A stacked field is written into its row: rebound, the kernel would not see it.
+        if name in _STACKED and "flags" in self.__dict__:
+            getattr(self, name)[...] = value
+        else:
+            object.__setattr__(self, name, value)
 
     @classmethod
     def standing(cls, n_legs: int) -> LegState:

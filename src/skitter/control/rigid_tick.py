@@ -21,6 +21,7 @@ from skitter.control.legs import LegState
 from skitter.control.params import IK_SWEEPS, StepParams
 from skitter.control.swing import Swings
 from skitter.kernels import kernel
+from skitter.kernels.constants import FLOATS, constant_views, constants_size
 from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter
 from skitter.slabs import slab_views
@@ -79,8 +80,8 @@ class TickOut:
 class CompiledTick:
     """What both compiled ticks hold (this one's on a rigid trunk, segment_tick.py's on one
     with legs behind its root): the kernel named `name`, the engine's tables it reads and
-    writes, the late searches before it, the constants of the swings and the chains, and
-    its two output slabs, taken in turn (`next_out`)."""
+    writes, the late searches before it, and its two output slabs, taken in turn
+    (`next_out`)."""
 
     def __init__(
         self,
@@ -107,12 +108,6 @@ class CompiledTick:
         # step-by-step path runs.
         self.ray_tables = backend.ray_tables(cloth=cloth)
         self.searches = LateSearches(backend, params, swings)
-        p = params
-        self.swing_constants = (
-            p.footholds, p.step_height, p.search_depth, p.touch_slack, p.clearance,
-        )  # fmt: skip
-        axes, lengths, lo, hi = chains.kernel_tables
-        self.chain_tables = (chains.attach, chains.frame, axes, lengths, lo, hi)
         self.outs = tuple(TickOut(chains.n_legs, chains.n_joints) for _ in range(2))
         self._turn = 0  # the slab the last tick wrote
 
@@ -142,12 +137,12 @@ class RigidTick(CompiledTick):
             backend, params, chains, smoothing, swings, joints, follow, ("tick", "rigid_tick"),
             cloth=False,
         )  # fmt: skip
-        self.layout = (layout.ring, layout.forward_weights, params.body_height)
-        c = clearance
-        self.clear = (
-            np.ascontiguousarray(c.centre, np.float64), c.keep.astype(np.float64),
-            float(c.above), float(c.reach),
-        )  # fmt: skip
+        self.ring = layout.ring
+        self.samples = len(clearance.centre)
+        self.constants = _constants(
+            params, chains, layout, smoothing, joints, follow, clearance, self.span
+        )
+        self.engine = (self.ray_tables, self.xpos, self.xmat)
 
     def run(
         self,
@@ -167,38 +162,64 @@ class RigidTick(CompiledTick):
         `late` no swing searches again this tick (late_search.py)."""
         target = body.target
         self.searches.run(legs, target, cycles, tick, late)
-        tables = self.ray_tables
-        joints, follow = self.joints.integral, self.follow
+        joints, follow, posture = self.joints.integral, self.follow, body.posture
         out = self.next_out()
         line = self.run_kernel(
-            target.position, target.rotation, legs.mode, legs.feet, legs.free_feet,
-            legs.anchor_body, legs.anchor_local, legs.hold_rel, legs.swing_start, cycles,
-            self.span, legs.stride,
-            legs.direction, legs.liftoff_offset, legs.touch_adjust, legs.search_left,
-            *self.swing_constants, tables, self.xpos, self.xmat, *self.layout,
-            target.forward, body.start_up, self.smoothing.state, self.smoothing.factor,
-            *self.chain_tables, body.q, body.q_before, IK_SWEEPS, self.params.ik_tolerance,
-            state.joint_q, joints.integral, self.joints.i_ratio, joints.limit,
-            self.params.dt, follow.prev_kin_pos, state.root_pos, state.root_vel,
-            follow.pid.integral, follow.gains, follow.pid.limit, follow.world_up,
-            follow.vertical, follow.weight_feedforward, body.posture.position,
-            body.posture.rotation, *self.clear, legs.surface, *self.drive, out.slab,
-            out.planted, out.surface,
+            target.position, target.rotation, legs.vectors, legs.scalars, legs.ints, cycles,
+            *self.engine, self.ring, target.forward, body.start_up, self.smoothing.state,
+            self.constants, self.samples, body.q, body.q_before, IK_SWEEPS, state.joint_q,
+            joints.integral, follow.prev_kin_pos, state.root_pos, state.root_vel,
+            follow.pid.integral, follow.vertical, posture.position, posture.rotation,
+            *self.drive, out.slab, out.planted, out.surface,
         )  # fmt: skip
-        return take_out(out, body, legs, line)
+        return take_out(out, body, line)
 
 
 def take_out(
-    out: TickOut, body: KinematicBody, legs: LegState, line: float
+    out: TickOut, body: KinematicBody, line: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Put what a compiled tick wrote into `out` where the step-by-step path leaves it
-    (the feet, the target pose of line weight `line` and the kinematic one, the angles,
-    chains and bases). Returns the feet reached, the force, the planted legs, their feet
-    and the surfaces under them, as `RigidTick.run` does."""
-    legs.feet = out.feet
+    (the target pose of line weight `line` and the kinematic one, the angles, chains and
+    bases; the kernel wrote the feet into the legs' own). Returns the feet reached, the
+    force, the planted legs, their feet and the surfaces under them, as `RigidTick.run`
+    does."""
     if out.target.line_weight != line:
         out.target = Posture(out.position, out.forward, out.up, line, out.frame)
     body.target, body.posture = out.target, out.kinematic
     body.q_before, body.q, body.chain = body.q, out.q, (out.points, out.joint_axes)
     body.base_pos, body.base_rot = out.base_pos, out.base_rot
     return out.reached, out.force, out.planted, out.anchors, out.surface
+
+
+def _constants(
+    params: StepParams,
+    chains: LegChains,
+    layout: FootLayout,
+    smoothing: PostureFilter,
+    joints: JointDrive,
+    follow: BodyFollow,
+    clearance: Clearance,
+    span: float,
+) -> np.ndarray:
+    """The rigid tick's constants in one flat array (kernels/constants.py), copied: none
+    of them changes on a rigid trunk after the controller is built."""
+    L, J, p, c = chains.n_legs, chains.n_joints, params, clearance
+    flat = np.zeros(constants_size(L, J, len(c.centre)))
+    views = constant_views(flat, L, J, len(c.centre))
+    numbers = {
+        "span": span, "step_height": p.step_height, "search_depth": p.search_depth,
+        "slack": p.touch_slack, "clearance": p.clearance, "body_height": p.body_height,
+        "factor": smoothing.factor, "tolerance": p.ik_tolerance,
+        "joint_limit": joints.integral.limit, "dt": p.dt, "force_limit": follow.pid.limit,
+        "clear_above": c.above, "clear_reach": c.reach,
+    }  # fmt: skip
+    views[0][:] = [numbers[name] for name in FLOATS]
+    axes, lengths, lo, hi = chains.kernel_tables
+    arrays = (
+        p.footholds, layout.forward_weights, chains.attach, chains.frame, axes, lengths, lo,
+        hi, joints.i_ratio, follow.gains, follow.world_up, follow.weight_feedforward,
+        c.centre, c.keep,
+    )  # fmt: skip
+    for view, array in zip(views[1:], arrays, strict=True):
+        view[...] = array
+    return flat

@@ -52,6 +52,13 @@ class SegmentTick(CompiledTick):
             ("segments", "segment_tick"), cloth=True,
         )  # fmt: skip
         self.trunk = trunk
+        p = params
+        self.swing_constants = (
+            p.footholds, p.step_height, p.search_depth, p.touch_slack, p.clearance,
+        )  # fmt: skip
+        axes, lengths, lo, hi = chains.kernel_tables
+        # The attach and frame rows of the legs behind are laid in place, each tick.
+        self.chain_tables = (chains.attach, chains.frame, axes, lengths, lo, hi)
         near = segment_legs
         self.root_rule = (near.near, near.front, near.offset, params.body_height)
         c = clearance
@@ -64,8 +71,6 @@ class SegmentTick(CompiledTick):
             t.step, t.need, t.smear_reach, t.stands, t.read, t.smears, t.over, t.count_over,
             t.limits,
         )  # fmt: skip
-        # The attach and frame rows of the legs behind (in `chain_tables`) are laid in
-        # place, each tick.
         self.laid = (
             near.legs, near.follower, near.attach, near.frame, near.holds, near.relative,
         )  # fmt: skip
@@ -101,4 +106,4 @@ class SegmentTick(CompiledTick):
             follow.vertical, follow.weight_feedforward, legs.surface, *self.drive, out.slab,
             out.planted, out.surface,
         )  # fmt: skip
-        return take_out(out, body, legs, 0.0)
+        return take_out(out, body, 0.0)

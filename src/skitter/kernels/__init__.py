@@ -17,11 +17,24 @@ import numpy as np
 
 from skitter.errors import ConfigError
 
-__all__ = ["CROSSED", "DROPPED", "LEFT", "MODULES", "OK", "ROLLED", "kernel"]
+__all__ = [
+    "CROSSED", "DROPPED", "LEFT", "LEG_FLAGS", "LEG_INTS", "LEG_SCALARS", "LEG_VECTORS",
+    "MODULES", "OK", "ROLLED", "kernel",
+]  # fmt: skip
 
 # The run checks' verdicts (kernels/status.py gives them, watch.py reads them), here where
 # reading them needs no numba: the numpy references run without it.
 OK, LEFT, CROSSED, DROPPED, ROLLED = 0, 1, 2, 3, 4
+
+# control/legs.py LegState's arrays, stacked by kind in these rows (each field a view of its
+# row), as the rigid tick's kernel takes them (kernels/tick.py): three arrays, not thirteen.
+LEG_VECTORS = (
+    "feet", "free_feet", "anchor_local", "hold_rel", "direction", "liftoff_offset",
+    "touch_adjust", "hold_point",
+)  # fmt: skip  # (L, 3) float64 each
+LEG_SCALARS = ("swing_start", "stride", "search_left")  # (L,) float64
+LEG_INTS = ("mode", "anchor_body", "surface", "hold_body", "missed")  # (L,) int64
+LEG_FLAGS = ("hold_found", "held_by_distance")  # (L,) bool
 
 # Every kernel module (each has a `warm_up`); `python -m skitter.kernels` builds them all.
 MODULES = (

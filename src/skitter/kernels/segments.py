@@ -360,7 +360,8 @@ def segment_tick(
     `attach`, `frame`, `footholds` and the segments' frames in the root's (`relative`),
     both integrals and `prev_kin_pos`. Written into `out` as kernels/tick.py `rigid_tick`
     writes it (control/rigid_tick.py `out_shapes`), with `planted_out` and `under_out`;
-    the joint targets and the force where the engine reads them. Returns the track kept."""
+    the joint targets and the force where the engine reads them; the feet into
+    `last_feet`, last. Returns the track kept."""
     L = mode.shape[0]
     touched = np.empty((L, 3))  # where each foot stands or lifted off (Backend.to_world)
     for leg in range(L):
@@ -435,6 +436,7 @@ def segment_tick(
         (position, fwd, up, t_frame, k_fwd, k_up, k_frame),
         (points, joint_axes, base_pos, base_rot, reached), out, planted_out, under_out,
     )  # fmt: skip
+    last_feet[:, :] = feet  # the legs' own (control/legs.py), after every input is read
     return kept
 
 

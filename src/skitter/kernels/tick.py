@@ -19,7 +19,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from skitter.kernels import LEG_INTS, LEG_SCALARS, LEG_VECTORS
 from skitter.kernels.ccd import pose_legs
+from skitter.kernels.constants import FLOATS, constant_views, constants_size
 from skitter.kernels.drive import body_force, joint_targets
 from skitter.kernels.posture import _dot, _frame, _unit, follow_feet
 from skitter.kernels.rays import Tables, example_tables, hits
@@ -32,6 +34,18 @@ __all__ = [
 
 # control/legs.py LegMode, as the kernel reads it.
 PLANTED, HANGING, SWING, SEARCH = 0, 1, 2, 3
+# The rows of the legs' stacks the rigid tick reads (control/legs.py).
+_FEET, _FREE_FEET = LEG_VECTORS.index("feet"), LEG_VECTORS.index("free_feet")
+_ANCHOR_LOCAL, _HOLD_REL = LEG_VECTORS.index("anchor_local"), LEG_VECTORS.index("hold_rel")
+_DIRECTION = LEG_VECTORS.index("direction")
+_LIFTOFF_OFFSET = LEG_VECTORS.index("liftoff_offset")
+_TOUCH_ADJUST = LEG_VECTORS.index("touch_adjust")
+_SWING_START, _STRIDE = LEG_SCALARS.index("swing_start"), LEG_SCALARS.index("stride")
+_SEARCH_LEFT = LEG_SCALARS.index("search_left")
+_MODE, _ANCHOR_BODY = LEG_INTS.index("mode"), LEG_INTS.index("anchor_body")
+_SURFACE = LEG_INTS.index("surface")
+# kernels/constants.py's views, compiled from the function numpy runs.
+_constant_views = njit(cache=True, nogil=True, inline="always")(constant_views)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -291,66 +305,31 @@ def drive_and_write(
 def rigid_tick(
     t_pos: np.ndarray,
     t_rot: np.ndarray,
-    mode: np.ndarray,
-    last_feet: np.ndarray,
-    free_feet: np.ndarray,
-    anchor_body: np.ndarray,
-    anchor_local: np.ndarray,
-    hold_rel: np.ndarray,
-    swing_start: np.ndarray,
+    leg_vectors: np.ndarray,
+    leg_scalars: np.ndarray,
+    leg_ints: np.ndarray,
     cycles: float,
-    span: float,
-    stride: np.ndarray,
-    direction: np.ndarray,
-    liftoff_offset: np.ndarray,
-    touch_adjust: np.ndarray,
-    search_left: np.ndarray,
-    footholds: np.ndarray,
-    step_height: float,
-    search_depth: float,
-    slack: float,
-    clearance: float,
     tables: Tables,
     xpos: np.ndarray,
     xmat: np.ndarray,
     ring: np.ndarray,
-    forward_weights: np.ndarray,
-    body_height: float,
     t_forward: np.ndarray,
     start_up: np.ndarray,
     filtered: np.ndarray,
-    factor: float,
-    attach: np.ndarray,
-    frame: np.ndarray,
-    axes: np.ndarray,
-    lengths: np.ndarray,
-    lo: np.ndarray,
-    hi: np.ndarray,
+    constants: np.ndarray,
+    samples: int,
     q: np.ndarray,
     q_before: np.ndarray,
     sweeps: int,
-    tolerance: float,
     joint_q: np.ndarray,
     joint_integral: np.ndarray,
-    i_ratio: np.ndarray,
-    joint_limit: float,
-    dt: float,
     prev_kin_pos: np.ndarray,
     root_pos: np.ndarray,
     root_vel: np.ndarray,
     force_integral: np.ndarray,
-    gains: np.ndarray,
-    force_limit: float,
-    world_up: np.ndarray,
     vertical: bool,
-    feedforward: np.ndarray,
     last_pos: np.ndarray,
     last_rot: np.ndarray,
-    clear_samples: np.ndarray,
-    clear_keep: np.ndarray,
-    clear_above: float,
-    clear_reach: float,
-    surface: np.ndarray,
     ctrl: np.ndarray,
     actuators: np.ndarray,
     forces: np.ndarray,
@@ -379,7 +358,29 @@ def rigid_tick(
 
     The joint targets and the force are written where the engine reads them
     (`Backend.drive_tables`): `ctrl` at each joint slot's `actuators` (-1: none), and
-    `forces` at `root_body`, as `set_joint_targets` and `apply_root_force` write them."""
+    `forces` at `root_body`, as `set_joint_targets` and `apply_root_force` write them.
+
+    The legs' state comes stacked (control/legs.py: `leg_vectors`, `leg_scalars`,
+    `leg_ints`, in kernels/__init__.py `LEG_*`'s rows), and the constants in one flat array
+    (kernels/constants.py, for `samples` points of the parts kept off the support): each
+    array a compiled call is handed costs it a tenth of a microsecond or more. The feet are
+    written back into the legs' last, after every input is read."""
+    n_legs, n_joints = q.shape
+    (
+        floats, footholds, forward_weights, attach, frame, axes, lengths, lo, hi, i_ratio,
+        gains, world_up, feedforward, clear_samples, clear_keep,
+    ) = _constant_views(constants, n_legs, n_joints, samples)  # fmt: skip
+    span, step_height, search_depth, slack = floats[0], floats[1], floats[2], floats[3]
+    clearance, body_height, factor, tolerance = floats[4], floats[5], floats[6], floats[7]
+    joint_limit, dt, force_limit = floats[8], floats[9], floats[10]
+    clear_above, clear_reach = floats[11], floats[12]
+    last_feet, free_feet = leg_vectors[_FEET], leg_vectors[_FREE_FEET]
+    anchor_local, hold_rel = leg_vectors[_ANCHOR_LOCAL], leg_vectors[_HOLD_REL]
+    direction, liftoff_offset = leg_vectors[_DIRECTION], leg_vectors[_LIFTOFF_OFFSET]
+    touch_adjust = leg_vectors[_TOUCH_ADJUST]
+    swing_start, stride = leg_scalars[_SWING_START], leg_scalars[_STRIDE]
+    search_left = leg_scalars[_SEARCH_LEFT]
+    mode, anchor_body, surface = leg_ints[_MODE], leg_ints[_ANCHOR_BODY], leg_ints[_SURFACE]
     floor_height = root_floor(
         last_pos, last_rot, clear_samples, clear_keep, clear_above, clear_reach, tables
     )
@@ -419,6 +420,7 @@ def rigid_tick(
         (position, fwd, up, t_frame, k_fwd, k_up, k_frame),
         (points, joint_axes, base_pos, base_rot, reached), out, planted_out, under_out,
     )  # fmt: skip
+    last_feet[:, :] = feet
     return line
 
 
@@ -427,22 +429,32 @@ def warm_up(only: str | None = None) -> None:
     in swing."""
     tables = example_tables()
     eye = np.eye(3)
-    one3, one1 = np.zeros((1, 3)), np.ones((1, 1))
-    axes = np.ones((1, 1, 3)) / np.sqrt(3.0)
     idx = np.zeros(1, dtype=np.int64)
     v = np.zeros(3)
+    vectors = np.zeros((len(LEG_VECTORS), 1, 3))
+    vectors[_FREE_FEET, 0, 2] = 0.3
+    scalars = np.zeros((len(LEG_SCALARS), 1))
+    scalars[_STRIDE] = 1.0
+    ints = np.zeros((len(LEG_INTS), 1), dtype=np.int64)
+    ints[_MODE], ints[_SURFACE] = SWING, -1
+    constants = np.zeros(constants_size(1, 1, 1))
+    views = constant_views(constants, 1, 1, 1)
+    numbers = dict(
+        span=0.5, step_height=0.01, search_depth=0.01, slack=1e-3, clearance=5e-3,
+        body_height=0.01, factor=0.5, tolerance=1e-3, joint_limit=0.2, dt=0.01,
+        force_limit=1.0, clear_above=0.05, clear_reach=0.2,
+    )  # fmt: skip
+    views[0][:] = [numbers[name] for name in FLOATS]
+    views[2][:], views[4][:], views[5][:] = 1.0, eye, 1.0 / np.sqrt(3.0)  # weights, frame, axes
+    views[6][:], views[7][:], views[8][:] = 1.0, -1.0, 1.0  # lengths, lo, hi
+    views[10][:], views[11][2], views[14][:] = 1.0, 1.0, 0.01  # gains, up, keep
     rigid_tick(
-        np.array([0.0, 0.0, 0.3]), eye, np.full(1, SWING, dtype=np.int64), one3.copy(),
-        np.array([[0.0, 0.0, 0.3]]), idx, one3, one3, np.zeros(1), 0.25, 0.5, np.ones(1), one3,
-        one3, one3, np.zeros(1), one3, 0.01, 0.01, 1e-3, 5e-3, tables, np.zeros((1, 3)),
-        np.eye(3).reshape(1, 9), idx, np.ones(1), 0.01, np.array([1.0, 0.0, 0.0]),
-        np.array([0.0, 0.0, 1.0]),
-        np.array([[0.0, 0.0, 0.3], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]), 0.5, one3, eye[None],
-        axes, one1, -one1, one1, np.zeros((1, 1)), np.zeros((1, 1)), 1, 1e-3,
-        np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), 0.2, 0.01, v.copy(), v, v,
-        v.copy(), np.ones(3), 1.0, np.array([0.0, 0.0, 1.0]), False, v,
-        np.array([0.0, 0.0, 0.3]), eye, np.zeros((1, 3)), np.full(1, 0.01), 0.05, 0.2,
-        np.full(1, -1, dtype=np.int64), np.zeros(1), idx.reshape(1, 1), np.zeros((1, 3)), 0,
+        np.array([0.0, 0.0, 0.3]), eye, vectors, scalars, ints, 0.25, tables, np.zeros((1, 3)),
+        np.eye(3).reshape(1, 9), idx, np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]),
+        np.array([[0.0, 0.0, 0.3], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]), constants, 1,
+        np.zeros((1, 1)), np.zeros((1, 1)), 1, np.zeros((1, 1)), np.zeros((1, 1)), v.copy(),
+        v, v, v.copy(), False, np.array([0.0, 0.0, 0.3]), eye, np.zeros(1),
+        idx.reshape(1, 1), np.zeros((1, 3)), 0,
         np.zeros(128),  # room for one one-joint leg's outputs (70)
         np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.int64),
     )  # fmt: skip
