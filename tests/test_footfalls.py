@@ -76,11 +76,11 @@ def test_compiled_footfalls_equal_the_numpy_steps(scene: str) -> None:
 
     swings_end_compiled, swings_end = stepper._swings_end_compiled, stepper._swings_end
 
-    def compared_touch_down(legs: Any, which: np.ndarray, target: Any, slack: float) -> Any:
+    def compared_touch_down(legs: Any, landing: np.ndarray, target: Any, slack: float) -> Any:
         did, left, want_left = compare(
             "touch_down",
-            lambda: swings_end_compiled(legs, which, target, slack),
-            lambda: swings_end(legs, which, target, 0, slack),
+            lambda: swings_end_compiled(legs, landing, target, slack),
+            lambda: swings_end(legs, np.flatnonzero(landing), target, 0, slack),
         )
         if did:
             assert np.array_equal(left, want_left)  # the same legs left to search down
@@ -88,11 +88,11 @@ def test_compiled_footfalls_equal_the_numpy_steps(scene: str) -> None:
 
     lift, numpy_lift = falls.lift, stepper.lift
 
-    def compared_lift(legs: Any, which: np.ndarray, target: Any, cycles: float) -> bool:
+    def compared_lift(legs: Any, lifting: np.ndarray, target: Any, cycles: float) -> bool:
         did, _result, _ = compare(
             "lift",
-            lambda: lift(legs, which, target, cycles),
-            lambda: numpy_lift(legs, which, target),
+            lambda: lift(legs, lifting, target, cycles),
+            lambda: numpy_lift(legs, np.flatnonzero(lifting), target),
         )
         return did
 

@@ -22,6 +22,9 @@ from skitter.posture import Posture
 
 __all__ = ["Stepper", "lift_off", "plant", "swing_progress"]
 
+_NO_LEGS = np.zeros(0, dtype=np.int64)
+_NO_LEGS.flags.writeable = False
+
 
 def swing_progress(
     legs: LegState, clock: GaitClock, cycles: float, which: np.ndarray | slice = slice(None)
@@ -140,13 +143,11 @@ class Stepper:
             landing_any = bool(landing.any())
         if landing_any:
             lift = None
-            self.touch_down(legs, np.nonzero(landing)[0], target, posture.up, tick)
-            waiting = landing & ~legs.stance
-            if waiting.any():
+            if self.touch_down(legs, landing, target, posture.up, tick):
                 self.stalled += params.dt
                 if self.stalled < params.search_seconds:
                     return  # the gait waits for the feet still searching
-                self.give_up(legs, np.nonzero(waiting)[0], target)
+                self.give_up(legs, np.nonzero(landing & ~legs.stance)[0], target)
         self.stalled = 0.0
         clock.cycles = new_cycles
         if lift is None:
@@ -157,14 +158,13 @@ class Stepper:
             )  # fmt: skip
             lifting = bool(lift.any())
         if lifting:
-            self.lift(legs, np.nonzero(lift)[0], target)
+            falls = self.footfalls
+            if falls is None or not falls.lift(legs, lift, target, clock.cycles):
+                self.lift(legs, np.nonzero(lift)[0], target)
 
     def lift(self, legs: LegState, which: np.ndarray, target: Posture) -> None:
         """Legs `which` leave their footholds and start their swings; the search for where
-        each will land starts now."""
-        falls = self.footfalls
-        if falls is not None and falls.lift(legs, which, target, self.clock.cycles):
-            return
+        each will land starts now. (The numpy steps: kernels/footfalls.py's first.)"""
         legs.liftoff_offset[which] = self.swings.start_offset(legs, which, target)
         legs.swing_start[which] = self.clock.cycles
         self.landing.aim(legs, which, self.swings.end(legs, which, target), target)
@@ -173,32 +173,38 @@ class Stepper:
             self.backend.release_feet(which)
 
     def touch_down(
-        self, legs: LegState, which: np.ndarray, target: Posture, up: np.ndarray, tick: int
-    ) -> None:
-        """Feet at the end of their swing touch down on the foothold their search found
-        there; the others (and searching feet) look along -`up` for the support."""
+        self, legs: LegState, landing: np.ndarray, target: Posture, up: np.ndarray, tick: int
+    ) -> bool:
+        """Feet at the end of their swing (the legs `landing`, (L,)) touch down on the
+        foothold their search found there; the others (and searching feet) look along -`up`
+        for the support. Returns whether any of them is still in the air."""
         params = self.params
         slack = max(0.5 * params.search_step, params.touch_slack)
         left = (
             None
             if self.footfalls is None
-            else self._swings_end_compiled(legs, which, target, slack)
+            else self._swings_end_compiled(legs, landing, target, slack)
         )
         if left is None:
-            left = self._swings_end(legs, which, target, tick, slack)
-        if len(left):
-            self._search_down(legs, left, up, slack)
+            left = self._swings_end(legs, np.flatnonzero(landing), target, tick, slack)
+        if not len(left):
+            return False  # all planted (no array made, on most touch-downs)
+        self._search_down(legs, left, up, slack)
+        return bool((landing & ~legs.stance).any())
 
     def _swings_end_compiled(
-        self, legs: LegState, which: np.ndarray, target: Posture, slack: float
+        self, legs: LegState, landing: np.ndarray, target: Posture, slack: float
     ) -> np.ndarray | None:
-        """`_swings_end` by kernels/footfalls.py, then the swings off their footholds kept
-        out of solids; None where it did nothing (a foothold lost to a gap)."""
+        """`_swings_end` for the legs `landing` (L,) by kernels/footfalls.py, then the
+        swings off their footholds kept out of solids; None where it did nothing (a
+        foothold lost to a gap)."""
         assert self.footfalls is not None
-        out = self.footfalls.touch_down(legs, which, target, slack)
-        if out is None:
+        left_count = self.footfalls.touch_down(legs, landing, target, slack)
+        if left_count is None:
             return None
-        left, ends = out
+        if not left_count:
+            return _NO_LEGS
+        left, ends = np.flatnonzero(self.footfalls.left), self.footfalls.ends
         off = left[legs.mode[left] == SWING]
         if len(off):
             legs.feet[off] = self.swings.clear_moves(legs, off, ends[off])
@@ -314,40 +320,37 @@ class _Footfalls:
         n = chains.n_legs
         self.ends = np.zeros((n, 3))
         self.left = np.zeros(n, dtype=bool)
-        self.mask = np.zeros(n, dtype=bool)
 
-    def _asked(self, legs: LegState, which: np.ndarray) -> tuple[np.ndarray, tuple, tuple]:
-        """Legs `which` as a mask, the search's inputs and the legs' hold state."""
-        mask = self.mask
-        mask[:] = False
-        mask[which] = True
+    def _asked(self, legs: LegState) -> tuple[tuple, tuple]:
+        """The search's inputs and the legs' hold state (the legs' own arrays, which
+        assigning writes in place: control/legs.py)."""
         search = (self.footholds, legs.stride, legs.direction, *self.hips, *self.reach)
         holds = (
             legs.anchor_body, legs.held_by_distance, legs.hold_found, legs.hold_point,
             legs.hold_body, legs.touch_adjust,
         )  # fmt: skip
-        return mask, search, holds
+        return search, holds
 
     def touch_down(
-        self, legs: LegState, which: np.ndarray, target: Posture, slack: float
-    ) -> tuple[np.ndarray, np.ndarray] | None:
-        """`Stepper._swings_end` for the landing legs `which`, but the swings off their
-        footholds kept out of solids: the landing legs not planted and the swings' arc
-        ends (L, 3); None where it did nothing."""
-        mask, search, holds = self._asked(legs, which)
-        done = self.touch_kernel(
-            mask, target.position, target.rotation, target.up, legs.mode, search, holds,
+        self, legs: LegState, landing: np.ndarray, target: Posture, slack: float
+    ) -> int | None:
+        """`Stepper._swings_end` for the legs `landing` (L,), but the swings off their
+        footholds kept out of solids: how many landing legs are not planted (those in
+        `left`, the swings' arc ends in `ends` (L, 3)); None where it did nothing."""
+        search, holds = self._asked(legs)
+        done, left = self.touch_kernel(
+            landing, target.position, target.rotation, target.up, legs.mode, search, holds,
             legs.liftoff_offset, slack, legs.anchor_local, legs.feet, legs.free_feet,
             legs.surface, *self.surfaces, *self.poses, *self.attach, self.ends, self.left,
         )  # fmt: skip
-        return (np.flatnonzero(self.left), self.ends) if done else None
+        return int(left) if done else None
 
-    def lift(self, legs: LegState, which: np.ndarray, target: Posture, cycles: float) -> bool:
-        """`Stepper.lift` for legs `which` at the gait's `cycles`; False where it did
-        nothing."""
-        mask, search, holds = self._asked(legs, which)
+    def lift(self, legs: LegState, lifting: np.ndarray, target: Posture, cycles: float) -> bool:
+        """`Stepper.lift` for the legs `lifting` (L,) at the gait's `cycles`; False where
+        it did nothing."""
+        search, holds = self._asked(legs)
         done: bool = self.lift_kernel(
-            mask, cycles, target.position, target.rotation, target.up, legs.mode, search,
+            lifting, cycles, target.position, target.rotation, target.up, legs.mode, search,
             holds, legs.liftoff_offset, legs.swing_start, legs.feet, *self.release,
         )  # fmt: skip
         return done

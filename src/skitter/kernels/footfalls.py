@@ -168,7 +168,7 @@ def touch_down_swings(
     eq_active: np.ndarray,
     ends: np.ndarray,
     left: np.ndarray,
-) -> bool:
+) -> tuple[bool, int]:
     """The first part of `Stepper.touch_down` for the legs `landing` (L,) this tick, in
     the target frame `position`, `rotation`, `up`: the swings among them search a last
     time (`search`, into `holds`) and take their arcs' ends (into `ends` (L, 3)); each that
@@ -177,8 +177,9 @@ def touch_down_swings(
     `surface`: by `surface_tables` and the geoms' poses), its point constraint attached
     where `constraints` (`attach_feet`: `eq_obj2id`, `eq_data`, `eq_active` at
     `foot_eqs`). Into `left` (L,): the landing legs not planted, for the rest of the
-    touch-down (numpy's). False, with nothing changed, where a foothold is lost: then all
-    of it is numpy's."""
+    touch-down (numpy's). Returns True and how many are left (none, on most touch-downs:
+    then the caller makes no array); False, with nothing changed, where a foothold is
+    lost: then all of it is numpy's."""
     footholds, stride, direction, height = search[0], search[1], search[2], search[6]
     anchor_body, hold_found, hold_point, hold_body = holds[0], holds[2], holds[3], holds[4]
     swinging = np.empty(mode.shape[0], dtype=np.bool_)
@@ -188,9 +189,9 @@ def touch_down_swings(
     which = _legs_in(swinging)
     count = which.shape[0]
     if count == 0:
-        return True
+        return True, int(left.sum())
     if not _search_ends(which, position, rotation, up, mode, search, holds):
-        return False
+        return False, 0
     arc_ends = arc_points(
         position, rotation, which, np.ones(count), footholds, stride, direction, height,
         liftoff_offset, holds[5],
@@ -228,7 +229,7 @@ def touch_down_swings(
             for j in range(3):
                 eq_data[eq, 3 + j] = anchor_local[leg, j]
             eq_active[eq] = True
-    return True
+    return True, int(left.sum())
 
 
 @njit(cache=True, nogil=True)
