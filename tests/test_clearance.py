@@ -48,7 +48,7 @@ def test_the_scorpion_keeps_off_the_boards_from_a_start_that_sank_it() -> None:
         lifts.append(height)
         return raise_by(height)
 
-    c.rigid = None  # step by step, to see each lift (the compiled call is held to it)
+    c.rigid = c.walked = None  # step by step, to see each lift (the compiled call is held to it)
     c.smoothing.raise_by = lifting  # type: ignore[method-assign]
     result = sim.execute(9.0)
     assert result.status == "ok", result.reason

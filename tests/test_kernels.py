@@ -35,6 +35,7 @@ def _step_by_step(sim: Simulation) -> Simulation:
     for walker in sim.walkers:
         walker.controller.rigid = None
         walker.controller.segmented = None
+        walker.controller.walked = None
     return sim
 
 
@@ -676,7 +677,8 @@ def test_every_kernel_builds_from_the_command_line() -> None:
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith("skitter: compiled kernels ready")
     names = {p.stem for p in (Path(__file__).parents[1] / "src/skitter/kernels").glob("*.py")}
-    assert set(MODULES) == names - {"__init__", "__main__", "aot", "aot_build"}
+    # (constants.py is no kernel: the flat constants' views, which numpy runs too.)
+    assert set(MODULES) == names - {"__init__", "__main__", "aot", "aot_build", "constants"}
     aot_line = done.stdout.splitlines()[1]
     assert aot_line.startswith("skitter: ahead-of-time kernels ") and "not built" not in aot_line
 

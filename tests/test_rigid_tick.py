@@ -18,6 +18,7 @@ from seams import body_differences, state_differences
 from skitter.config.load import load_run
 from skitter.control.controller import HybridController
 from skitter.control.legs import LegMode, LegState
+from skitter.footholds import FAN_COS_SIN
 from skitter.kernels import LEG_FLAGS, LEG_INTS, LEG_SCALARS, LEG_VECTORS
 from skitter.kernels.constants import FLOATS, constant_views, constants_size
 from skitter.simulation import Simulation
@@ -108,6 +109,7 @@ def test_rigid_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
     sim = Simulation(load_run(scene))
     c = sim.walkers[0].controller
     assert c.rigid is not None
+    c.walked = None  # the gait's steps, then this call, on every tick (walk_tick's below)
     compiled_run = c.rigid.run
     compared: list[int] = []
 
@@ -263,17 +265,108 @@ def test_the_rigid_ticks_constants_are_the_controllers_own(scene: str) -> None:
     c = Simulation(load_run(scene)).walkers[0].controller
     assert c.rigid is not None
     L, J = c.chains.n_legs, c.chains.n_joints
-    views = constant_views(c.rigid.constants, L, J, c.rigid.samples)
-    assert len(c.rigid.constants) == constants_size(L, J, c.rigid.samples)
+    S, K = c.rigid.samples, len(FAN_COS_SIN)
+    views = constant_views(c.rigid.constants, L, J, S, K)
+    assert len(c.rigid.constants) == constants_size(L, J, S, K)
     numbers = dict(zip(FLOATS, views[0], strict=True))
     assert numbers["span"] == 1.0 - c.params.duty and numbers["dt"] == c.params.dt
+    assert numbers["duty"] == c.clock.duty and numbers["max_stride"] == c.params.max_stride
     assert numbers["tolerance"] == c.params.ik_tolerance
     assert numbers["body_height"] == c.params.body_height
     axes, lengths, lo, hi = c.chains.kernel_tables
     want = (
         c.params.footholds, c.layout.forward_weights, c.chains.attach, c.chains.frame, axes,
         lengths, lo, hi, c.joints.i_ratio, c.follow.gains, c.follow.world_up,
-        c.follow.weight_feedforward, c.clearance.centre, c.clearance.keep,
+        c.follow.weight_feedforward, c.clearance.centre, c.clearance.keep, c.clock.offsets,
+        c.landing.side, c.landing.reach, FAN_COS_SIN,
     )  # fmt: skip
     for got, array in zip(views[1:], want, strict=True):
         assert got.shape == np.shape(array) and np.array_equal(got, array)
+
+
+def _walk_state(c: HybridController) -> dict[str, Any]:
+    """`_state` and what the gait's steps change: the clock, its arrays, the searches'
+    rows, the engine's foot constraints."""
+    out = _state(c)
+    stepper = c.stepper
+    out["cycles"], out["stalled"] = c.clock.cycles, stepper.stalled
+    for name, array in zip(("phases", "landing", "lift"), stepper.clock_arrays, strict=True):
+        out[name] = array.copy()
+    assert c.rigid is not None
+    for k, array in enumerate(c.rigid.searches.searched):
+        out[f"searched{k}"] = array.copy()
+    eqs, obj2id, eq_data, eq_active = c.backend.foot_tables()
+    out["eq_obj2id"], out["eq_data"] = obj2id[eqs].copy(), eq_data[eqs].copy()
+    out["eq_active"] = eq_active[eqs].copy()
+    return out
+
+
+def _walk_restore(c: HybridController, saved: dict[str, Any], body: Any) -> None:
+    _restore(c, saved, body)
+    stepper = c.stepper
+    c.clock.cycles, stepper.stalled = saved["cycles"], saved["stalled"]
+    for name, array in zip(("phases", "landing", "lift"), stepper.clock_arrays, strict=True):
+        array[...] = saved[name]
+    assert c.rigid is not None
+    for k, array in enumerate(c.rigid.searches.searched):
+        array[...] = saved[f"searched{k}"]
+    eqs, obj2id, eq_data, eq_active = c.backend.foot_tables()
+    obj2id[eqs], eq_data[eqs], eq_active[eqs] = (
+        saved["eq_obj2id"], saved["eq_data"], saved["eq_active"],
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("scene", ["bridge", "thread", "grass"])
+def test_walk_tick_equals_the_gait_steps_then_the_rigid_tick_on_every_tick(scene: str) -> None:
+    """A walking tick in one call (kernels/tick.py `walk_tick`, through `RigidTick.walk`)
+    against the steps it stands for, from the same state on every tick: the gait's
+    (`Stepper.advance`: the clock, touch-downs, lift-offs), then `RigidTick.run` (the late
+    searches and steps 3-6). The same kernels in the same order: equal to the bit,
+    whether it stopped for a leg landing or lifting, for a foothold lost, or ran through."""
+    sim = Simulation(load_run(scene))
+    c = sim.walkers[0].controller
+    rigid = c.rigid
+    assert rigid is not None and c.walked is rigid
+    walk = rigid.walk
+    stops = {"through": 0, "lands or lifts": 0, "lost": 0}
+
+    def both(body: Any, legs: Any, state: Any, tick: int, stepper: Any) -> Any:
+        before, kept = _walk_state(c), replace(body, q_before=body.q_before.copy())
+        turn = rigid._turn
+        result = walk(body, legs, state, tick, stepper)
+        got = _walk_state(c)
+        got["result"] = [np.copy(x) for x in result]
+        said = rigid.said.copy()
+        got_turn = rigid._turn
+        _walk_restore(c, before, replace(kept))
+        rigid._turn = turn
+        again = c._placed()
+        stepper.advance(legs, again.target, again.posture, tick)
+        want_result = rigid.run(again, legs, c.clock.cycles, state, tick, stepper.late_swings)
+        want = _walk_state(c)
+        want["result"] = [np.copy(x) for x in want_result]
+        for k, (a, b) in enumerate(zip(got.pop("result"), want.pop("result"), strict=True)):
+            got[f"result{k}"], want[f"result{k}"] = a, b
+        bad = state_differences(c.backend, got, want, 0.0)
+        shown = " ".join(f"{k}: {got[k]} vs {want[k]}" for k in bad)
+        assert not bad, f"{scene} tick {tick}: {shown}"
+        if said[0] or said[1]:
+            stops["lands or lifts"] += 1
+        elif said[4]:
+            stops["lost"] += 1
+        else:
+            stops["through"] += 1
+        # Go on from the compiled result, as a run would (the slab it wrote holds the
+        # reference's now, equal to the bit).
+        _walk_restore(c, got, body)
+        rigid._turn = got_turn
+        c.backend.set_joint_targets(got["joint_targets"])
+        c.backend.apply_root_force(result[1])
+        return result
+
+    rigid.walk = both  # type: ignore[method-assign]
+    result = sim.execute(SECONDS)
+    assert result.status == "ok"
+    walked = round((SECONDS - sim.walkers[0].walk_from) * sim.scene.sim.control_hz)
+    assert sum(stops.values()) >= walked - 2, stops
+    assert stops["through"] > 0.5 * sum(stops.values()) and stops["lands or lifts"] >= 5, stops

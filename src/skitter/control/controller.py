@@ -155,9 +155,14 @@ class HybridController:
         if self.compiled and not self.segment_legs.active:
             rigid = RigidTick(
                 backend, params, chains, self.layout, self.smoothing, self.swings,
-                self.joints, self.follow, self.clearance,
+                self.joints, self.follow, self.clearance, self.clock.offsets,
             )  # fmt: skip
             self.rigid = rigid if rigid.ray_tables is not None else None
+        # A walking tick's clock and searches in that call too, where they are compiled.
+        self.walked: RigidTick | None = None
+        compiled_clock = self.stepper.compiled_clock is not None
+        if self.rigid is not None and self.rigid.walk_kernel is not None and compiled_clock:
+            self.walked = self.rigid
         # And on a trunk with legs behind its root (segment_tick.py), where the caster sees
         # every support.
         self.segmented: SegmentTick | None = None
@@ -204,14 +209,21 @@ class HybridController:
         legs = self.legs
         self._ticks += 1
         # 1-2. The gait clock, touch-downs and lift-offs (in the last tick's frame).
+        walked = self.walked if walking else None
         if walking:
             self.walk.follow(legs)
             self.segment_legs.steer(legs.direction, self.walk.own_direction)
-            self.stepper.advance(legs, body.target, body.posture, self._ticks)
+            if walked is None:
+                self.stepper.advance(legs, body.target, body.posture, self._ticks)
         # 3-6. Foot targets, posture, IK and drive: in one compiled call.
         # (The touch-downs and lift-offs of this tick are done: the legs planted now stay.)
         late = self.stepper.late_swings if walking else True  # a swing may search
-        if self.rigid is not None:
+        if walked is not None:  # 1-6 in one call on most ticks (rigid_tick.py `walk`)
+            kin_feet, force, planted, anchors, surface = walked.walk(
+                body, legs, state, self._ticks, self.stepper
+            )
+            self.trunk.update(body.posture)
+        elif self.rigid is not None:
             kin_feet, force, planted, anchors, surface = self.rigid.run(
                 body, legs, self.clock.cycles, state, self._ticks, late
             )

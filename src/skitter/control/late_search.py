@@ -54,10 +54,15 @@ class LateSearches:
                 legs.hold_body, legs.touch_adjust, FAN_COS_SIN, *geometry, *self.searched,
             )  # fmt: skip
             if lost or landing.over_edges:  # a gap, an edge: landing.py
-                which, ends, found, point, lost_at = (x[:count] for x in self.searched)
-                landing.settle(legs, which, ends, target, found, point, lost_at)
+                self.settle(legs, target, count)
         elif geometry is None:
             swing = np.flatnonzero(legs.mode == SWING)
             if len(swing):
                 u = clamp((cycles - legs.swing_start[swing]) / self.span, 0.0, 1.0)
                 self.swings.aim_late(legs, swing, u, target, tick)
+
+    def settle(self, legs: LegState, target: Posture, count: int) -> None:
+        """`Landing.settle` the `count` legs the compiled search wrote into `searched`
+        (a foothold lost to a gap, or over edges)."""
+        which, ends, found, point, lost_at = (x[:count] for x in self.searched)
+        self.swings.landing.settle(legs, which, ends, target, found, point, lost_at)

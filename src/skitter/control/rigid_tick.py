@@ -10,6 +10,9 @@ the kernel returns is put back where the step-by-step path would leave it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 
 from skitter.backend.interface import Backend, DynamicState
@@ -19,7 +22,9 @@ from skitter.control.drive import BodyFollow, JointDrive
 from skitter.control.late_search import LateSearches
 from skitter.control.legs import LegState
 from skitter.control.params import IK_SWEEPS, StepParams
+from skitter.control.stepping import Stepper
 from skitter.control.swing import Swings
+from skitter.footholds import FAN_COS_SIN
 from skitter.kernels import kernel
 from skitter.kernels.constants import FLOATS, constant_views, constants_size
 from skitter.kinematics import LegChains
@@ -27,6 +32,8 @@ from skitter.posture import FootLayout, Posture, PostureFilter
 from skitter.slabs import slab_views
 
 __all__ = ["CompiledTick", "RigidTick", "TickOut", "out_shapes", "take_out"]
+
+_LANDS_OR_LIFTS = -1.0  # kernels/tick.py walk_tick's stops: a leg lands or lifts
 
 
 def out_shapes(legs: int, joints: int) -> tuple[tuple[str, tuple[int, ...]], ...]:
@@ -131,7 +138,9 @@ class RigidTick(CompiledTick):
         joints: JointDrive,
         follow: BodyFollow,
         clearance: Clearance,
+        offsets: np.ndarray,
     ) -> None:
+        """`offsets`: each leg's phase offset in the gait (`GaitClock.offsets`)."""
         # The swing moves' caster need not see cloths (a swing presses one aside).
         super().__init__(
             backend, params, chains, smoothing, swings, joints, follow, ("tick", "rigid_tick"),
@@ -140,9 +149,19 @@ class RigidTick(CompiledTick):
         self.ring = layout.ring
         self.samples = len(clearance.centre)
         self.constants = _constants(
-            params, chains, layout, smoothing, joints, follow, clearance, self.span
-        )
+            params, chains, layout, smoothing, joints, follow, clearance, self.span, swings,
+            offsets,
+        )  # fmt: skip
         self.engine = (self.ray_tables, self.xpos, self.xmat)
+        # A walking tick in one call (`walk`) where the foothold searches are compiled and
+        # settle nothing over edges; else the gait's steps and `run`.
+        geometry = self.searches.foothold_tables
+        self.walk_kernel: Callable[..., Any] | None = None
+        self.narrow: tuple[np.ndarray, ...] = ()
+        if geometry is not None and not swings.landing.over_edges:
+            self.walk_kernel = kernel("tick", "walk_tick")
+            self.narrow = geometry[1]
+        self.said = np.zeros(5, dtype=np.int64)  # what walk_tick says where it stops
 
     def run(
         self,
@@ -174,6 +193,42 @@ class RigidTick(CompiledTick):
         )  # fmt: skip
         return take_out(out, body, line)
 
+    def walk(
+        self, body: KinematicBody, legs: LegState, state: DynamicState, tick: int,
+        stepper: Stepper,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        """A walking tick's gait clock, late searches and steps 3-6 (`run`'s, returned as
+        it returns them) in one compiled call (kernels/tick.py `walk_tick`) where no leg
+        lands or lifts and no foothold is lost: most ticks. Where one does, the kernel
+        stops first and the rest is done step by step, as `Stepper.advance` and `run` do
+        it."""
+        target, posture = body.target, body.posture
+        new_cycles = stepper.next_cycles()
+        joints, follow = self.joints.integral, self.follow
+        out = self.next_out()
+        said = self.said
+        assert self.walk_kernel is not None  # the controller walks here only with it
+        line = self.walk_kernel(
+            target.position, target.rotation, target.up, legs.vectors, legs.scalars,
+            legs.ints, legs.flags, stepper.clock.cycles, new_cycles, tick, self.ray_tables,
+            self.narrow, self.xpos, self.xmat, self.ring, target.forward, body.start_up,
+            self.smoothing.state, self.constants, self.samples, body.q, body.q_before,
+            IK_SWEEPS, state.joint_q, joints.integral, follow.prev_kin_pos, state.root_pos,
+            state.root_vel, follow.pid.integral, follow.vertical, posture.position,
+            posture.rotation, *self.drive, out.slab, out.planted, out.surface,
+            *stepper.clock_arrays, self.searches.searched, said,
+        )  # fmt: skip
+        if line >= 0.0:
+            stepper.ticked(new_cycles)
+            return take_out(out, body, line)
+        self._turn ^= 1  # it wrote no slab: `run` writes this one
+        if line == _LANDS_OR_LIFTS:
+            stepper.after_clock(legs, target, posture, tick, new_cycles, said)
+            return self.run(body, legs, stepper.clock.cycles, state, tick, stepper.late_swings)
+        stepper.ticked(new_cycles)  # a foothold lost: numpy settles the searches
+        self.searches.settle(legs, target, int(said[3]))
+        return self.run(body, legs, new_cycles, state, tick, late=False)
+
 
 def take_out(
     out: TickOut, body: KinematicBody, line: float
@@ -200,25 +255,29 @@ def _constants(
     follow: BodyFollow,
     clearance: Clearance,
     span: float,
+    swings: Swings,
+    offsets: np.ndarray,
 ) -> np.ndarray:
     """The rigid tick's constants in one flat array (kernels/constants.py), copied: none
     of them changes on a rigid trunk after the controller is built."""
     L, J, p, c = chains.n_legs, chains.n_joints, params, clearance
-    flat = np.zeros(constants_size(L, J, len(c.centre)))
-    views = constant_views(flat, L, J, len(c.centre))
+    fan = len(FAN_COS_SIN)
+    flat = np.zeros(constants_size(L, J, len(c.centre), fan))
+    views = constant_views(flat, L, J, len(c.centre), fan)
     numbers = {
         "span": span, "step_height": p.step_height, "search_depth": p.search_depth,
         "slack": p.touch_slack, "clearance": p.clearance, "body_height": p.body_height,
         "factor": smoothing.factor, "tolerance": p.ik_tolerance,
         "joint_limit": joints.integral.limit, "dt": p.dt, "force_limit": follow.pid.limit,
-        "clear_above": c.above, "clear_reach": c.reach,
+        "clear_above": c.above, "clear_reach": c.reach, "duty": p.duty,
+        "max_stride": p.max_stride,
     }  # fmt: skip
     views[0][:] = [numbers[name] for name in FLOATS]
     axes, lengths, lo, hi = chains.kernel_tables
     arrays = (
         p.footholds, layout.forward_weights, chains.attach, chains.frame, axes, lengths, lo,
         hi, joints.i_ratio, follow.gains, follow.world_up, follow.weight_feedforward,
-        c.centre, c.keep,
+        c.centre, c.keep, offsets, swings.landing.side, swings.landing.reach, FAN_COS_SIN,
     )  # fmt: skip
     for view, array in zip(views[1:], arrays, strict=True):
         view[...] = array

@@ -123,24 +123,79 @@ class Stepper:
         """One control period of the gait: touch-downs, then the clock, then lift-offs.
         `target` is the last tick's unfiltered posture, `posture` the filtered one."""
         clock, params = self.clock, self.params
-        new_cycles = clock.cycles + params.dt / clock.period
-        lift: np.ndarray | None = None  # known already where none lands (compiled)
+        new_cycles = self.next_cycles()
         if self.compiled_clock is not None:
             landing, lift = self._landing, self._lift  # the clock's, written in place
-            old, new = self._phases
             landing_any, lifting, self.late_swings = self.compiled_clock(
                 legs.mode, legs.swing_start, clock.cycles, new_cycles, tick, clock.offsets,
                 clock.duty, legs.feet, target.position, target.rotation, params.footholds,
                 legs.stride, params.max_stride, self._phases, landing, lift,
             )  # fmt: skip
-        else:
-            self.late_swings = True
-            old = clock.phases()
-            new = clock.phases(new_cycles)
-            landing = legs.airborne & (
-                (legs.mode == SEARCH) | (swing_progress(legs, clock, new_cycles) >= 1.0 - 1e-9)
-            )
-            landing_any = bool(landing.any())
+            old, new = self._phases
+            self._after_clock(
+                legs, target, posture, tick, new_cycles, landing, landing_any, lift, lifting,
+                old, new,
+            )  # fmt: skip
+            return
+        self.late_swings = True
+        old = clock.phases()
+        new = clock.phases(new_cycles)
+        landing = legs.airborne & (
+            (legs.mode == SEARCH) | (swing_progress(legs, clock, new_cycles) >= 1.0 - 1e-9)
+        )
+        landing_any = bool(landing.any())
+        self._after_clock(
+            legs, target, posture, tick, new_cycles, landing, landing_any, None, False, old, new
+        )
+
+    def next_cycles(self) -> float:
+        """The gait's cycles a control period on."""
+        return self.clock.cycles + self.params.dt / self.clock.period
+
+    @property
+    def clock_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What the compiled clock writes (kernels/stepping.py `clock`): each leg's phase
+        before and after (2, L), the legs landing (L,) and those lifting (L,)."""
+        return self._phases, self._landing, self._lift
+
+    def ticked(self, new_cycles: float) -> None:
+        """The clock moved on to `new_cycles`, with no leg landing or lifting (a compiled
+        tick's: control/rigid_tick.py `RigidTick.walk`)."""
+        self.stalled = 0.0
+        self.clock.cycles = new_cycles
+
+    def after_clock(
+        self, legs: LegState, target: Posture, posture: Posture, tick: int, new_cycles: float,
+        said: np.ndarray,
+    ) -> None:  # fmt: skip
+        """The rest of `advance` after its compiled clock, which `said` (kernels/tick.py
+        `walk_tick`: any leg landing, any lifting, whether a swing may search this tick)
+        and wrote into `clock_arrays`."""
+        self.late_swings = bool(said[2])
+        old, new = self._phases
+        self._after_clock(
+            legs, target, posture, tick, new_cycles, self._landing, bool(said[0]), self._lift,
+            bool(said[1]), old, new,
+        )  # fmt: skip
+
+    def _after_clock(
+        self,
+        legs: LegState,
+        target: Posture,
+        posture: Posture,
+        tick: int,
+        new_cycles: float,
+        landing: np.ndarray,
+        landing_any: bool,
+        lift: np.ndarray | None,
+        lifting: bool,
+        old: np.ndarray,
+        new: np.ndarray,
+    ) -> None:
+        """`advance` once the clock has said which legs are `landing` (L,) and, where none
+        lands and it knows, which `lift` (L,; None: ask `lift_off`), each leg's phase
+        `old` and `new` (L,) moving to `new_cycles`."""
+        clock, params = self.clock, self.params
         if landing_any:
             lift = None
             if self.touch_down(legs, landing, target, posture.up, tick):

@@ -16,20 +16,26 @@ to the reference.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from numba import njit
 
-from skitter.kernels import LEG_INTS, LEG_SCALARS, LEG_VECTORS
+from skitter.kernels import LEG_FLAGS, LEG_INTS, LEG_SCALARS, LEG_VECTORS
 from skitter.kernels.ccd import pose_legs
 from skitter.kernels.constants import FLOATS, constant_views, constants_size
 from skitter.kernels.drive import body_force, joint_targets
+from skitter.kernels.footholds import Narrow
+from skitter.kernels.landing import aim_late
 from skitter.kernels.posture import _dot, _frame, _unit, follow_feet
 from skitter.kernels.rays import Tables, example_tables, hits
+from skitter.kernels.stepping import clock
 from skitter.kernels.swing import arc_points, clear_moves
 
 __all__ = [
     "HANGING", "PLANTED", "SEARCH", "SWING", "anchor_world", "drive_and_write", "part_floors",
-    "rigid_tick", "root_floor", "warm_up",
+    "rigid_tick", "root_floor", "walk_tick", "warm_up",
 ]  # fmt: skip
 
 # control/legs.py LegMode, as the kernel reads it.
@@ -44,8 +50,12 @@ _SWING_START, _STRIDE = LEG_SCALARS.index("swing_start"), LEG_SCALARS.index("str
 _SEARCH_LEFT = LEG_SCALARS.index("search_left")
 _MODE, _ANCHOR_BODY = LEG_INTS.index("mode"), LEG_INTS.index("anchor_body")
 _SURFACE = LEG_INTS.index("surface")
+_HOLD_POINT, _HOLD_BODY = LEG_VECTORS.index("hold_point"), LEG_INTS.index("hold_body")
+_HOLD_FOUND = LEG_FLAGS.index("hold_found")
+_HELD_BY_DISTANCE = LEG_FLAGS.index("held_by_distance")
 # kernels/constants.py's views, compiled from the function numpy runs.
 _constant_views = njit(cache=True, nogil=True, inline="always")(constant_views)
+_constants_size = njit(cache=True, nogil=True, inline="always")(constants_size)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -366,10 +376,11 @@ def rigid_tick(
     array a compiled call is handed costs it a tenth of a microsecond or more. The feet are
     written back into the legs' last, after every input is read."""
     n_legs, n_joints = q.shape
+    fan = (constants.shape[0] - _constants_size(n_legs, n_joints, samples, 0)) // 2
     (
         floats, footholds, forward_weights, attach, frame, axes, lengths, lo, hi, i_ratio,
-        gains, world_up, feedforward, clear_samples, clear_keep,
-    ) = _constant_views(constants, n_legs, n_joints, samples)  # fmt: skip
+        gains, world_up, feedforward, clear_samples, clear_keep, _, _, _, _,
+    ) = _constant_views(constants, n_legs, n_joints, samples, fan)  # fmt: skip
     span, step_height, search_depth, slack = floats[0], floats[1], floats[2], floats[3]
     clearance, body_height, factor, tolerance = floats[4], floats[5], floats[6], floats[7]
     joint_limit, dt, force_limit = floats[8], floats[9], floats[10]
@@ -424,9 +435,106 @@ def rigid_tick(
     return line
 
 
+@njit(cache=True, nogil=True)
+def walk_tick(
+    t_pos: np.ndarray,
+    t_rot: np.ndarray,
+    t_up: np.ndarray,
+    leg_vectors: np.ndarray,
+    leg_scalars: np.ndarray,
+    leg_ints: np.ndarray,
+    leg_flags: np.ndarray,
+    cycles: float,
+    new_cycles: float,
+    tick: int,
+    tables: Tables,
+    narrow: Narrow,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    ring: np.ndarray,
+    t_forward: np.ndarray,
+    start_up: np.ndarray,
+    filtered: np.ndarray,
+    constants: np.ndarray,
+    samples: int,
+    q: np.ndarray,
+    q_before: np.ndarray,
+    sweeps: int,
+    joint_q: np.ndarray,
+    joint_integral: np.ndarray,
+    prev_kin_pos: np.ndarray,
+    root_pos: np.ndarray,
+    root_vel: np.ndarray,
+    force_integral: np.ndarray,
+    vertical: bool,
+    last_pos: np.ndarray,
+    last_rot: np.ndarray,
+    ctrl: np.ndarray,
+    actuators: np.ndarray,
+    forces: np.ndarray,
+    root_body: int,
+    out: np.ndarray,
+    planted_out: np.ndarray,
+    under_out: np.ndarray,
+    phases: np.ndarray,
+    landing: np.ndarray,
+    lift: np.ndarray,
+    searched: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    said: np.ndarray,
+) -> float:
+    """A walking tick on a rigid trunk in one call, where nothing needs Python: the gait
+    clock from `cycles` to `new_cycles` (kernels/stepping.py `clock`, into `phases`,
+    `landing`, `lift`), the swings late in their swing searching again (kernels/landing.py
+    `aim_late`, into `searched`'s rows: `LateSearches.run`), then `rigid_tick` at
+    `new_cycles`. Returns its line weight.
+
+    It stops where Python has more to do, and says so into `said` (int64, (5,): whether
+    any leg lands, any lifts, a swing may search this tick, how many were searched, any
+    foothold lost): with -1 after the clock, where a leg lands or lifts (nothing else
+    written: the touch-downs and lift-offs are Python's, then `rigid_tick`); with -2 after
+    the searches, where a foothold is lost (the clock's cycles taken, the searches'
+    results in `searched`: `Landing.settle`'s, then `rigid_tick` without them). The same
+    calls in the same order as the steps one by one, so the same arithmetic to the bit."""
+    n_legs, n_joints = q.shape
+    fan = (constants.shape[0] - _constants_size(n_legs, n_joints, samples, 0)) // 2
+    (
+        floats, footholds, _, attach, _, _, _, _, _, _, _, _, _, _, _, offsets, side, reach,
+        fan_cos_sin,
+    ) = _constant_views(constants, n_legs, n_joints, samples, fan)  # fmt: skip
+    span, step_height, search_depth = floats[0], floats[1], floats[2]
+    clearance, duty, max_stride = floats[4], floats[13], floats[14]
+    feet, direction = leg_vectors[_FEET], leg_vectors[_DIRECTION]
+    mode, swing_start, stride = leg_ints[_MODE], leg_scalars[_SWING_START], leg_scalars[_STRIDE]
+    landing_any, lifting, late = clock(
+        mode, swing_start, cycles, new_cycles, tick, offsets, duty, feet, t_pos, t_rot,
+        footholds, stride, max_stride, phases, landing, lift,
+    )  # fmt: skip
+    said[0], said[1], said[2], said[3], said[4] = landing_any, lifting, late, 0, 0
+    if landing_any or lifting:
+        return -1.0
+    if late:
+        count, lost = aim_late(
+            mode, swing_start, new_cycles, span, tick, t_pos, t_rot, t_up, footholds,
+            stride, direction, attach, side, reach, step_height, search_depth, clearance,
+            leg_ints[_ANCHOR_BODY], leg_flags[_HELD_BY_DISTANCE], leg_flags[_HOLD_FOUND],
+            leg_vectors[_HOLD_POINT], leg_ints[_HOLD_BODY], leg_vectors[_TOUCH_ADJUST],
+            fan_cos_sin, tables, narrow, searched[0], searched[1], searched[2], searched[3],
+            searched[4],
+        )  # fmt: skip
+        said[3], said[4] = count, lost
+        if lost:
+            return -2.0
+    return rigid_tick(
+        t_pos, t_rot, leg_vectors, leg_scalars, leg_ints, new_cycles, tables, xpos, xmat,
+        ring, t_forward, start_up, filtered, constants, samples, q, q_before, sweeps,
+        joint_q, joint_integral, prev_kin_pos, root_pos, root_vel, force_integral, vertical,
+        last_pos, last_rot, ctrl, actuators, forces, root_body, out, planted_out, under_out,
+    )  # fmt: skip
+
+
 def warm_up(only: str | None = None) -> None:
-    """Build it for the argument types every call passes: one one-joint leg over a box,
-    in swing."""
+    """Build them for the argument types every call passes: one one-joint leg over a box,
+    in swing (`walk_tick` where `only` is None or names it)."""
     tables = example_tables()
     eye = np.eye(3)
     idx = np.zeros(1, dtype=np.int64)
@@ -437,24 +545,47 @@ def warm_up(only: str | None = None) -> None:
     scalars[_STRIDE] = 1.0
     ints = np.zeros((len(LEG_INTS), 1), dtype=np.int64)
     ints[_MODE], ints[_SURFACE] = SWING, -1
-    constants = np.zeros(constants_size(1, 1, 1))
-    views = constant_views(constants, 1, 1, 1)
+    flags = np.zeros((len(LEG_FLAGS), 1), dtype=np.bool_)
+    fan = 2
+    constants = np.zeros(constants_size(1, 1, 1, fan))
+    views = constant_views(constants, 1, 1, 1, fan)
     numbers = dict(
         span=0.5, step_height=0.01, search_depth=0.01, slack=1e-3, clearance=5e-3,
         body_height=0.01, factor=0.5, tolerance=1e-3, joint_limit=0.2, dt=0.01,
-        force_limit=1.0, clear_above=0.05, clear_reach=0.2,
+        force_limit=1.0, clear_above=0.05, clear_reach=0.2, duty=0.5, max_stride=0.05,
     )  # fmt: skip
     views[0][:] = [numbers[name] for name in FLOATS]
     views[2][:], views[4][:], views[5][:] = 1.0, eye, 1.0 / np.sqrt(3.0)  # weights, frame, axes
     views[6][:], views[7][:], views[8][:] = 1.0, -1.0, 1.0  # lengths, lo, hi
     views[10][:], views[11][2], views[14][:] = 1.0, 1.0, 0.01  # gains, up, keep
-    rigid_tick(
-        np.array([0.0, 0.0, 0.3]), eye, vectors, scalars, ints, 0.25, tables, np.zeros((1, 3)),
-        np.eye(3).reshape(1, 9), idx, np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]),
+    views[16][:], views[17][:], views[18][:] = 1.0, 0.3, [[1.0, 0.0], [0.8, 0.6]]  # side..fan
+    t_pose: list[Any] = [np.array([0.0, 0.0, 0.3]), eye]
+    legs: list[Any] = [vectors, scalars, ints]
+    engine: list[Any] = [tables, np.zeros((1, 3)), np.eye(3).reshape(1, 9)]
+    rest: list[Any] = [
+        idx, np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]),
         np.array([[0.0, 0.0, 0.3], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]), constants, 1,
         np.zeros((1, 1)), np.zeros((1, 1)), 1, np.zeros((1, 1)), np.zeros((1, 1)), v.copy(),
         v, v, v.copy(), False, np.array([0.0, 0.0, 0.3]), eye, np.zeros(1),
         idx.reshape(1, 1), np.zeros((1, 3)), 0,
         np.zeros(128),  # room for one one-joint leg's outputs (70)
         np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.int64),
-    )  # fmt: skip
+    ]  # fmt: skip
+    rigid: Callable[..., Any] = rigid_tick  # (the arguments' lists are typed Any)
+    rigid(*t_pose, *legs, 0.25, *engine, *rest)
+    if only in (None, "walk_tick"):
+        no_narrow = (
+            np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0),
+            np.zeros(0), np.zeros(0), tables[5], tables[6],
+        )  # fmt: skip
+        searched = (
+            idx.copy(), np.zeros((1, 3)), np.zeros(1, dtype=np.bool_), np.zeros((1, 3)),
+            np.zeros(1, dtype=np.bool_),
+        )  # fmt: skip
+        up = np.array([0.0, 0.0, 1.0])
+        lands = np.zeros(1, dtype=np.bool_)
+        walk: Callable[..., Any] = walk_tick
+        walk(
+            *t_pose, up, *legs, flags, 0.25, 0.26, 0, tables, no_narrow, *engine[1:], *rest,
+            np.zeros((2, 1)), lands, lands.copy(), searched, np.zeros(5, dtype=np.int64),
+        )  # fmt: skip
