@@ -330,10 +330,12 @@ def test_walk_tick_equals_the_gait_steps_then_the_rigid_tick_on_every_tick(scene
     walk = rigid.walk
     stops = {"through": 0, "lands or lifts": 0, "lost": 0}
 
-    def both(body: Any, legs: Any, state: Any, tick: int, stepper: Any) -> Any:
+    stepper = c.stepper
+
+    def both(body: Any, legs: Any, state: Any, tick: int) -> Any:
         before, kept = _walk_state(c), replace(body, q_before=body.q_before.copy())
         turn = rigid._turn
-        result = walk(body, legs, state, tick, stepper)
+        result = walk(body, legs, state, tick)
         got = _walk_state(c)
         got["result"] = [np.copy(x) for x in result]
         said = rigid.said.copy()

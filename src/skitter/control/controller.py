@@ -155,7 +155,7 @@ class HybridController:
         if self.compiled and not self.segment_legs.active:
             rigid = RigidTick(
                 backend, params, chains, self.layout, self.smoothing, self.swings,
-                self.joints, self.follow, self.clearance, self.clock.offsets,
+                self.joints, self.follow, self.clearance, self.stepper,
             )  # fmt: skip
             self.rigid = rigid if rigid.ray_tables is not None else None
         # A walking tick's clock and searches in that call too, where they are compiled.
@@ -205,33 +205,37 @@ class HybridController:
         self.body = body
 
     def tick(self, state: DynamicState, walking: bool) -> Tick:
-        body = self._placed()
+        body = self.body
+        if body is None:
+            raise RuntimeError("place() the creature before its first tick")
         legs = self.legs
-        self._ticks += 1
+        ticks = self._ticks = self._ticks + 1
         # 1-2. The gait clock, touch-downs and lift-offs (in the last tick's frame).
         walked = self.walked if walking else None
         if walking:
             self.walk.follow(legs)
-            self.segment_legs.steer(legs.direction, self.walk.own_direction)
+            if self.segment_legs.active:
+                self.segment_legs.steer(legs.direction, self.walk.own_direction)
             if walked is None:
-                self.stepper.advance(legs, body.target, body.posture, self._ticks)
+                self.stepper.advance(legs, body.target, body.posture, ticks)
         # 3-6. Foot targets, posture, IK and drive: in one compiled call.
         # (The touch-downs and lift-offs of this tick are done: the legs planted now stay.)
-        late = self.stepper.late_swings if walking else True  # a swing may search
         if walked is not None:  # 1-6 in one call on most ticks (rigid_tick.py `walk`)
-            kin_feet, force, planted, anchors, surface = walked.walk(
-                body, legs, state, self._ticks, self.stepper
-            )
-            self.trunk.update(body.posture)
+            kin_feet, force, planted, anchors, surface = walked.walk(body, legs, state, ticks)
+            if self.trunk.count:
+                self.trunk.update(body.posture)
         elif self.rigid is not None:
+            late = self.stepper.late_swings if walking else True  # a swing may search
             kin_feet, force, planted, anchors, surface = self.rigid.run(
-                body, legs, self.clock.cycles, state, self._ticks, late
+                body, legs, self.clock.cycles, state, ticks, late
             )
-            self.trunk.update(body.posture)
+            if self.trunk.count:
+                self.trunk.update(body.posture)
         elif self.segmented is not None:
+            late = self.stepper.late_swings if walking else True
             turn = float(self.walk.value[2]) * self.params.dt if walking else 0.0
             kin_feet, force, planted, anchors, surface = self.segmented.run(
-                body, legs, self.clock.cycles, state, self._ticks, late, turn
+                body, legs, self.clock.cycles, state, ticks, late, turn
             )
         else:
             planted = legs.planted
@@ -329,21 +333,24 @@ class HybridController:
         """The end of a tick, the joints driven and the body force applied: the trunk's
         segments, the appendages and the grip driven; what the tick decided (`anchors`:
         the planted feet, NaN elsewhere; `surface`: under each planted foot, -1 elsewhere)."""
-        legs, params, backend = self.legs, self.params, self.backend
         self.display.stale = True
-        self.appendages.drive(state.time)
-        self.trunk.drive(state, params.dt)
+        # (Each call skipped where it has nothing to drive: a cold call costs about a µs.)
+        if self.appendages.count:
+            self.appendages.drive(state.time)
+        if self.trunk.count:
+            self.trunk.drive(state, self.params.dt)
+        posture = body.posture
         if self.control.grip:
             weight = body.target.line_weight
             # The bodies the planted feet hold, where a line of feet grips (a cold boolean
             # index, several µs, on every tick otherwise).
-            held = _NO_BODIES if weight <= 0.0 else legs.anchor_body[planted]
-            torque = self.grip.torque(backend, body.posture, weight, state, held, params.dt)
+            held = _NO_BODIES if weight <= 0.0 else self.legs.anchor_body[planted]
+            torque = self.grip.torque(self.backend, posture, weight, state, held, self.params.dt)
         else:
             torque = Grip.off()
         return Tick(
-            body.posture.position,
-            body.posture.rotation,
+            posture.position,
+            posture.rotation,
             kin_feet,
             planted,
             anchors,

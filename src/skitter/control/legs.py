@@ -86,6 +86,7 @@ class LegState:
         self.scalars: np.ndarray = stacks[1]  # (rows of LEG_SCALARS, L)
         self.ints: np.ndarray = stacks[2]  # (rows of LEG_INTS, L)
         self.flags: np.ndarray = stacks[3]  # (rows of LEG_FLAGS, L)
+        self.stacks = (self.vectors, self.scalars, self.ints, self.flags)
 
     def __setattr__(self, name: str, value: object) -> None:
         # A stacked field is written into its row: rebound, the kernel would not see it.

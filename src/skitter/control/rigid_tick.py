@@ -138,9 +138,8 @@ class RigidTick(CompiledTick):
         joints: JointDrive,
         follow: BodyFollow,
         clearance: Clearance,
-        offsets: np.ndarray,
+        stepper: Stepper,
     ) -> None:
-        """`offsets`: each leg's phase offset in the gait (`GaitClock.offsets`)."""
         # The swing moves' caster need not see cloths (a swing presses one aside).
         super().__init__(
             backend, params, chains, smoothing, swings, joints, follow, ("tick", "rigid_tick"),
@@ -150,18 +149,30 @@ class RigidTick(CompiledTick):
         self.samples = len(clearance.centre)
         self.constants = _constants(
             params, chains, layout, smoothing, joints, follow, clearance, self.span, swings,
-            offsets,
+            stepper.clock.offsets,
         )  # fmt: skip
-        self.engine = (self.ray_tables, self.xpos, self.xmat)
+        self.stepper = stepper
         # A walking tick in one call (`walk`) where the foothold searches are compiled and
         # settle nothing over edges; else the gait's steps and `run`.
         geometry = self.searches.foothold_tables
         self.walk_kernel: Callable[..., Any] | None = None
-        self.narrow: tuple[np.ndarray, ...] = ()
+        narrow: tuple[np.ndarray, ...] = ()
         if geometry is not None and not swings.landing.over_edges:
             self.walk_kernel = kernel("tick", "walk_tick")
-            self.narrow = geometry[1]
+            narrow = geometry[1]
         self.said = np.zeros(5, dtype=np.int64)  # what walk_tick says where it stops
+        # The kernels' arguments that are the same arrays on every tick, in their places
+        # in the argument lists, gathered once (each attribute read costs a few tenths
+        # of a µs after the engine's steps): the tables, and per output slab its tail.
+        self.run_tables = (self.ray_tables, self.xpos, self.xmat, self.ring)
+        self.walk_tables = (self.ray_tables, narrow, self.xpos, self.xmat, self.ring)
+        self.run_tails = tuple(
+            (*self.drive, out.slab, out.planted, out.surface) for out in self.outs
+        )
+        self.walk_tails = tuple(
+            (*tail, *stepper.clock_arrays, self.searches.searched, self.said)
+            for tail in self.run_tails
+        )
 
     def run(
         self,
@@ -182,51 +193,47 @@ class RigidTick(CompiledTick):
         target = body.target
         self.searches.run(legs, target, cycles, tick, late)
         joints, follow, posture = self.joints.integral, self.follow, body.posture
-        out = self.next_out()
+        turn = self._turn = self._turn ^ 1  # `next_out`'s
         line = self.run_kernel(
-            target.position, target.rotation, legs.vectors, legs.scalars, legs.ints, cycles,
-            *self.engine, self.ring, target.forward, body.start_up, self.smoothing.state,
-            self.constants, self.samples, body.q, body.q_before, IK_SWEEPS, state.joint_q,
-            joints.integral, follow.prev_kin_pos, state.root_pos, state.root_vel,
-            follow.pid.integral, follow.vertical, posture.position, posture.rotation,
-            *self.drive, out.slab, out.planted, out.surface,
+            target.position, target.rotation, *legs.stacks[:3], cycles, *self.run_tables,
+            target.forward, body.start_up, self.smoothing.state, self.constants,
+            self.samples, body.q, body.q_before, IK_SWEEPS, state.joint_q, joints.integral,
+            follow.prev_kin_pos, state.root_pos, state.root_vel, follow.pid.integral,
+            follow.vertical, posture.position, posture.rotation, *self.run_tails[turn],
         )  # fmt: skip
-        return take_out(out, body, line)
+        return take_out(self.outs[turn], body, line)
 
     def walk(
-        self, body: KinematicBody, legs: LegState, state: DynamicState, tick: int,
-        stepper: Stepper,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        self, body: KinematicBody, legs: LegState, state: DynamicState, tick: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """A walking tick's gait clock, late searches and steps 3-6 (`run`'s, returned as
         it returns them) in one compiled call (kernels/tick.py `walk_tick`) where no leg
         lands or lifts and no foothold is lost: most ticks. Where one does, the kernel
         stops first and the rest is done step by step, as `Stepper.advance` and `run` do
         it."""
-        target, posture = body.target, body.posture
+        target, posture, stepper = body.target, body.posture, self.stepper
+        cycles = stepper.clock.cycles
         new_cycles = stepper.next_cycles()
         joints, follow = self.joints.integral, self.follow
-        out = self.next_out()
-        said = self.said
+        turn = self._turn = self._turn ^ 1  # `next_out`'s
         assert self.walk_kernel is not None  # the controller walks here only with it
         line = self.walk_kernel(
-            target.position, target.rotation, target.up, legs.vectors, legs.scalars,
-            legs.ints, legs.flags, stepper.clock.cycles, new_cycles, tick, self.ray_tables,
-            self.narrow, self.xpos, self.xmat, self.ring, target.forward, body.start_up,
-            self.smoothing.state, self.constants, self.samples, body.q, body.q_before,
-            IK_SWEEPS, state.joint_q, joints.integral, follow.prev_kin_pos, state.root_pos,
-            state.root_vel, follow.pid.integral, follow.vertical, posture.position,
-            posture.rotation, *self.drive, out.slab, out.planted, out.surface,
-            *stepper.clock_arrays, self.searches.searched, said,
+            target.position, target.rotation, target.up, *legs.stacks, cycles, new_cycles,
+            tick, *self.walk_tables, target.forward, body.start_up, self.smoothing.state,
+            self.constants, self.samples, body.q, body.q_before, IK_SWEEPS, state.joint_q,
+            joints.integral, follow.prev_kin_pos, state.root_pos, state.root_vel,
+            follow.pid.integral, follow.vertical, posture.position, posture.rotation,
+            *self.walk_tails[turn],
         )  # fmt: skip
         if line >= 0.0:
             stepper.ticked(new_cycles)
-            return take_out(out, body, line)
+            return take_out(self.outs[turn], body, line)
         self._turn ^= 1  # it wrote no slab: `run` writes this one
         if line == _LANDS_OR_LIFTS:
-            stepper.after_clock(legs, target, posture, tick, new_cycles, said)
+            stepper.after_clock(legs, target, posture, tick, new_cycles, self.said)
             return self.run(body, legs, stepper.clock.cycles, state, tick, stepper.late_swings)
         stepper.ticked(new_cycles)  # a foothold lost: numpy settles the searches
-        self.searches.settle(legs, target, int(said[3]))
+        self.searches.settle(legs, target, int(self.said[3]))
         return self.run(body, legs, new_cycles, state, tick, late=False)
 
 
