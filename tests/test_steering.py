@@ -207,3 +207,45 @@ def test_heading_hold_counts_only_the_walking_time_and_turns_toward_the_heading(
     hold = HeadingHold(ceiling, np.array([1.0, 0.0, 0.0]), 2.0, 1.0, 0.01)
     turned = np.array([np.cos(0.1), np.sin(0.1), 0.0])
     assert hold.update(np.zeros(3), turned, True)[2] == pytest.approx(0.2, rel=1e-6)
+
+
+@pytest.mark.parametrize("scene", ["square", "bridge_turn", "centipede_curve"])
+def test_compiled_ellipses_equal_numpys_on_every_tick(scene: str) -> None:
+    """`WalkCommand.follow` by kernels/stepping.py `lay_ellipses` against its numpy steps,
+    from the same state on every tick of a walk whose command ramps and turns (a path, a
+    heading held, a schedule): the command walked, the ellipses' directions and strides,
+    to the bit."""
+    sim = Simulation(load_run(scene))
+    c = sim.walkers[0].controller
+    walk = c.walk
+    assert walk._lay is not None
+    follow, lay = walk.follow, walk._lay
+    laid: list[bool] = []
+
+    def state(legs: Any) -> list[Any]:
+        walked = None if walk._walked is None else walk._walked.copy()
+        return [walk.limiter.value.copy(), walked, walk._steady, walk.own_direction.copy(),
+                legs.direction.copy(), legs.stride.copy()]  # fmt: skip
+
+    def restore(legs: Any, saved: list[Any]) -> None:
+        walk.limiter.value, walk._walked, walk._steady = saved[0].copy(), saved[1], saved[2]
+        walk.own_direction[...], legs.direction[...], legs.stride[...] = saved[3:]
+
+    def both(legs: Any) -> None:
+        before = state(legs)
+        follow(legs)
+        got = state(legs)
+        restore(legs, before)
+        walk._lay = None
+        try:
+            follow(legs)
+        finally:
+            walk._lay = lay
+        want = state(legs)
+        for a, b in zip(got, want, strict=True):
+            assert np.array_equal(a, b) if isinstance(a, np.ndarray) else a == b, (a, b)
+        laid.append(got[1] is not None and not np.array_equal(got[1], before[1]))
+
+    walk.follow = both  # type: ignore[method-assign]
+    assert sim.execute(4.0).status in ("ok", "arrived")
+    assert sum(laid) >= 20, sum(laid)  # ticks whose ellipses were laid anew

@@ -7,6 +7,7 @@ import numpy as np
 from skitter.config.scene import Command
 from skitter.control.legs import LegState
 from skitter.control.params import StepParams
+from skitter.kernels import kernel
 from skitter.steering import RateLimiter, clip_to_limit, leg_velocities, walking_to_body
 
 __all__ = ["WalkCommand"]
@@ -18,7 +19,9 @@ class WalkCommand:
     Commands are given along the creature's walking heading (`heading`, rad from its
     forward toward its left: a crab's is its side) and walked in its body frame."""
 
-    def __init__(self, command: Command, params: StepParams, heading: float = 0.0) -> None:
+    def __init__(
+        self, command: Command, params: StepParams, heading: float = 0.0, compiled: bool = False
+    ) -> None:
         self.params = params
         self.heading = heading
         self.limiter = RateLimiter(command.max_accel, command.max_yaw_accel, params.dt)
@@ -28,6 +31,10 @@ class WalkCommand:
         self._steady = False  # the limiter has reached the target, and it stands
         # Each ellipse's direction in its leg's segment frame (the root's on a rigid trunk).
         self.own_direction = np.tile([1.0, 0.0, 0.0], (len(params.footholds), 1))
+        # `follow` in one compiled call (kernels/stepping.py), where the kernels are on: a
+        # command that changes (a ramp, a turn, a heading held) lays the ellipses anew on
+        # every tick, a dozen numpy calls of 5-10 µs each in the walk.
+        self._lay = kernel("stepping", "lay_ellipses") if compiled else None
 
     @property
     def value(self) -> np.ndarray:
@@ -53,6 +60,21 @@ class WalkCommand:
         """Lay each leg's ellipse along its foot's stance velocity, stride from its speed."""
         if self._steady:
             return  # a steady command: the ellipses stand as laid
+        if self._lay is not None:
+            walked = self._walked
+            p = self.params
+            command, laid, steady = self._lay(
+                self.limiter.value, self.target, self.limiter.step_limit,
+                self.target if walked is None else walked, walked is not None,
+                p.own_footholds, self.own_direction, legs.direction, legs.stride, p.duty,
+                p.period,
+            )  # fmt: skip
+            self.limiter.value = command  # a new array: the last tick's command holds
+            if laid:
+                self._walked = command
+            else:
+                self._steady = steady
+            return
         command = self.limiter.update(self.target)
         if self._walked is not None and (command == self._walked).all():
             self._steady = bool((command == self.target).all())

@@ -113,7 +113,7 @@ class HybridController:
         self.legs = LegState.standing(chains.n_legs)
         offsets = np.array(morphology.gait.phase_offsets)
         self.clock = GaitClock(params.period, params.duty, offsets)
-        self.walk = WalkCommand(command, params, morphology.walk_heading)
+        self.walk = WalkCommand(command, params, morphology.walk_heading, chains.compiled)
         self.landing = Landing(backend, chains, params, control.over_edges)
         self.swings = Swings(backend, params, self.landing)
         self.stepper = Stepper(backend, control, params, self.clock, self.swings, self.landing)

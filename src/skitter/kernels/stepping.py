@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["clock", "late_in_swing", "lift_off", "warm_up"]
+__all__ = ["clock", "late_in_swing", "lay_ellipses", "lift_off", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -137,10 +137,53 @@ def clock(
     return False, bool(lift.any()), late
 
 
+@njit(cache=True, nogil=True)
+def lay_ellipses(
+    value: np.ndarray,
+    target: np.ndarray,
+    step_limit: np.ndarray,
+    walked: np.ndarray,
+    has_walked: bool,
+    footholds: np.ndarray,
+    own_direction: np.ndarray,
+    direction: np.ndarray,
+    stride: np.ndarray,
+    duty: float,
+    period: float,
+) -> tuple[np.ndarray, bool, bool]:
+    """`WalkCommand.follow` but its early return: the command being walked, `value` (3,),
+    moved toward `target` no faster than `step_limit` (`RateLimiter.update`: a new
+    array), and where it differs from the one the ellipses were laid for (`walked`, where
+    `has_walked`), each leg's ellipse laid anew along its foot's stance velocity over its
+    nominal foothold (`leg_velocities`): its direction into `own_direction` and
+    `direction` (L, 3) where it moves, its stride (`stride`, L) from its speed. Returns the
+    new command, whether the ellipses were laid, and whether it has reached the target
+    (where they were not). The same arithmetic as numpy's, to the bit."""
+    command = np.empty(3)
+    for i in range(3):
+        command[i] = value[i] + min(max(target[i] - value[i], -step_limit[i]), step_limit[i])
+    same = command[0] == walked[0] and command[1] == walked[1] and command[2] == walked[2]
+    if has_walked and same:
+        reached = command[0] == target[0] and command[1] == target[1]
+        return command, False, reached and command[2] == target[2]
+    vx, vy, w = command[0], command[1], command[2]
+    for leg in range(footholds.shape[0]):
+        v0 = vx - w * footholds[leg, 1]
+        v1 = vy + w * footholds[leg, 0]
+        speed = np.sqrt(v0 * v0 + v1 * v1 + 0.0 * 0.0)
+        if speed > 1e-9:
+            own_direction[leg, 0], own_direction[leg, 1] = v0 / speed, v1 / speed
+            own_direction[leg, 2] = 0.0 / speed
+            for i in range(3):
+                direction[leg, i] = own_direction[leg, i]
+        stride[leg] = speed * duty * period
+    return command, True, False
+
+
 def warm_up(only: str | None = None) -> None:
-    """Build both for the argument types every call passes, on two legs. Only `only` where it
+    """Build them for the argument types every call passes, on two legs. Only `only` where it
     names one of them (`kernels.kernel` asks for the one it hands out)."""
-    every = only not in ("lift_off", "clock")
+    every = only not in ("lift_off", "clock", "lay_ellipses")
     yes = np.ones(2, dtype=np.bool_)
     if every or only == "lift_off":
         lift_off(
@@ -152,4 +195,10 @@ def warm_up(only: str | None = None) -> None:
             np.zeros(2, dtype=np.int64), np.zeros(2), 0.0, 0.1, 0, np.zeros(2), 0.5,
             np.zeros((2, 3)), np.zeros(3), np.eye(3), np.ones((2, 3)), np.ones(2), 0.1,
             np.zeros((2, 2)), yes.copy(), yes.copy(),
+        )  # fmt: skip
+    if every or only == "lay_ellipses":
+        v = np.zeros(3)
+        lay_ellipses(
+            v, np.ones(3), np.full(3, 0.1), v.copy(), False, np.ones((2, 3)), np.zeros((2, 3)),
+            np.zeros((2, 3)), np.zeros(2), 0.5, 1.0,
         )  # fmt: skip
