@@ -743,6 +743,7 @@ def test_compiled_lift_off_equals_numpy_on_every_tick(scene: str) -> None:
         patch.setattr(stepping, "kernel", recording)
         sim = Simulation(load_run(scene))
         sim.walkers[0].controller.stepper.compiled_clock = None  # every tick decides here
+        sim.walkers[0].controller.walked = None  # (walk_tick's clock: test_rigid_tick.py)
         sim.execute(SECONDS)
     assert len(decisions) >= 200 and sum(decisions) > 10, (len(decisions), sum(decisions))
 
@@ -797,6 +798,8 @@ def test_compiled_clock_equals_numpy_on_every_tick(scene: str) -> None:
 
     landings, lifts, lates = [], [], []
     sim = Simulation(load_run(scene))
+    # The gait's steps one by one (walk_tick calls the clock inside: test_rigid_tick.py).
+    sim.walkers[0].controller.walked = None
     stepper: Stepper = sim.walkers[0].controller.stepper
     legs, clock = sim.walkers[0].controller.legs, stepper.clock
     compiled = stepper.compiled_clock
@@ -864,6 +867,7 @@ def test_compiled_late_aims_equal_numpy_on_every_tick(scene: str) -> None:
     sim = Simulation(load_run(scene))
     c = sim.walkers[0].controller
     assert c.rigid is not None
+    c.walked = None  # the searches one by one (walk_tick's inside: test_rigid_tick.py)
     compiled, legs, landing = c.rigid.searches.aim_late, c.legs, c.landing
     searched = []
 
