@@ -161,7 +161,7 @@ class HybridController:
         # A walking tick's clock and searches in that call too, where they are compiled.
         self.walked: RigidTick | None = None
         compiled_clock = self.stepper.compiled_clock is not None
-        if self.rigid is not None and self.rigid.walk_kernel is not None and compiled_clock:
+        if self.rigid is not None and self.rigid.walks and compiled_clock:
             self.walked = self.rigid
         # And on a trunk with legs behind its root (segment_tick.py), where the caster sees
         # every support.

@@ -41,7 +41,7 @@ def out_shapes(legs: int, joints: int) -> tuple[tuple[str, tuple[int, ...]], ...
     array's name and shape, for `legs` legs of `joints` joints."""
     L, J = legs, joints
     return (
-        ("feet", (L, 3)), ("position", (3,)), ("forward", (3,)), ("up", (3,)),
+        ("position", (3,)), ("forward", (3,)), ("up", (3,)),
         ("frame", (3, 3)), ("k_position", (3,)), ("k_forward", (3,)), ("k_up", (3,)),
         ("k_frame", (3, 3)), ("q", (L, J)), ("points", (L, J + 1, 3)),
         ("joint_axes", (L, J, 3)), ("base_pos", (L, 3)), ("base_rot", (L, 3, 3)),
@@ -53,7 +53,6 @@ class TickOut:
     """One output slab of `kernels/tick.py` `rigid_tick` and its arrays' views, by the
     names of `out_shapes` (made once; the kernel writes them in place)."""
 
-    feet: np.ndarray  # (L, 3)
     position: np.ndarray  # the target pose's (3,), forward, up and frame (3, 3)
     forward: np.ndarray
     up: np.ndarray
@@ -155,10 +154,11 @@ class RigidTick(CompiledTick):
         # A walking tick in one call (`walk`) where the foothold searches are compiled and
         # settle nothing over edges; else the gait's steps and `run`.
         geometry = self.searches.foothold_tables
-        self.walk_kernel: Callable[..., Any] | None = None
+        self.walks = False
+        self.walk_kernel: Callable[..., Any] = _cannot_walk
         narrow: tuple[np.ndarray, ...] = ()
         if geometry is not None and not swings.landing.over_edges:
-            self.walk_kernel = kernel("tick", "walk_tick")
+            self.walks, self.walk_kernel = True, kernel("tick", "walk_tick")
             narrow = geometry[1]
         self.said = np.zeros(5, dtype=np.int64)  # what walk_tick says where it stops
         # The kernels' arguments that are the same arrays on every tick, in their places
@@ -216,7 +216,6 @@ class RigidTick(CompiledTick):
         new_cycles = stepper.next_cycles()
         joints, follow = self.joints.integral, self.follow
         turn = self._turn = self._turn ^ 1  # `next_out`'s
-        assert self.walk_kernel is not None  # the controller walks here only with it
         line = self.walk_kernel(
             target.position, target.rotation, target.up, *legs.stacks, cycles, new_cycles,
             tick, *self.walk_tables, target.forward, body.start_up, self.smoothing.state,
@@ -235,6 +234,11 @@ class RigidTick(CompiledTick):
         stepper.ticked(new_cycles)  # a foothold lost: numpy settles the searches
         self.searches.settle(legs, target, int(self.said[3]))
         return self.run(body, legs, new_cycles, state, tick, late=False)
+
+
+def _cannot_walk(*_: Any) -> float:
+    """`RigidTick.walk_kernel` where it cannot walk (the controller does not call it)."""
+    raise RuntimeError("this rigid tick's searches are not compiled: use `run`")
 
 
 def take_out(

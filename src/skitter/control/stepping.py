@@ -203,8 +203,7 @@ class Stepper:
                 if self.stalled < params.search_seconds:
                     return  # the gait waits for the feet still searching
                 self.give_up(legs, np.nonzero(landing & ~legs.stance)[0], target)
-        self.stalled = 0.0
-        clock.cycles = new_cycles
+        self.ticked(new_cycles)
         if lift is None:
             decide = self.compiled_lift_off or lift_off
             lift = decide(

@@ -435,8 +435,8 @@ def segment_tick(
         vertical, feedforward, ctrl, actuators, forces, root_body,
         (position, fwd, up, t_frame, k_fwd, k_up, k_frame),
         (points, joint_axes, base_pos, base_rot, reached), out, planted_out, under_out,
+        last_feet,
     )  # fmt: skip
-    last_feet[:, :] = feet  # the legs' own (control/legs.py), after every input is read
     return kept
 
 

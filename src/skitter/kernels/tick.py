@@ -259,14 +259,16 @@ def drive_and_write(
     out: np.ndarray,
     planted_out: np.ndarray,
     under_out: np.ndarray,
+    leg_feet: np.ndarray,
 ) -> None:
     """Step 6 and the record of a compiled tick (`rigid_tick`, kernels/segments.py
     `segment_tick`): the joint targets toward the angles `q_new` and the body force toward
     the kinematic root `k_pos`, written where the engine reads them (`ctrl` at each joint
     slot's `actuators`, -1: none; `forces` at `root_body`); which legs are planted and the
-    surface under each into `planted_out` and `under_out`; and into `out`, in
-    control/rigid_tick.py `out_shapes`'s order, the feet, the target's position, forward,
-    up and frame and the kinematic ones (`poses`, the kinematic position `k_pos`), the
+    surface under each into `planted_out` and `under_out`; the feet into the legs' own
+    (`leg_feet`: control/legs.py), after every input is read; and into `out`, in
+    control/rigid_tick.py `out_shapes`'s order, the target's position, forward, up and
+    frame and the kinematic ones (`poses`, the kinematic position `k_pos`), the
     angles, the chain's points and axes, the bases and the feet reached (`chain`), the
     force and the planted feet (NaN elsewhere)."""
     targets = joint_targets(q_new, joint_q, joint_integral, i_ratio, joint_limit, dt)
@@ -292,8 +294,8 @@ def drive_and_write(
     points, joint_axes, base_pos, base_rot, reached = chain
     # `out_shapes`'s order (each a separate call: a tuple of arrays of several ranks cannot
     # be looped over in numba).
-    at = _put(out, 0, feet)
-    at = _put(out, at, position)
+    leg_feet[:, :] = feet
+    at = _put(out, 0, position)
     at = _put(out, at, fwd)
     at = _put(out, at, up)
     at = _put(out, at, t_frame)
@@ -374,7 +376,7 @@ def rigid_tick(
     `leg_ints`, in kernels/__init__.py `LEG_*`'s rows), and the constants in one flat array
     (kernels/constants.py, for `samples` points of the parts kept off the support): each
     array a compiled call is handed costs it a tenth of a microsecond or more. The feet are
-    written back into the legs' last, after every input is read."""
+    written back into the legs' (`drive_and_write`)."""
     n_legs, n_joints = q.shape
     fan = (constants.shape[0] - _constants_size(n_legs, n_joints, samples, 0)) // 2
     (
@@ -430,8 +432,8 @@ def rigid_tick(
         vertical, feedforward, ctrl, actuators, forces, root_body,
         (position, fwd, up, t_frame, k_fwd, k_up, k_frame),
         (points, joint_axes, base_pos, base_rot, reached), out, planted_out, under_out,
+        last_feet,
     )  # fmt: skip
-    last_feet[:, :] = feet
     return line
 
 
@@ -568,7 +570,7 @@ def warm_up(only: str | None = None) -> None:
         np.zeros((1, 1)), np.zeros((1, 1)), 1, np.zeros((1, 1)), np.zeros((1, 1)), v.copy(),
         v, v, v.copy(), False, np.array([0.0, 0.0, 0.3]), eye, np.zeros(1),
         idx.reshape(1, 1), np.zeros((1, 3)), 0,
-        np.zeros(128),  # room for one one-joint leg's outputs (70)
+        np.zeros(128),  # room for one one-joint leg's outputs (67)
         np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.int64),
     ]  # fmt: skip
     rigid: Callable[..., Any] = rigid_tick  # (the arguments' lists are typed Any)
