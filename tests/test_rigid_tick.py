@@ -159,6 +159,7 @@ def test_segment_tick_equals_the_numpy_steps_on_every_tick(scene: str) -> None:
     sim = Simulation(load_run(scene))
     c = sim.walkers[0].controller
     assert c.segmented is not None and c.rigid is None
+    c.walked = None  # the gait's steps, then this call, on every tick (segment_walk's below)
     compiled_run = c.segmented.run
     compared: list[int] = []
 
@@ -292,8 +293,8 @@ def _walk_state(c: HybridController) -> dict[str, Any]:
     out["cycles"], out["stalled"] = c.clock.cycles, stepper.stalled
     for name, array in zip(("phases", "landing", "lift"), stepper.clock_arrays, strict=True):
         out[name] = array.copy()
-    assert c.rigid is not None
-    for k, array in enumerate(c.rigid.searches.searched):
+    assert c.walked is not None
+    for k, array in enumerate(c.walked.searches.searched):
         out[f"searched{k}"] = array.copy()
     eqs, obj2id, eq_data, eq_active = c.backend.foot_tables()
     out["eq_obj2id"], out["eq_data"] = obj2id[eqs].copy(), eq_data[eqs].copy()
@@ -307,8 +308,8 @@ def _walk_restore(c: HybridController, saved: dict[str, Any], body: Any) -> None
     c.clock.cycles, stepper.stalled = saved["cycles"], saved["stalled"]
     for name, array in zip(("phases", "landing", "lift"), stepper.clock_arrays, strict=True):
         array[...] = saved[name]
-    assert c.rigid is not None
-    for k, array in enumerate(c.rigid.searches.searched):
+    assert c.walked is not None
+    for k, array in enumerate(c.walked.searches.searched):
         array[...] = saved[f"searched{k}"]
     eqs, obj2id, eq_data, eq_active = c.backend.foot_tables()
     obj2id[eqs], eq_data[eqs], eq_active[eqs] = (
@@ -316,35 +317,48 @@ def _walk_restore(c: HybridController, saved: dict[str, Any], body: Any) -> None
     )  # fmt: skip
 
 
-@pytest.mark.parametrize("scene", ["bridge", "thread", "grass"])
-def test_walk_tick_equals_the_gait_steps_then_the_rigid_tick_on_every_tick(scene: str) -> None:
-    """A walking tick in one call (kernels/tick.py `walk_tick`, through `RigidTick.walk`)
-    against the steps it stands for, from the same state on every tick: the gait's
-    (`Stepper.advance`: the clock, touch-downs, lift-offs), then `RigidTick.run` (the late
-    searches and steps 3-6). The same kernels in the same order: equal to the bit,
-    whether it stopped for a leg landing or lifting, for a foothold lost, or ran through."""
+@pytest.mark.parametrize(
+    ("scene", "through"),
+    [("bridge", 0.8), ("thread", 0.8), ("grass", 0.8), ("centipede_bridge", 0.6),
+     ("centipede_curve", 0.6)],
+)  # fmt: skip
+def test_walk_tick_equals_the_gait_steps_then_the_compiled_tick_on_every_tick(
+    scene: str, through: float
+) -> None:
+    """A walking tick in one call against the steps it stands for, from the same state on
+    every tick: on a rigid trunk kernels/tick.py `walk_tick` (through `RigidTick.walk`), on
+    one with legs behind its root kernels/segments.py `segment_walk` (`SegmentTick.walk`,
+    the legs behind steered first). The steps: the gait's (`Stepper.advance`: the clock,
+    touch-downs, lift-offs), then the compiled tick's `run` (the late searches and steps
+    3-6). The same kernels in the same order: equal to the bit, whether it stopped for a
+    leg landing or lifting, for a foothold lost, or ran through on at least the share
+    `through` of the walk's ticks (a centipede's 42 legs land on a quarter of them)."""
     sim = Simulation(load_run(scene))
     c = sim.walkers[0].controller
-    rigid = c.rigid
-    assert rigid is not None and c.walked is rigid
-    walk = rigid.walk
+    compiled = c.rigid or c.segmented
+    assert compiled is not None and c.walked is compiled
+    walk = compiled.walk
     stops = {"through": 0, "lands or lifts": 0, "lost": 0}
-
     stepper = c.stepper
 
-    def both(body: Any, legs: Any, state: Any, tick: int) -> Any:
+    def reference(body: Any, legs: Any, state: Any, tick: int, *turn: float) -> Any:
+        if compiled is c.segmented:
+            c.segment_legs.steer(legs.direction, c.walk.own_direction)
+        stepper.advance(legs, body.target, body.posture, tick)
+        late = stepper.late_swings
+        return compiled.run(body, legs, c.clock.cycles, state, tick, late, *turn)
+
+    def both(body: Any, legs: Any, state: Any, tick: int, *turn: float) -> Any:
         before, kept = _walk_state(c), replace(body, q_before=body.q_before.copy())
-        turn = rigid._turn
-        result = walk(body, legs, state, tick)
+        slab = compiled._turn
+        result = walk(body, legs, state, tick, *turn)
         got = _walk_state(c)
         got["result"] = [np.copy(x) for x in result]
-        said = rigid.said.copy()
-        got_turn = rigid._turn
+        said = compiled.said.copy()
+        got_slab = compiled._turn
         _walk_restore(c, before, replace(kept))
-        rigid._turn = turn
-        again = c._placed()
-        stepper.advance(legs, again.target, again.posture, tick)
-        want_result = rigid.run(again, legs, c.clock.cycles, state, tick, stepper.late_swings)
+        compiled._turn = slab
+        want_result = reference(c._placed(), legs, state, tick, *turn)
         want = _walk_state(c)
         want["result"] = [np.copy(x) for x in want_result]
         for k, (a, b) in enumerate(zip(got.pop("result"), want.pop("result"), strict=True)):
@@ -361,14 +375,15 @@ def test_walk_tick_equals_the_gait_steps_then_the_rigid_tick_on_every_tick(scene
         # Go on from the compiled result, as a run would (the slab it wrote holds the
         # reference's now, equal to the bit).
         _walk_restore(c, got, body)
-        rigid._turn = got_turn
+        compiled._turn = got_slab
         c.backend.set_joint_targets(got["joint_targets"])
         c.backend.apply_root_force(result[1])
         return result
 
-    rigid.walk = both  # type: ignore[method-assign]
+    compiled.walk = both  # type: ignore[method-assign]
     result = sim.execute(SECONDS)
-    assert result.status == "ok"
+    assert result.status in ("ok", "arrived")
     walked = round((SECONDS - sim.walkers[0].walk_from) * sim.scene.sim.control_hz)
     assert sum(stops.values()) >= walked - 2, stops
-    assert stops["through"] > 0.5 * sum(stops.values()) and stops["lands or lifts"] >= 5, stops
+    assert stops["through"] > through * sum(stops.values()), stops
+    assert stops["lands or lifts"] >= 5, stops

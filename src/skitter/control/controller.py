@@ -158,20 +158,21 @@ class HybridController:
                 self.joints, self.follow, self.clearance, self.stepper,
             )  # fmt: skip
             self.rigid = rigid if rigid.ray_tables is not None else None
-        # A walking tick's clock and searches in that call too, where they are compiled.
-        self.walked: RigidTick | None = None
-        compiled_clock = self.stepper.compiled_clock is not None
-        if self.rigid is not None and self.rigid.walks and compiled_clock:
-            self.walked = self.rigid
         # And on a trunk with legs behind its root (segment_tick.py), where the caster sees
         # every support.
         self.segmented: SegmentTick | None = None
         if self.compiled and self.segment_legs.active:
             segmented = SegmentTick(
                 backend, params, chains, self.smoothing, self.swings, self.joints,
-                self.follow, self.clearance, self.trunk, self.segment_legs,
+                self.follow, self.clearance, self.trunk, self.segment_legs, self.stepper,
+                self.walk.own_direction,
             )  # fmt: skip
             self.segmented = segmented if segmented.ray_tables is not None else None
+        # A walking tick's clock and searches in that call too, where they are compiled
+        # (`walk`): the compiled tick that walks so, else None (the gait's steps first).
+        compiled = self.rigid or self.segmented
+        walks = compiled is not None and compiled.walks
+        self.walked = compiled if walks and self.stepper.compiled_clock is not None else None
         self.body: KinematicBody | None = None  # set by place()
         self._ticks = 0
         # Round a thin slab's edge (fold.py): only where the walk goes over edges.
@@ -211,32 +212,36 @@ class HybridController:
         legs = self.legs
         ticks = self._ticks = self._ticks + 1
         # 1-2. The gait clock, touch-downs and lift-offs (in the last tick's frame).
-        walked = self.walked if walking else None
+        walked = walking and self.walked is not None  # 1-6 in one call on most ticks
         if walking:
             self.walk.follow(legs)
-            if self.segment_legs.active:
+            if not walked:
                 self.segment_legs.steer(legs.direction, self.walk.own_direction)
-            if walked is None:
                 self.stepper.advance(legs, body.target, body.posture, ticks)
         # 3-6. Foot targets, posture, IK and drive: in one compiled call.
         # (The touch-downs and lift-offs of this tick are done: the legs planted now stay.)
-        if walked is not None:  # 1-6 in one call on most ticks (rigid_tick.py `walk`)
-            kin_feet, force, planted, anchors, surface = walked.walk(body, legs, state, ticks)
-            if self.trunk.count:
-                self.trunk.update(body.posture)
-        elif self.rigid is not None:
-            late = self.stepper.late_swings if walking else True  # a swing may search
-            kin_feet, force, planted, anchors, surface = self.rigid.run(
-                body, legs, self.clock.cycles, state, ticks, late
-            )
+        late = self.stepper.late_swings if walking else True  # a swing may search
+        if self.rigid is not None:
+            if walked:  # (rigid_tick.py `walk`)
+                kin_feet, force, planted, anchors, surface = self.rigid.walk(
+                    body, legs, state, ticks
+                )
+            else:
+                kin_feet, force, planted, anchors, surface = self.rigid.run(
+                    body, legs, self.clock.cycles, state, ticks, late
+                )
             if self.trunk.count:
                 self.trunk.update(body.posture)
         elif self.segmented is not None:
-            late = self.stepper.late_swings if walking else True
             turn = float(self.walk.value[2]) * self.params.dt if walking else 0.0
-            kin_feet, force, planted, anchors, surface = self.segmented.run(
-                body, legs, self.clock.cycles, state, ticks, late, turn
-            )
+            if walked:  # (segment_tick.py `walk`)
+                kin_feet, force, planted, anchors, surface = self.segmented.walk(
+                    body, legs, state, ticks, turn
+                )
+            else:
+                kin_feet, force, planted, anchors, surface = self.segmented.run(
+                    body, legs, self.clock.cycles, state, ticks, late, turn
+                )
         else:
             planted = legs.planted
             kin_feet, force = self.step_by_step(body, state, walking, planted)

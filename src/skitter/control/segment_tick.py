@@ -21,8 +21,11 @@ from skitter.control.legs import LegState
 from skitter.control.params import IK_SWEEPS, StepParams
 from skitter.control.rigid_tick import CompiledTick, take_out
 from skitter.control.segment_legs import SegmentLegs
+from skitter.control.stepping import Stepper
 from skitter.control.swing import Swings
 from skitter.control.trunk import TrunkTrain
+from skitter.footholds import FAN_COS_SIN
+from skitter.kernels import kernel
 from skitter.kinematics import LegChains
 from skitter.posture import PostureFilter
 
@@ -45,6 +48,8 @@ class SegmentTick(CompiledTick):
         clearance: Clearance,
         trunk: TrunkTrain,
         segment_legs: SegmentLegs,
+        stepper: Stepper,
+        own_direction: np.ndarray,
     ) -> None:
         # The trunk's floors see cloths too, as the step-by-step path's do.
         super().__init__(
@@ -74,6 +79,32 @@ class SegmentTick(CompiledTick):
         self.laid = (
             near.legs, near.follower, near.attach, near.frame, near.holds, near.relative,
         )  # fmt: skip
+        self.stepper = stepper
+        # A walking tick in one call (`walk`) where the foothold searches are compiled and
+        # settle nothing over edges, as on a rigid trunk (rigid_tick.py `RigidTick.walk`).
+        geometry = self.searches.foothold_tables
+        self.walks = geometry is not None and not swings.landing.over_edges
+        self.said = np.zeros(5, dtype=np.int64)  # what segment_walk says where it stops
+        if self.walks and geometry is not None:
+            self.walk_kernel = kernel("segments", "segment_walk")
+            # Its arguments that are the same arrays on every tick, gathered once (each
+            # attribute read costs a few tenths of a µs after the engine's steps).
+            landing = swings.landing
+            self.walk_heads = (own_direction,)
+            self.walk_tables = (
+                self.span, *self.swing_constants, self.ray_tables, geometry[1], self.xpos,
+                self.xmat, *self.root_rule, smoothing.state, smoothing.factor,
+            )  # fmt: skip
+            self.walk_rules = (*self.track_rule, *self.laid, *self.chain_tables)
+            self.walk_gains = (IK_SWEEPS, params.ik_tolerance)
+            self.walk_tails = tuple(
+                (
+                    *self.drive, out.slab, out.planted, out.surface, stepper.clock.offsets,
+                    params.duty, params.max_stride, landing.side, landing.reach, FAN_COS_SIN,
+                    *stepper.clock_arrays, self.searches.searched, self.said,
+                )
+                for out in self.outs
+            )  # fmt: skip
 
     def run(
         self,
@@ -107,3 +138,41 @@ class SegmentTick(CompiledTick):
             out.planted, out.surface,
         )  # fmt: skip
         return take_out(out, body, 0.0)
+
+    def walk(
+        self, body: KinematicBody, legs: LegState, state: DynamicState, tick: int, turn: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """A walking tick's turning of the legs behind, gait clock, late searches and
+        steps 3-6 (`run`'s, returned as it returns them) in one compiled call
+        (kernels/segments.py `segment_walk`) where no leg lands or lifts and no foothold
+        is lost. Where one does, the kernel stops first and the rest is done step by step,
+        as `Stepper.advance` and `run` do it."""
+        target, posture, stepper, trunk = body.target, body.posture, self.stepper, self.trunk
+        cycles = stepper.clock.cycles
+        new_cycles = stepper.next_cycles()
+        joints, follow = self.joints.integral, self.follow
+        turn_out = self._turn = self._turn ^ 1  # `next_out`'s
+        kept = self.walk_kernel(
+            target.position, target.rotation, target.up, target.forward, *legs.stacks,
+            *self.walk_heads, cycles, new_cycles, tick, turn, *self.walk_tables,
+            posture.position, posture.rotation, *self.floors, trunk.pos, trunk.rot, trunk.q,
+            trunk.track, *self.walk_rules, body.q, body.q_before, *self.walk_gains,
+            state.joint_q, joints.integral, self.joints.i_ratio, joints.limit,
+            self.params.dt, follow.prev_kin_pos, state.root_pos, state.root_vel,
+            follow.pid.integral, follow.gains, follow.pid.limit, follow.world_up,
+            follow.vertical, follow.weight_feedforward, *self.walk_tails[turn_out],
+        )  # fmt: skip
+        said = self.said
+        if said[0] or said[1]:  # a leg lands or lifts: it wrote no slab, `run` writes it
+            self._turn ^= 1
+            stepper.after_clock(legs, target, posture, tick, new_cycles, said)
+            return self.run(
+                body, legs, stepper.clock.cycles, state, tick, stepper.late_swings, turn
+            )
+        stepper.ticked(new_cycles)
+        if said[4]:  # a foothold lost: numpy settles the searches
+            self._turn ^= 1
+            self.searches.settle(legs, target, int(said[3]))
+            return self.run(body, legs, new_cycles, state, tick, False, turn)
+        trunk.track = kept
+        return take_out(self.outs[turn_out], body, 0.0)

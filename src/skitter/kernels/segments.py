@@ -20,18 +20,47 @@ rounding differs (~1e-16), and the tests hold the two within 1e-9 on every tick 
 
 from __future__ import annotations
 
+import inspect
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
 
+from skitter.kernels import LEG_FLAGS, LEG_INTS, LEG_SCALARS, LEG_VECTORS
 from skitter.kernels.ccd import pose_legs
+from skitter.kernels.footholds import Narrow
+from skitter.kernels.landing import aim_late
 from skitter.kernels.posture import _frame, _unit3
 from skitter.kernels.rays import Tables, example_tables
-from skitter.kernels.tick import SWING, anchor_world, drive_and_write, foot_targets, part_floors
+from skitter.kernels.stepping import clock
+from skitter.kernels.tick import (  # the legs' stacks' rows (kernels/__init__.py `LEG_*`)
+    _ANCHOR_BODY,
+    _ANCHOR_LOCAL,
+    _DIRECTION,
+    _FEET,
+    _FREE_FEET,
+    _HELD_BY_DISTANCE,
+    _HOLD_BODY,
+    _HOLD_FOUND,
+    _HOLD_POINT,
+    _HOLD_REL,
+    _LIFTOFF_OFFSET,
+    _MODE,
+    _SEARCH_LEFT,
+    _STRIDE,
+    _SURFACE,
+    _SWING_START,
+    _TOUCH_ADJUST,
+    SWING,
+    anchor_world,
+    drive_and_write,
+    foot_targets,
+    part_floors,
+)
 from skitter.kernels.trunk import follow
 
-__all__ = ["least_axis", "segment_tick", "steer", "warm_up"]
+__all__ = ["least_axis", "segment_tick", "segment_walk", "steer", "warm_up"]
 
 
 @njit(cache=True, nogil=True)
@@ -440,6 +469,159 @@ def segment_tick(
     return kept
 
 
+@njit(cache=True, nogil=True)
+def segment_walk(
+    t_pos: np.ndarray,
+    t_rot: np.ndarray,
+    t_up: np.ndarray,
+    t_forward: np.ndarray,
+    leg_vectors: np.ndarray,
+    leg_scalars: np.ndarray,
+    leg_ints: np.ndarray,
+    leg_flags: np.ndarray,
+    own_direction: np.ndarray,
+    cycles: float,
+    new_cycles: float,
+    tick: int,
+    turn: float,
+    span: float,
+    footholds: np.ndarray,
+    step_height: float,
+    search_depth: float,
+    slack: float,
+    clearance: float,
+    tables: Tables,
+    narrow: Narrow,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    near: np.ndarray,
+    front: np.ndarray,
+    offset: np.ndarray,
+    body_height: float,
+    filtered: np.ndarray,
+    factor: float,
+    last_pos: np.ndarray,
+    last_rot: np.ndarray,
+    part_segment: np.ndarray,
+    part_centre: np.ndarray,
+    part_keep: np.ndarray,
+    part_above: float,
+    part_reach: float,
+    seg_pos: np.ndarray,
+    seg_rot: np.ndarray,
+    seg_q: np.ndarray,
+    track: np.ndarray,
+    track_step: float,
+    track_need: float,
+    smear_reach: float,
+    stands: bool,
+    distances: np.ndarray,
+    smears: int,
+    over: np.ndarray,
+    count_over: np.ndarray,
+    seg_limits: np.ndarray,
+    seg_legs: np.ndarray,
+    follower: np.ndarray,
+    own_attach: np.ndarray,
+    own_frame: np.ndarray,
+    own_holds: np.ndarray,
+    relative: np.ndarray,
+    attach: np.ndarray,
+    frame: np.ndarray,
+    axes: np.ndarray,
+    lengths: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    q: np.ndarray,
+    q_before: np.ndarray,
+    sweeps: int,
+    tolerance: float,
+    joint_q: np.ndarray,
+    joint_integral: np.ndarray,
+    i_ratio: np.ndarray,
+    joint_limit: float,
+    dt: float,
+    prev_kin_pos: np.ndarray,
+    root_pos: np.ndarray,
+    root_vel: np.ndarray,
+    force_integral: np.ndarray,
+    gains: np.ndarray,
+    force_limit: float,
+    world_up: np.ndarray,
+    vertical: bool,
+    feedforward: np.ndarray,
+    ctrl: np.ndarray,
+    actuators: np.ndarray,
+    forces: np.ndarray,
+    root_body: int,
+    out: np.ndarray,
+    planted_out: np.ndarray,
+    under_out: np.ndarray,
+    offsets: np.ndarray,
+    duty: float,
+    max_stride: float,
+    side: np.ndarray,
+    reach: np.ndarray,
+    fan: np.ndarray,
+    phases: np.ndarray,
+    landing: np.ndarray,
+    lift: np.ndarray,
+    searched: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    said: np.ndarray,
+) -> np.ndarray:
+    """A walking tick on a trunk with legs behind its root in one call, as kernels/tick.py
+    `walk_tick` is one on a rigid trunk: the ellipses of the legs behind turned into the
+    root's frame (`steer`, from `own_direction`), the gait clock from `cycles` to
+    `new_cycles` (kernels/stepping.py `clock`, into `phases`, `landing`, `lift`), the swings
+    late in their swing searching again (kernels/landing.py `aim_late`, into `searched`'s
+    rows: `LateSearches.run`), then `segment_tick` at `new_cycles`, with the legs' state
+    stacked (control/legs.py) where it takes its arrays one by one. Returns the track kept,
+    as `segment_tick` does.
+
+    It stops where Python has more to do, as `walk_tick` does, and says why into `said`
+    (int64, (5,): any leg landing, any lifting, a swing may search this tick, how many were
+    searched, any foothold lost; a stop returns `track` as it was): after the clock where a
+    leg lands or lifts (`said[0]` or `said[1]`), after the searches where a foothold is
+    lost (`said[4]`). The footholds, the attach rows and the directions of the legs behind
+    are the ones the last tick laid, as in the steps one by one."""
+    feet, direction, ints = leg_vectors[_FEET], leg_vectors[_DIRECTION], leg_ints
+    mode, swing_start, stride = ints[_MODE], leg_scalars[_SWING_START], leg_scalars[_STRIDE]
+    steer(direction, own_direction, seg_legs, relative)
+    landing_any, lifting, late = clock(
+        mode, swing_start, cycles, new_cycles, tick, offsets, duty, feet, t_pos, t_rot,
+        footholds, stride, max_stride, phases, landing, lift,
+    )  # fmt: skip
+    said[0], said[1], said[2], said[3], said[4] = landing_any, lifting, late, 0, 0
+    if landing_any or lifting:
+        return track
+    if late:
+        count, lost = aim_late(
+            mode, swing_start, new_cycles, span, tick, t_pos, t_rot, t_up, footholds,
+            stride, direction, attach, side, reach, step_height, search_depth, clearance,
+            ints[_ANCHOR_BODY], leg_flags[_HELD_BY_DISTANCE], leg_flags[_HOLD_FOUND],
+            leg_vectors[_HOLD_POINT], ints[_HOLD_BODY], leg_vectors[_TOUCH_ADJUST], fan,
+            tables, narrow, searched[0], searched[1], searched[2], searched[3], searched[4],
+        )  # fmt: skip
+        said[3], said[4] = count, lost
+        if lost:
+            return track
+    return segment_tick(
+        t_pos, t_rot, mode, feet, leg_vectors[_FREE_FEET], ints[_ANCHOR_BODY],
+        leg_vectors[_ANCHOR_LOCAL], leg_vectors[_HOLD_REL], swing_start, new_cycles, span,
+        stride, direction, leg_vectors[_LIFTOFF_OFFSET], leg_vectors[_TOUCH_ADJUST],
+        leg_scalars[_SEARCH_LEFT], footholds, step_height, search_depth, slack, clearance,
+        tables, xpos, xmat, turn, t_up, t_forward, near, front, offset, body_height,
+        filtered, factor, last_pos, last_rot, part_segment, part_centre, part_keep,
+        part_above, part_reach, seg_pos, seg_rot, seg_q, track, track_step, track_need,
+        smear_reach, stands, distances, smears, over, count_over, seg_limits, seg_legs,
+        follower, own_attach, own_frame, own_holds, relative, attach, frame, axes, lengths,
+        lo, hi, q, q_before, sweeps, tolerance, joint_q, joint_integral, i_ratio,
+        joint_limit, dt, prev_kin_pos, root_pos, root_vel, force_integral, gains,
+        force_limit, world_up, vertical, feedforward, ints[_SURFACE], ctrl, actuators,
+        forces, root_body, out, planted_out, under_out,
+    )  # fmt: skip
+
+
 def warm_up(only: str | None = None) -> None:
     """Build them for the argument types every call passes: a root with one one-joint leg
     and one segment behind it carrying another, over a box, both in swing."""
@@ -450,7 +632,7 @@ def warm_up(only: str | None = None) -> None:
     relative = np.tile(np.eye(3), (1, 1, 1))
     if every or only == "steer":
         steer(np.zeros((2, 3)), np.ones((2, 3)), idx1, relative)
-    if not (every or only == "segment_tick"):
+    if not (every or only in ("segment_tick", "segment_walk")):
         return
     eye = np.eye(3)
     two3, one3 = np.zeros((2, 3)), np.zeros((1, 3))
@@ -459,7 +641,7 @@ def warm_up(only: str | None = None) -> None:
     track = np.zeros((4, 6))
     track[:, 0] = -0.01 * np.arange(4)
     track[:, 5] = 1.0
-    segment_tick(
+    args = dict(
         t_pos=np.array([0.0, 0.0, 0.3]),
         t_rot=eye,
         mode=np.full(2, SWING, dtype=np.int64),
@@ -552,3 +734,39 @@ def warm_up(only: str | None = None) -> None:
         planted_out=np.zeros(2, dtype=np.bool_),
         under_out=np.zeros(2, dtype=np.int64),
     )
+    if every or only == "segment_tick":
+        segment_tick(**args)
+    if every or only == "segment_walk":
+        segment_walk(*_walk_arguments(args))
+
+
+def _walk_arguments(one: dict[str, Any]) -> list[Any]:
+    """`segment_walk`'s arguments for the warm-up, from `segment_tick`'s `one`: its legs'
+    arrays stacked, with the clock's and the searches' own."""
+    stacks: list[np.ndarray] = [
+        np.zeros((len(LEG_VECTORS), 2, 3)), np.zeros((len(LEG_SCALARS), 2)),
+        np.zeros((len(LEG_INTS), 2), dtype=np.int64), np.zeros((len(LEG_FLAGS), 2), np.bool_),
+    ]  # fmt: skip
+    for stack, names in zip(stacks, (LEG_VECTORS, LEG_SCALARS, LEG_INTS), strict=False):
+        for row, name in enumerate(names):
+            stack[row] = one.get(name, stack[row])
+    stacks[0][_FEET] = one["last_feet"]
+    tables, lands = one["tables"], np.zeros(2, dtype=np.bool_)
+    own = dict(
+        leg_vectors=stacks[0], leg_scalars=stacks[1], leg_ints=stacks[2],
+        leg_flags=stacks[3], own_direction=np.ones((2, 3)), new_cycles=0.26, tick=0,
+        narrow=(
+            np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0),
+            np.zeros(0), np.zeros(0), tables[5], tables[6],
+        ),
+        offsets=np.zeros(2), duty=0.5, max_stride=0.05, side=np.ones(2),
+        reach=np.full(2, 0.3), fan=np.array([[1.0, 0.0], [0.8, 0.6]]),
+        phases=np.zeros((2, 2)), landing=lands, lift=lands.copy(),
+        searched=(
+            np.zeros(2, dtype=np.int64), np.zeros((2, 3)), np.zeros(2, dtype=np.bool_),
+            np.zeros((2, 3)), np.zeros(2, dtype=np.bool_),
+        ),
+        said=np.zeros(5, dtype=np.int64),
+    )  # fmt: skip
+    values = {**one, **own}
+    return [values[name] for name in inspect.signature(segment_walk.py_func).parameters]
