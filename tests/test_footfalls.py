@@ -45,6 +45,7 @@ def _restore(legs: Any, backend: Any, saved: dict[str, np.ndarray]) -> None:
 def test_compiled_footfalls_equal_the_numpy_steps(scene: str) -> None:
     sim = Simulation(load_run(scene))
     c = sim.walkers[0].controller
+    c.walked = None  # each footfall through Stepper (segment_walk's: test_rigid_tick.py)
     stepper, backend = c.stepper, c.backend
     falls = stepper.footfalls
     assert falls is not None

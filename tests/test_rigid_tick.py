@@ -318,27 +318,28 @@ def _walk_restore(c: HybridController, saved: dict[str, Any], body: Any) -> None
 
 
 @pytest.mark.parametrize(
-    ("scene", "through"),
-    [("bridge", 0.8), ("thread", 0.8), ("grass", 0.8), ("centipede_bridge", 0.6),
-     ("centipede_curve", 0.6)],
+    ("scene", "through", "stopped"),
+    [("bridge", 0.8, 5), ("thread", 0.8, 5), ("grass", 0.8, 5), ("centipede_bridge", 0.75, 5),
+     ("centipede_curve", 0.75, 0)],
 )  # fmt: skip
 def test_walk_tick_equals_the_gait_steps_then_the_compiled_tick_on_every_tick(
-    scene: str, through: float
+    scene: str, through: float, stopped: int
 ) -> None:
     """A walking tick in one call against the steps it stands for, from the same state on
     every tick: on a rigid trunk kernels/tick.py `walk_tick` (through `RigidTick.walk`), on
     one with legs behind its root kernels/segments.py `segment_walk` (`SegmentTick.walk`,
-    the legs behind steered first). The steps: the gait's (`Stepper.advance`: the clock,
+    the legs behind steered first, and its touch-downs and lift-offs done in the call too
+    where they need no numpy). The steps: the gait's (`Stepper.advance`: the clock,
     touch-downs, lift-offs), then the compiled tick's `run` (the late searches and steps
     3-6). The same kernels in the same order: equal to the bit, whether it stopped for a
-    leg landing or lifting, for a foothold lost, or ran through on at least the share
-    `through` of the walk's ticks (a centipede's 42 legs land on a quarter of them)."""
+    leg landing or lifting (at least `stopped` times), for a foothold lost, or ran through,
+    as it does on at least the share `through` of the walk's ticks."""
     sim = Simulation(load_run(scene))
     c = sim.walkers[0].controller
     compiled = c.rigid or c.segmented
     assert compiled is not None and c.walked is compiled
     walk = compiled.walk
-    stops = {"through": 0, "lands or lifts": 0, "lost": 0}
+    stops = {"through": 0, "lands or lifts": 0, "lost": 0, "landed or lifted in the call": 0}
     stepper = c.stepper
 
     def reference(body: Any, legs: Any, state: Any, tick: int, *turn: float) -> Any:
@@ -366,12 +367,16 @@ def test_walk_tick_equals_the_gait_steps_then_the_compiled_tick_on_every_tick(
         bad = state_differences(c.backend, got, want, 0.0)
         shown = " ".join(f"{k}: {got[k]} vs {want[k]}" for k in bad)
         assert not bad, f"{scene} tick {tick}: {shown}"
-        if said[0] or said[1]:
+        falls = bool(said[0] or said[1])
+        code = int(said[5]) if compiled is c.segmented else -1  # segment_walk's footfalls
+        if falls and code:
             stops["lands or lifts"] += 1
+            stops[f"footfalls {code}"] = stops.get(f"footfalls {code}", 0) + 1
         elif said[4]:
             stops["lost"] += 1
         else:
             stops["through"] += 1
+            stops["landed or lifted in the call"] += falls
         # Go on from the compiled result, as a run would (the slab it wrote holds the
         # reference's now, equal to the bit).
         _walk_restore(c, got, body)
@@ -384,6 +389,11 @@ def test_walk_tick_equals_the_gait_steps_then_the_compiled_tick_on_every_tick(
     result = sim.execute(SECONDS)
     assert result.status in ("ok", "arrived")
     walked = round((SECONDS - sim.walkers[0].walk_from) * sim.scene.sim.control_hz)
-    assert sum(stops.values()) >= walked - 2, stops
-    assert stops["through"] > through * sum(stops.values()), stops
-    assert stops["lands or lifts"] >= 5, stops
+    ticks = stops["through"] + stops["lands or lifts"] + stops["lost"]
+    assert ticks >= walked - 2, stops
+    assert stops["through"] > through * ticks, stops
+    assert stops["lands or lifts"] >= stopped, stops
+    if compiled is c.segmented:  # most footfalls in the call
+        assert stops["landed or lifted in the call"] >= 30, stops
+        if stopped:  # and some stopped with feet left searching down (LEGS_LEFT)
+            assert stops.get("footfalls 2", 0) >= 3, stops

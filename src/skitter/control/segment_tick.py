@@ -82,10 +82,10 @@ class SegmentTick(CompiledTick):
         self.stepper = stepper
         # A walking tick in one call (`walk`) where the foothold searches are compiled and
         # settle nothing over edges, as on a rigid trunk (rigid_tick.py `RigidTick.walk`).
-        geometry = self.searches.foothold_tables
-        self.walks = geometry is not None and not swings.landing.over_edges
-        self.said = np.zeros(5, dtype=np.int64)  # what segment_walk says where it stops
-        if self.walks and geometry is not None:
+        geometry, falls = self.searches.foothold_tables, stepper.footfalls
+        self.walks = geometry is not None and falls is not None
+        self.said = np.zeros(6, dtype=np.int64)  # what segment_walk says where it stops
+        if geometry is not None and falls is not None:
             self.walk_kernel = kernel("segments", "segment_walk")
             # Its arguments that are the same arrays on every tick, gathered once (each
             # attribute read costs a few tenths of a µs after the engine's steps).
@@ -101,7 +101,8 @@ class SegmentTick(CompiledTick):
                 (
                     *self.drive, out.slab, out.planted, out.surface, stepper.clock.offsets,
                     params.duty, params.max_stride, landing.side, landing.reach, FAN_COS_SIN,
-                    *stepper.clock_arrays, self.searches.searched, self.said,
+                    *stepper.clock_arrays, self.searches.searched, stepper.landing_slack,
+                    *falls.surfaces, *falls.attach, falls.ends, falls.left, self.said,
                 )
                 for out in self.outs
             )  # fmt: skip
@@ -142,11 +143,11 @@ class SegmentTick(CompiledTick):
     def walk(
         self, body: KinematicBody, legs: LegState, state: DynamicState, tick: int, turn: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """A walking tick's turning of the legs behind, gait clock, late searches and
-        steps 3-6 (`run`'s, returned as it returns them) in one compiled call
-        (kernels/segments.py `segment_walk`) where no leg lands or lifts and no foothold
-        is lost. Where one does, the kernel stops first and the rest is done step by step,
-        as `Stepper.advance` and `run` do it."""
+        """A walking tick's turning of the legs behind, gait clock, touch-downs and
+        lift-offs, late searches and steps 3-6 (`run`'s, returned as it returns them) in
+        one compiled call (kernels/segments.py `segment_walk`) where the footfalls need no
+        numpy and no foothold is lost. Where they do, or one is, the kernel stops first and
+        the rest is done step by step, as `Stepper` and `run` do it."""
         target, posture, stepper, trunk = body.target, body.posture, self.stepper, self.trunk
         cycles = stepper.clock.cycles
         new_cycles = stepper.next_cycles()
@@ -163,9 +164,9 @@ class SegmentTick(CompiledTick):
             follow.vertical, follow.weight_feedforward, *self.walk_tails[turn_out],
         )  # fmt: skip
         said = self.said
-        if said[0] or said[1]:  # a leg lands or lifts: it wrote no slab, `run` writes it
+        if said[5]:  # footfalls left to Python: it wrote no slab, `run` writes it
             self._turn ^= 1
-            stepper.after_clock(legs, target, posture, tick, new_cycles, said)
+            stepper.after_footfalls(legs, target, posture, tick, new_cycles, said)
             return self.run(
                 body, legs, stepper.clock.cycles, state, tick, stepper.late_swings, turn
             )

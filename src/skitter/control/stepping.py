@@ -17,7 +17,7 @@ from skitter.control.params import StepParams
 from skitter.control.swing import Swings
 from skitter.footholds import FAN_COS_SIN, first_entry
 from skitter.gait import GaitClock
-from skitter.kernels import kernel
+from skitter.kernels import LIFT_UNDONE, TOUCH_UNDONE, kernel
 from skitter.posture import Posture
 
 __all__ = ["Stepper", "lift_off", "plant", "swing_progress"]
@@ -101,6 +101,8 @@ class Stepper:
         self.swings = swings
         self.landing = landing
         self.stalled = 0.0  # seconds the clock has waited for searching feet
+        # How near its foothold a foot coming down plants on it.
+        self.landing_slack = max(0.5 * params.search_step, params.touch_slack)
         # The compiled kernels, resolved once (None: the numpy references).
         self.compiled_clock = kernel("stepping", "clock") if backend.compiled else None
         self.compiled_lift_off = kernel("stepping", "lift_off") if backend.compiled else None
@@ -195,14 +197,63 @@ class Stepper:
         """`advance` once the clock has said which legs are `landing` (L,) and, where none
         lands and it knows, which `lift` (L,; None: ask `lift_off`), each leg's phase
         `old` and `new` (L,) moving to `new_cycles`."""
-        clock, params = self.clock, self.params
         if landing_any:
             lift = None
-            if self.touch_down(legs, landing, target, posture.up, tick):
-                self.stalled += params.dt
-                if self.stalled < params.search_seconds:
-                    return  # the gait waits for the feet still searching
-                self.give_up(legs, np.nonzero(landing & ~legs.stance)[0], target)
+            if self.touch_down(legs, landing, target, posture.up, tick) and self._waits(
+                legs, landing, target
+            ):
+                return
+        self._lifts(legs, target, new_cycles, lift, lifting, old, new)
+
+    def after_footfalls(
+        self, legs: LegState, target: Posture, posture: Posture, tick: int, new_cycles: float,
+        said: np.ndarray,
+    ) -> None:  # fmt: skip
+        """The rest of `advance` after a compiled walk's clock and footfalls, where these
+        left Python more to do (kernels/footfalls.py `land_and_lift`, which said what in
+        `said[5]`; the clock said the rest in `said`, as to `after_clock`)."""
+        stop = int(said[5])
+        if stop == TOUCH_UNDONE:  # nothing done: all of it here
+            self.after_clock(legs, target, posture, tick, new_cycles, said)
+            return
+        self.late_swings = bool(said[2])
+        old, new = self._phases
+        if stop == LIFT_UNDONE:  # touched down where any did: the lift-offs' numpy
+            lift = None if said[0] else self._lift  # (decided again after touch-downs)
+            self._lifts(legs, target, new_cycles, lift, True, old, new)
+            return
+        # LEGS_LEFT: touched down, some landing legs not planted (`touch_down`'s rest).
+        landing = self._landing
+        left = self._left_swings(legs)
+        if self._search_left(legs, landing, left, posture.up) and self._waits(
+            legs, landing, target
+        ):
+            return
+        self._lifts(legs, target, new_cycles, None, False, old, new)
+
+    def _waits(self, legs: LegState, landing: np.ndarray, target: Posture) -> bool:
+        """Feet among the legs `landing` still in the air after touching down: whether the
+        gait waits for them this tick (up to `search_seconds`; then they give up)."""
+        params = self.params
+        self.stalled += params.dt
+        if self.stalled < params.search_seconds:
+            return True  # the gait waits for the feet still searching
+        self.give_up(legs, np.nonzero(landing & ~legs.stance)[0], target)
+        return False
+
+    def _lifts(
+        self,
+        legs: LegState,
+        target: Posture,
+        new_cycles: float,
+        lift: np.ndarray | None,
+        lifting: bool,
+        old: np.ndarray,
+        new: np.ndarray,
+    ) -> None:
+        """The clock moves on to `new_cycles`, and the legs `lift` (L,; None: ask
+        `lift_off`, from each leg's phase `old` and `new`) lift off."""
+        clock, params = self.clock, self.params
         self.ticked(new_cycles)
         if lift is None:
             decide = self.compiled_lift_off or lift_off
@@ -232,8 +283,7 @@ class Stepper:
         """Feet at the end of their swing (the legs `landing`, (L,)) touch down on the
         foothold their search found there; the others (and searching feet) look along -`up`
         for the support. Returns whether any of them is still in the air."""
-        params = self.params
-        slack = max(0.5 * params.search_step, params.touch_slack)
+        slack = self.landing_slack
         left = (
             None
             if self.footfalls is None
@@ -241,9 +291,16 @@ class Stepper:
         )
         if left is None:
             left = self._swings_end(legs, np.flatnonzero(landing), target, tick, slack)
+        return self._search_left(legs, landing, left, up)
+
+    def _search_left(
+        self, legs: LegState, landing: np.ndarray, left: np.ndarray, up: np.ndarray
+    ) -> bool:
+        """The legs `left` of those `landing` (L,), down on no foothold, search along -`up`
+        for the support: whether any landing leg is still in the air."""
         if not len(left):
             return False  # all planted (no array made, on most touch-downs)
-        self._search_down(legs, left, up, slack)
+        self._search_down(legs, left, up, self.landing_slack)
         return bool((landing & ~legs.stance).any())
 
     def _swings_end_compiled(
@@ -256,8 +313,12 @@ class Stepper:
         left_count = self.footfalls.touch_down(legs, landing, target, slack)
         if left_count is None:
             return None
-        if not left_count:
-            return _NO_LEGS
+        return self._left_swings(legs) if left_count else _NO_LEGS
+
+    def _left_swings(self, legs: LegState) -> np.ndarray:
+        """The landing legs the compiled touch-down left unplanted (`_Footfalls.left`),
+        those of them swinging kept out of solids at their arcs' ends."""
+        assert self.footfalls is not None
         left, ends = np.flatnonzero(self.footfalls.left), self.footfalls.ends
         off = left[legs.mode[left] == SWING]
         if len(off):

@@ -18,13 +18,21 @@ import numpy as np
 from skitter.errors import ConfigError
 
 __all__ = [
-    "CROSSED", "DROPPED", "LEFT", "LEG_FLAGS", "LEG_INTS", "LEG_SCALARS", "LEG_VECTORS",
-    "MODULES", "OK", "ROLLED", "kernel",
+    "CROSSED", "DROPPED", "FOOTFALLS_DONE", "LEFT", "LEGS_LEFT", "LEG_FLAGS", "LEG_INTS",
+    "LEG_SCALARS", "LEG_VECTORS", "LIFT_UNDONE", "MODULES", "OK", "ROLLED", "TOUCH_UNDONE",
+    "kernel",
 ]  # fmt: skip
 
 # The run checks' verdicts (kernels/status.py gives them, watch.py reads them), here where
 # reading them needs no numba: the numpy references run without it.
 OK, LEFT, CROSSED, DROPPED, ROLLED = 0, 1, 2, 3, 4
+
+# What kernels/footfalls.py `land_and_lift` says of a tick's touch-downs and lift-offs,
+# which control/stepping.py reads: all done; nothing done (a foothold lost to a gap while
+# touching down: all of it numpy's); touched down, with legs left in the air (numpy goes
+# on from there); touched down where any did, but the lift-offs' search lost a foothold
+# (numpy lifts them).
+FOOTFALLS_DONE, TOUCH_UNDONE, LEGS_LEFT, LIFT_UNDONE = 0, 1, 2, 3
 
 # control/legs.py LegState's arrays, stacked by kind in these rows (each field a view of its
 # row), as the rigid tick's kernel takes them (kernels/tick.py): three arrays, not thirteen.

@@ -22,16 +22,18 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from skitter.kernels import FOOTFALLS_DONE, LEGS_LEFT, LIFT_UNDONE, TOUCH_UNDONE
 from skitter.kernels.drive import _fma
 from skitter.kernels.footholds import Narrow
 from skitter.kernels.landing import aim, planted_bodies
 from skitter.kernels.rays import Tables, example_tables
+from skitter.kernels.stepping import lift_off
 from skitter.kernels.surfaces import surfaces_of
 from skitter.kernels.swing import arc_points
 
-__all__ = ["lift_swings", "touch_down_swings", "warm_up"]
+__all__ = ["land_and_lift", "lift_swings", "touch_down_swings", "warm_up"]
 
-PLANTED, SWING = 0, 2  # control/legs.py LegMode
+PLANTED, HANGING, SWING = 0, 1, 2  # control/legs.py LegMode
 
 # What a search reads (`Landing.aim`'s): the nominal footholds (L, 3), strides (L,) and
 # their directions (L, 3), the hips (L, 3), sides (L,) and reaches (L,), the step height,
@@ -275,6 +277,95 @@ def lift_swings(
     return True
 
 
+@njit(cache=True, nogil=True)
+def land_and_lift(
+    landing_any: bool,
+    lifting: bool,
+    landing: np.ndarray,
+    lift: np.ndarray,
+    phases: np.ndarray,
+    cycles: float,
+    duty: float,
+    max_stride: float,
+    slack: float,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    up: np.ndarray,
+    mode: np.ndarray,
+    search: Search,
+    holds: Holds,
+    liftoff_offset: np.ndarray,
+    anchor_local: np.ndarray,
+    feet: np.ndarray,
+    free_feet: np.ndarray,
+    surface: np.ndarray,
+    swing_start: np.ndarray,
+    surface_tables: tuple[
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+    ],
+    geom_xpos: np.ndarray,
+    geom_xmat: np.ndarray,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    constraints: bool,
+    foot_eqs: np.ndarray,
+    eq_obj2id: np.ndarray,
+    eq_data: np.ndarray,
+    eq_active: np.ndarray,
+    ends: np.ndarray,
+    left: np.ndarray,
+) -> int:
+    """`Stepper._after_clock` in one call where it needs no numpy, once the gait clock has
+    said which legs are `landing` (any: `landing_any`) and, where none lands, which `lift`
+    (any: `lifting`), each leg's phase before and after in `phases` (2, L), the clock
+    moving to `cycles`: the touch-downs (`touch_down_swings`, into `ends` and `left`);
+    where any landed, the lift-off decision again with the legs down now (`lift_off`, into
+    its own array, as `Stepper` makes one); the lift-offs (`lift_swings`). The same
+    kernels in the same order as `Stepper` calls them, so the same arithmetic to the bit.
+
+    Says what it did (kernels/__init__.py): FOOTFALLS_DONE; TOUCH_UNDONE, with nothing
+    changed (a foothold lost while touching down: the caller runs it all); LEGS_LEFT,
+    touched down with legs left in the air (in `left`: the caller goes on from there, as
+    `Stepper.touch_down` does after its compiled part); LIFT_UNDONE, touched down where
+    any did, but the lift-offs' search lost a foothold (the caller decides them again
+    where any landed, and lifts them)."""
+    if landing_any:
+        done, n_left = touch_down_swings(
+            landing, position, rotation, up, mode, search, holds, liftoff_offset, slack,
+            anchor_local, feet, free_feet, surface, surface_tables, geom_xpos, geom_xmat,
+            xpos, xmat, constraints, foot_eqs, eq_obj2id, eq_data, eq_active, ends, left,
+        )  # fmt: skip
+        if not done:
+            return TOUCH_UNDONE
+        if n_left:
+            return LEGS_LEFT
+        stance = np.empty(mode.shape[0], dtype=np.bool_)
+        for leg in range(mode.shape[0]):
+            stance[leg] = mode[leg] <= HANGING  # LegState.stance
+        decided = lift_off(
+            stance, phases[0], phases[1], duty, feet, position, rotation, search[0],
+            search[1], max_stride,
+        )  # fmt: skip
+        if decided.any() and not lift_swings(
+            decided, cycles, position, rotation, up, mode, search, holds, liftoff_offset,
+            swing_start, feet, constraints, foot_eqs, eq_active,
+        ):  # fmt: skip
+            return LIFT_UNDONE
+    elif lifting and not lift_swings(
+        lift, cycles, position, rotation, up, mode, search, holds, liftoff_offset,
+        swing_start, feet, constraints, foot_eqs, eq_active,
+    ):  # fmt: skip
+        return LIFT_UNDONE
+    return FOOTFALLS_DONE
+
+
 def warm_up(only: str | None = None) -> None:
     """Build them for the argument types every call passes: one leg over a box."""
     tables = example_tables()
@@ -315,4 +406,12 @@ def warm_up(only: str | None = None) -> None:
         lift_swings(
             landing, 0.5, *pose, mode, search, holds, v.copy(), np.zeros(1), v.copy(), True,
             eqs, active,
+        )  # fmt: skip
+    if only in (None, "land_and_lift"):
+        land_and_lift(
+            True, False, landing, landing.copy(), np.zeros((2, 1)), 0.5, 0.5, 0.05, 1e-3,
+            *pose, mode, search, holds, v.copy(), v.copy(), v.copy(), v.copy(), one.copy(),
+            np.zeros(1), surface_tables, xpos, xmat, xpos, xmat, True, eqs,
+            np.zeros(1, dtype=np.int32), np.zeros((1, 11)), active, v.copy(),
+            np.zeros(1, dtype=np.bool_),
         )  # fmt: skip

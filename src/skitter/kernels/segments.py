@@ -27,8 +27,9 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from skitter.kernels import LEG_FLAGS, LEG_INTS, LEG_SCALARS, LEG_VECTORS
+from skitter.kernels import FOOTFALLS_DONE, LEG_FLAGS, LEG_INTS, LEG_SCALARS, LEG_VECTORS
 from skitter.kernels.ccd import pose_legs
+from skitter.kernels.footfalls import land_and_lift
 from skitter.kernels.footholds import Narrow
 from skitter.kernels.landing import aim_late
 from skitter.kernels.posture import _frame, _unit3
@@ -567,6 +568,26 @@ def segment_walk(
     landing: np.ndarray,
     lift: np.ndarray,
     searched: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    landing_slack: float,
+    surface_tables: tuple[
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+    ],
+    geom_xpos: np.ndarray,
+    geom_xmat: np.ndarray,
+    constraints: bool,
+    foot_eqs: np.ndarray,
+    eq_obj2id: np.ndarray,
+    eq_data: np.ndarray,
+    eq_active: np.ndarray,
+    ends: np.ndarray,
+    left: np.ndarray,
     said: np.ndarray,
 ) -> np.ndarray:
     """A walking tick on a trunk with legs behind its root in one call, as kernels/tick.py
@@ -578,12 +599,18 @@ def segment_walk(
     stacked (control/legs.py) where it takes its arrays one by one. Returns the track kept,
     as `segment_tick` does.
 
-    It stops where Python has more to do, as `walk_tick` does, and says why into `said`
-    (int64, (5,): any leg landing, any lifting, a swing may search this tick, how many were
-    searched, any foothold lost; a stop returns `track` as it was): after the clock where a
-    leg lands or lifts (`said[0]` or `said[1]`), after the searches where a foothold is
-    lost (`said[4]`). The footholds, the attach rows and the directions of the legs behind
-    are the ones the last tick laid, as in the steps one by one."""
+    Where a leg lands or lifts, the touch-downs and lift-offs are done here too
+    (kernels/footfalls.py `land_and_lift`, with `landing_slack`, the surfaces' tables,
+    the foot constraints' and `ends`, `left`): a centipede's legs land on a quarter of its
+    ticks, a spider's on one in twenty-five (where `walk_tick` leaves them to Python).
+
+    It stops where Python has more to do and says why into `said` (int64, (6,): any leg
+    landing, any lifting, a swing may search this tick, how many were searched, any
+    foothold lost, what `land_and_lift` said; a stop returns `track` as it was): after the
+    footfalls where they need numpy (`said[5]` not FOOTFALLS_DONE), after the searches
+    where a foothold is lost (`said[4]`). The footholds, the attach rows and the
+    directions of the legs behind are the ones the last tick laid, as in the steps one by
+    one."""
     feet, direction, ints = leg_vectors[_FEET], leg_vectors[_DIRECTION], leg_ints
     mode, swing_start, stride = ints[_MODE], leg_scalars[_SWING_START], leg_scalars[_STRIDE]
     steer(direction, own_direction, seg_legs, relative)
@@ -592,8 +619,26 @@ def segment_walk(
         footholds, stride, max_stride, phases, landing, lift,
     )  # fmt: skip
     said[0], said[1], said[2], said[3], said[4] = landing_any, lifting, late, 0, 0
+    said[5] = FOOTFALLS_DONE
     if landing_any or lifting:
-        return track
+        search = (
+            footholds, stride, direction, attach, side, reach, step_height, search_depth,
+            clearance, fan, tables, narrow,
+        )  # fmt: skip
+        holds = (
+            ints[_ANCHOR_BODY], leg_flags[_HELD_BY_DISTANCE], leg_flags[_HOLD_FOUND],
+            leg_vectors[_HOLD_POINT], ints[_HOLD_BODY], leg_vectors[_TOUCH_ADJUST],
+        )  # fmt: skip
+        said[5] = land_and_lift(
+            landing_any, lifting, landing, lift, phases, new_cycles, duty, max_stride,
+            landing_slack, t_pos, t_rot, t_up, mode, search, holds,
+            leg_vectors[_LIFTOFF_OFFSET], leg_vectors[_ANCHOR_LOCAL], feet,
+            leg_vectors[_FREE_FEET], ints[_SURFACE], swing_start, surface_tables, geom_xpos,
+            geom_xmat, xpos, xmat, constraints, foot_eqs, eq_obj2id, eq_data, eq_active,
+            ends, left,
+        )  # fmt: skip
+        if said[5] != FOOTFALLS_DONE:
+            return track
     if late:
         count, lost = aim_late(
             mode, swing_start, new_cycles, span, tick, t_pos, t_rot, t_up, footholds,
@@ -752,6 +797,7 @@ def _walk_arguments(one: dict[str, Any]) -> list[Any]:
             stack[row] = one.get(name, stack[row])
     stacks[0][_FEET] = one["last_feet"]
     tables, lands = one["tables"], np.zeros(2, dtype=np.bool_)
+    none = np.zeros(0, dtype=np.int64)
     own = dict(
         leg_vectors=stacks[0], leg_scalars=stacks[1], leg_ints=stacks[2],
         leg_flags=stacks[3], own_direction=np.ones((2, 3)), new_cycles=0.26, tick=0,
@@ -766,7 +812,16 @@ def _walk_arguments(one: dict[str, Any]) -> list[Any]:
             np.zeros(2, dtype=np.int64), np.zeros((2, 3)), np.zeros(2, dtype=np.bool_),
             np.zeros((2, 3)), np.zeros(2, dtype=np.bool_),
         ),
-        said=np.zeros(5, dtype=np.int64),
+        landing_slack=1e-3,
+        surface_tables=(
+            np.zeros(2, dtype=np.int64), none, none, np.zeros(0, dtype=np.int32),
+            np.zeros((0, 3)), np.zeros(0), none, np.full(1, -1, dtype=np.int64),
+        ),
+        geom_xpos=one["xpos"], geom_xmat=one["xmat"], constraints=True,
+        foot_eqs=np.zeros(2, dtype=np.int64), eq_obj2id=np.zeros(2, dtype=np.int32),
+        eq_data=np.zeros((2, 11)), eq_active=np.zeros(2, dtype=np.bool_),
+        ends=np.zeros((2, 3)), left=np.zeros(2, dtype=np.bool_),
+        said=np.zeros(6, dtype=np.int64),
     )  # fmt: skip
     values = {**one, **own}
     return [values[name] for name in inspect.signature(segment_walk.py_func).parameters]
