@@ -58,3 +58,27 @@ def test_compiled_momentum_equals_the_engines_subtree_momentum(scene: str) -> No
     sim.execute(SECONDS)
     assert len(worst) == round(100 * SECONDS) * len(sim.backend.creatures)
     assert max(worst) < 1e-12
+
+
+def test_each_recorded_field_is_a_view_of_its_columns_in_its_dtypes_stack() -> None:
+    """The record is one array a dtype (recorder.py `_stacked`), each tick's row one line:
+    every field's rows are a view of its own columns there, so what the compiled call
+    writes into the stacks is what the fields hold; every column is one field's."""
+    rec = recorder.Recorder(
+        ticks=50, legs=3, supports=2, joints=4, appendage_joints=2, segments=3, parts=5,
+        scenery=1, cloth_nodes=4,
+    )  # fmt: skip
+    owners = [np.zeros(stack.shape[1], dtype=int) for stack in rec._stacks]
+    for name, view in rec._rows.items():
+        kind, first, width = rec._places[name]
+        shape, dtype = rec._fields[name]
+        stack = rec._stacks[kind]
+        assert view.shape == (rec.capacity, *shape) and view.dtype == np.dtype(dtype), name
+        assert width == int(np.prod(shape, dtype=int)), name
+        owners[kind][first : first + width] += 1
+        if width:
+            view[7] = 1
+            assert (stack[7, first : first + width] == 1).all(), name
+            stack[7, first : first + width] = 0
+    assert all((owned == 1).all() for owned in owners)
+    assert not any(stack.any() for stack in rec._stacks)

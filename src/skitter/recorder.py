@@ -8,7 +8,7 @@ import numpy as np
 
 from skitter.backend.interface import DynamicState
 from skitter.controller import Tick
-from skitter.kernels import kernel
+from skitter.kernels import RECORD_KINDS, ROW_FIELDS, kernel
 
 if TYPE_CHECKING:
     from skitter.simulation import Simulation
@@ -63,6 +63,24 @@ def _fields(
     }
 
 
+def _stacked(
+    fields: dict[str, tuple[tuple[int, ...], type]],
+) -> tuple[dict[str, tuple[int, int, int]], tuple[int, ...]]:
+    """Where each field lies in the stacks of its dtype (kernels/__init__.py
+    `RECORD_KINDS`, each tick's row one line of each): {name: (stack, first column,
+    columns)}, and each stack's width. One array a dtype, so the compiled call that writes
+    a row is handed four, not one a field (each costs it a tenth of a µs or more)."""
+    kinds = [np.dtype(kind) for kind in RECORD_KINDS]
+    widths = [0] * len(kinds)
+    places: dict[str, tuple[int, int, int]] = {}
+    for name, (shape, dtype) in fields.items():
+        kind = kinds.index(np.dtype(dtype))
+        width = int(np.prod(shape, dtype=np.int64))
+        places[name] = (kind, widths[kind], width)
+        widths[kind] += width
+    return places, tuple(widths)
+
+
 # The whole poses, recorded for exporters (`Recorder.observe`).
 _POSES = (
     "part_pos",
@@ -74,18 +92,6 @@ _POSES = (
     "scenery_quat",
     "cloth_pos",
 )
-
-
-# The fields one compiled call writes each tick (kernels/record.py `record_row`), in its
-# order: all of them (the appendage and trunk copies' rows of the kinematic part poses are
-# display.py's to write after it).
-ROW_FIELDS = (
-    "t", "body_pos", "body_quat", "kin_body_pos", "foot_pos", "kin_foot_pos", "foot_attached",
-    "foot_surface", "anchor_pos", "support_pos", "momentum", "root_force", "grip_torque",
-    "walking", "command", "kin_forward", "kin_q", "q", "appendage_q", "trunk_pos",
-    "support_quat", "scenery_pos", "scenery_quat", "cloth_pos", "part_pos", "part_quat",
-    "kin_part_pos", "kin_part_quat",
-)  # fmt: skip
 
 
 _FIRST_CHUNK = 1024  # ticks; the record doubles when full, so long runs cost what they use
@@ -116,8 +122,12 @@ class Recorder:
         self._fields = _fields(
             legs, supports, joints, appendage_joints, segments, parts, scenery, cloth_nodes
         )
-        self._rows: dict[str, np.ndarray] = {}  # field name -> (capacity, *shape)
-        self._row_arrays: tuple[np.ndarray, ...] = ()  # ROW_FIELDS' rows, for the kernel
+        self._places, self._widths = _stacked(self._fields)
+        # Each field's first column in its stack and its width, in ROW_FIELDS' order, for
+        # the kernel.
+        self._at = np.array([self._places[name][1:] for name in ROW_FIELDS], dtype=np.int64)
+        self._stacks: tuple[np.ndarray, ...] = ()  # (capacity, width) of each RECORD_KINDS
+        self._rows: dict[str, np.ndarray] = {}  # field name -> (capacity, *shape): a view
         self._tables = tables or ()
         self._write_row = kernel("record", "record_row") if tables is not None else None
         self._allocate(min(max(ticks, 1), _FIRST_CHUNK) + 1)
@@ -143,13 +153,22 @@ class Recorder:
         )
 
     def _allocate(self, capacity: int) -> None:
-        for name, (shape, dtype) in self._fields.items():
-            grown: np.ndarray = np.zeros((capacity, *shape), dtype=dtype)
-            if self.n:
-                grown[: self.n + 1] = self._rows[name][: self.n + 1]
-            self._rows[name] = grown
+        """Room for `capacity` rows: each dtype's stack, what it held copied, and every
+        field's rows a view of its columns."""
+        stacks = tuple(
+            np.zeros((capacity, width), dtype=kind)
+            for kind, width in zip(RECORD_KINDS, self._widths, strict=True)
+        )
+        if self.n:
+            for grown, held in zip(stacks, self._stacks, strict=True):
+                grown[: self.n + 1] = held[: self.n + 1]
+        self._stacks = stacks
+        for name, (shape, _) in self._fields.items():
+            kind, first, width = self._places[name]
+            view = stacks[kind][:, first : first + width].reshape(capacity, *shape)
+            assert np.shares_memory(view, stacks[kind]) or not view.size  # a view, not a copy
+            self._rows[name] = view
         self.capacity = capacity
-        self._row_arrays = tuple(self._rows[name] for name in ROW_FIELDS)
 
     def observe(self, sim: Simulation, state: DynamicState, tick: Tick, walking: bool) -> None:
         """Record a control tick of the creature ticking (`Simulation.ticking`): a
@@ -167,7 +186,7 @@ class Recorder:
             if i + 1 >= self.capacity:  # momentum keeps one row more than the ticks
                 self._allocate(2 * self.capacity)
             self._write_row(
-                self._row_arrays, i, state.time, walking, state.root_pos, state.root_quat,
+                *self._stacks, self._at, i, state.time, walking, state.root_pos, state.root_quat,
                 state.foot_pos, state.support_pos, state.joint_q, state.segment_pos,
                 tick.kin_root_pos, tick.kin_root_rot, tick.kin_feet, tick.planted,
                 tick.anchors, tick.surface, tick.root_force, tick.grip_torque, tick.command,

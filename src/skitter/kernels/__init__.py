@@ -19,8 +19,8 @@ from skitter.errors import ConfigError
 
 __all__ = [
     "CROSSED", "DROPPED", "FOOTFALLS_DONE", "LEFT", "LEGS_LEFT", "LEG_FLAGS", "LEG_INTS",
-    "LEG_SCALARS", "LEG_VECTORS", "LIFT_UNDONE", "MODULES", "OK", "ROLLED", "TOUCH_UNDONE",
-    "kernel",
+    "LEG_SCALARS", "LEG_VECTORS", "LIFT_UNDONE", "MODULES", "OK", "RECORD_KINDS", "ROLLED",
+    "ROW_FIELDS", "TOUCH_UNDONE", "kernel",
 ]  # fmt: skip
 
 # The run checks' verdicts (kernels/status.py gives them, watch.py reads them), here where
@@ -43,6 +43,20 @@ LEG_VECTORS = (
 LEG_SCALARS = ("swing_start", "stride", "search_left")  # (L,) float64
 LEG_INTS = ("mode", "anchor_body", "surface", "hold_body", "missed")  # (L,) int64
 LEG_FLAGS = ("hold_found", "held_by_distance")  # (L,) bool
+
+# The fields of a run's record (recorder.py) one compiled call writes each tick
+# (kernels/record.py `record_row`), in its order, here where the recorder reads them
+# without numba: all of them (the appendage and trunk copies' rows of the kinematic part
+# poses are display.py's to write after it). Stacked by dtype (`RECORD_KINDS`): each
+# tick's row one line of each stack, each field its columns.
+ROW_FIELDS = (
+    "t", "body_pos", "body_quat", "kin_body_pos", "foot_pos", "kin_foot_pos", "foot_attached",
+    "foot_surface", "anchor_pos", "support_pos", "momentum", "root_force", "grip_torque",
+    "walking", "command", "kin_forward", "kin_q", "q", "appendage_q", "trunk_pos",
+    "support_quat", "scenery_pos", "scenery_quat", "cloth_pos", "part_pos", "part_quat",
+    "kin_part_pos", "kin_part_quat",
+)  # fmt: skip
+RECORD_KINDS = (np.float64, np.float32, np.bool_, np.int16)
 
 # Every kernel module (each has a `warm_up`); `python -m skitter.kernels` builds them all.
 MODULES = (

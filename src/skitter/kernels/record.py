@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numpy.lib.stride_tricks import as_strided
 
+from skitter.kernels import RECORD_KINDS, ROW_FIELDS
 from skitter.kernels.display import RecordInputs, example_record_inputs, record_poses
 
 __all__ = ["momentum", "record_row", "warm_up"]
@@ -45,31 +47,56 @@ def momentum(
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _rows(dest: np.ndarray, i: int, src: np.ndarray) -> None:
-    """Row `i` of `dest` (n, K, C) from `src` (K, C), cast to `dest`'s type."""
+def _put(row: np.ndarray, at: int, src: np.ndarray) -> None:
+    """`src` (K,) into `row` from column `at`, cast to `row`'s type."""
     for k in range(src.shape[0]):
-        for j in range(src.shape[1]):
-            dest[i, k, j] = src[k, j]
+        row[at + k] = src[k]
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _row(dest: np.ndarray, i: int, src: np.ndarray) -> None:
-    """Row `i` of `dest` (n, K) from `src` (K,), cast to `dest`'s type."""
+def _put2(row: np.ndarray, at: int, src: np.ndarray) -> None:
+    """`src` (K, C) into `row` from column `at`, row-major, cast to `row`'s type."""
+    n = src.shape[1]
     for k in range(src.shape[0]):
-        dest[i, k] = src[k]
+        for j in range(n):
+            row[at + k * n + j] = src[k, j]
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _taken(dest: np.ndarray, i: int, table: np.ndarray, ids: np.ndarray) -> None:
-    """Row `i` of `dest` (n, K, C) from the rows `ids` (K,) of `table`."""
+def _taken(row: np.ndarray, at: int, table: np.ndarray, ids: np.ndarray) -> None:
+    """The rows `ids` (K,) of `table` into `row` from column `at`, row-major."""
+    n = table.shape[1]
     for k in range(ids.shape[0]):
-        for j in range(dest.shape[2]):
-            dest[i, k, j] = table[ids[k], j]
+        for j in range(n):
+            row[at + k * n + j] = table[ids[k], j]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _rows_of(row: np.ndarray, at: int, rows: int, columns: int) -> np.ndarray:
+    """The columns of `row` from `at` as (`rows`, `columns`), a view (numba reshapes
+    only arrays it knows contiguous)."""
+    step = row.strides[0]
+    return as_strided(row[at:], shape=(rows, columns), strides=(columns * step, step))
+
+
+# Each field's place in `record_row`'s `at` (kernels/__init__.py `ROW_FIELDS`).
+_AT = {name: k for k, name in enumerate(ROW_FIELDS)}
+_T, _BODY_POS, _BODY_QUAT, _KIN_BODY_POS = (_AT[n] for n in ROW_FIELDS[:4])
+_FOOT_POS, _KIN_FOOT_POS, _FOOT_ATTACHED, _FOOT_SURFACE = (_AT[n] for n in ROW_FIELDS[4:8])
+_ANCHOR_POS, _SUPPORT_POS, _MOMENTUM, _ROOT_FORCE = (_AT[n] for n in ROW_FIELDS[8:12])
+_GRIP_TORQUE, _WALKING, _COMMAND, _KIN_FORWARD = (_AT[n] for n in ROW_FIELDS[12:16])
+_KIN_Q, _Q, _APPENDAGE_Q, _TRUNK_POS = (_AT[n] for n in ROW_FIELDS[16:20])
+_SUPPORT_QUAT, _SCENERY_POS, _SCENERY_QUAT, _CLOTH_POS = (_AT[n] for n in ROW_FIELDS[20:24])
+_PART_POS, _PART_QUAT, _KIN_PART_POS, _KIN_PART_QUAT = (_AT[n] for n in ROW_FIELDS[24:])
 
 
 @njit(cache=True, nogil=True)
 def record_row(
-    rows: tuple,
+    floats: np.ndarray,
+    singles: np.ndarray,
+    flags: np.ndarray,
+    small: np.ndarray,
+    at: np.ndarray,
     i: int,
     time: float,
     walking: bool,
@@ -103,70 +130,60 @@ def record_row(
     centre: int,
     poses: RecordInputs,
 ) -> None:
-    """Row `i` of `rows` (recorder.py `ROW_FIELDS`, in that order) from the tick's state,
-    what the controller decided, and the engine's poses (the supports', the moving scenery's,
-    the cloth's nodes, the creature's parts') and body velocities (the creature's
-    momentum). `poses` are `record_poses`' inputs but the engine's frames (`xpos`,
-    `xquat`, these) and its rows (`KinematicDisplay.record_inputs`)."""
-    (
-        t, body_pos, body_quat, kin_body_pos, foot_rows, kin_foot_pos, foot_attached,
-        foot_surface, anchor_pos, support_rows, momentum_rows, root_force_rows, grip_rows,
-        walking_rows, command_rows, kin_forward, kin_q_rows, q_rows, appendage_rows,
-        trunk_pos, support_quat, scenery_pos, scenery_quat, cloth_pos, part_pos, part_quat,
-        kin_part_pos, kin_part_quat,
-    ) = rows  # fmt: skip
-    if part_pos.shape[1]:
-        parts, base_pos, base_rot, chain, lengths, kin_pos, kin_rot, root, legs = poses
+    """Row `i` of the record (recorder.py) from the tick's state, what the controller
+    decided, and the engine's poses (the supports', the moving scenery's, the cloth's
+    nodes, the creature's parts') and body velocities (the creature's momentum): into line
+    `i` of the stacks of each dtype (`floats`, `singles`, `flags`, `small`:
+    kernels/__init__.py `RECORD_KINDS`), each field (`ROW_FIELDS`, in that order) from
+    its first column `at[k, 0]`, `at[k, 1]` columns wide. `poses` are `record_poses`'
+    inputs but the engine's frames (`xpos`, `xquat`, these) and its rows
+    (`KinematicDisplay.record_inputs`)."""
+    f8, f4, rb, ri = floats[i], singles[i], flags[i], small[i]
+    parts = at[_PART_POS, 1] // 3
+    if parts:
+        ids, base_pos, base_rot, chain, lengths, kin_pos, kin_rot, root, legs = poses
         record_poses(
-            xpos, xquat, parts, base_pos, base_rot, chain, lengths, kin_pos, kin_rot, root,
-            legs, part_pos[i], part_quat[i], kin_part_pos[i], kin_part_quat[i],
+            xpos, xquat, ids, base_pos, base_rot, chain, lengths, kin_pos, kin_rot, root, legs,
+            _rows_of(f4, at[_PART_POS, 0], parts, 3), _rows_of(f4, at[_PART_QUAT, 0], parts, 4),
+            _rows_of(f4, at[_KIN_PART_POS, 0], parts, 3),
+            _rows_of(f4, at[_KIN_PART_QUAT, 0], parts, 4),
         )  # fmt: skip
-    t[i] = time
-    walking_rows[i] = walking
-    _row(body_pos, i, root_pos)
-    _row(body_quat, i, root_quat)
-    _row(kin_body_pos, i, kin_root_pos)
-    _rows(foot_rows, i, foot_pos)
-    _rows(kin_foot_pos, i, kin_feet)
-    _row(foot_attached, i, planted)
-    _row(foot_surface, i, surface)
-    _rows(anchor_pos, i, anchors)
-    _rows(support_rows, i, support_pos)
-    _row(momentum_rows, i, momentum(cvel, xipos, subtree_com, body_mass, creature_bodies, centre))
-    _row(root_force_rows, i, root_force)
-    _row(grip_rows, i, grip_torque)
-    _row(command_rows, i, command)
+    f8[at[_T, 0]] = time
+    rb[at[_WALKING, 0]] = walking
+    _put(f8, at[_BODY_POS, 0], root_pos)
+    _put(f8, at[_BODY_QUAT, 0], root_quat)
+    _put(f8, at[_KIN_BODY_POS, 0], kin_root_pos)
+    _put2(f8, at[_FOOT_POS, 0], foot_pos)
+    _put2(f8, at[_KIN_FOOT_POS, 0], kin_feet)
+    _put(rb, at[_FOOT_ATTACHED, 0], planted)
+    _put(ri, at[_FOOT_SURFACE, 0], surface)
+    _put2(f8, at[_ANCHOR_POS, 0], anchors)
+    _put2(f8, at[_SUPPORT_POS, 0], support_pos)
+    pull = momentum(cvel, xipos, subtree_com, body_mass, creature_bodies, centre)
+    _put(f8, at[_MOMENTUM, 0], pull)
+    _put(f8, at[_ROOT_FORCE, 0], root_force)
+    _put(f8, at[_GRIP_TORQUE, 0], grip_torque)
+    _put(f8, at[_COMMAND, 0], command)
+    forward = at[_KIN_FORWARD, 0]
     for k in range(3):
-        kin_forward[i, k] = kin_root_rot[k, 0]
-    _rows(kin_q_rows, i, kin_q)
-    _rows(q_rows, i, joint_q)
-    _row(appendage_rows, i, appendage_q)
-    for k in range(3):
-        trunk_pos[i, 0, k] = root_pos[k]
-    for s in range(segment_pos.shape[0]):
-        for k in range(3):
-            trunk_pos[i, s + 1, k] = segment_pos[s, k]
-    _taken(support_quat, i, xquat, support_bodies)
-    _taken(scenery_pos, i, xpos, scenery_bodies)
-    _taken(scenery_quat, i, xquat, scenery_bodies)
-    _rows(cloth_pos, i, cloth_nodes)
+        f8[forward + k] = kin_root_rot[k, 0]
+    _put2(f8, at[_KIN_Q, 0], kin_q)
+    _put2(f8, at[_Q, 0], joint_q)
+    _put(f8, at[_APPENDAGE_Q, 0], appendage_q)
+    _put(f8, at[_TRUNK_POS, 0], root_pos)
+    _put2(f8, at[_TRUNK_POS, 0] + 3, segment_pos)
+    _taken(f4, at[_SUPPORT_QUAT, 0], xquat, support_bodies)
+    _taken(f4, at[_SCENERY_POS, 0], xpos, scenery_bodies)
+    _taken(f4, at[_SCENERY_QUAT, 0], xquat, scenery_bodies)
+    _put2(f4, at[_CLOTH_POS, 0], cloth_nodes)
 
 
-def example_rows(n: int, legs: int, joints: int) -> tuple[np.ndarray, ...]:
-    """Rows of every field's type (recorder.py `ROW_FIELDS`): `n` ticks, one support, one
-    segment and none of the rest's."""
-    f8, f4 = np.float64, np.float32
-    return (
-        np.zeros(n), np.zeros((n, 3)), np.zeros((n, 4)), np.zeros((n, 3)),
-        np.zeros((n, legs, 3)), np.zeros((n, legs, 3)), np.zeros((n, legs), np.bool_),
-        np.zeros((n, legs), np.int16), np.zeros((n, legs, 3)), np.zeros((n, 1, 3)),
-        np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n, np.bool_),
-        np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, legs, joints), f8),
-        np.zeros((n, legs, joints), f8), np.zeros((n, 0)), np.zeros((n, 1, 3)),
-        np.zeros((n, 1, 4), f4), np.zeros((n, 0, 3), f4), np.zeros((n, 0, 4), f4),
-        np.zeros((n, 0, 3), f4), np.zeros((n, 2, 3), f4), np.zeros((n, 2, 4), f4),
-        np.zeros((n, 2, 3), f4), np.zeros((n, 2, 4), f4),
-    )  # fmt: skip
+def example_stacks(n: int) -> tuple[np.ndarray, ...]:
+    """`record_row`'s stacks (kernels/__init__.py `RECORD_KINDS`), `n` ticks of a hundred
+    columns each, and its `at`: every field at column 0, two parts wide."""
+    at = np.zeros((len(ROW_FIELDS), 2), dtype=np.int64)
+    at[_PART_POS, 1] = 6
+    return (*(np.zeros((n, 100), dtype=kind) for kind in RECORD_KINDS), at)
 
 
 def warm_up(only: str | None = None) -> None:
@@ -179,7 +196,7 @@ def warm_up(only: str | None = None) -> None:
         momentum(cvel, xipos, com, mass, bodies, 1)
     if only != "momentum":
         record_row(
-            example_rows(2, 1, 1), 0, 0.0, True, np.zeros(3), np.zeros(4), np.zeros((1, 3)),
+            *example_stacks(2), 0, 0.0, True, np.zeros(3), np.zeros(4), np.zeros((1, 3)),
             np.zeros((1, 3)), np.zeros((1, 1)), np.zeros((0, 3)), np.zeros(3), np.eye(3),
             np.zeros((1, 3)), np.zeros(1, np.bool_), np.zeros((1, 3)), np.zeros(1, np.int64),
             np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((1, 1)), np.zeros(0),
