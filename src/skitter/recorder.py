@@ -155,7 +155,7 @@ class Recorder:
     def _allocate(self, capacity: int) -> None:
         """Room for `capacity` rows: each dtype's stack, what it held copied, and every
         field's rows a view of its columns."""
-        stacks = tuple(
+        stacks: tuple[np.ndarray, ...] = tuple(
             np.zeros((capacity, width), dtype=kind)
             for kind, width in zip(RECORD_KINDS, self._widths, strict=True)
         )

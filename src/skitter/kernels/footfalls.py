@@ -55,6 +55,10 @@ Search = tuple[
 # What it writes, and reads: the legs' anchor bodies (L,) and hold state (`held_by_distance`,
 # `hold_found`, `hold_point`, `hold_body`), and each swing's bend (`touch_adjust`, (L, 3)).
 Holds = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+# The supports' surfaces, by body (kernels/surfaces.py `surfaces_of`'s tables, in order).
+SurfaceTables = tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray
+]
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -149,16 +153,7 @@ def touch_down_swings(
     feet: np.ndarray,
     free_feet: np.ndarray,
     surface: np.ndarray,
-    surface_tables: tuple[
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-    ],
+    surface_tables: SurfaceTables,
     geom_xpos: np.ndarray,
     geom_xmat: np.ndarray,
     xpos: np.ndarray,
@@ -300,16 +295,7 @@ def land_and_lift(
     free_feet: np.ndarray,
     surface: np.ndarray,
     swing_start: np.ndarray,
-    surface_tables: tuple[
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-    ],
+    surface_tables: SurfaceTables,
     geom_xpos: np.ndarray,
     geom_xmat: np.ndarray,
     xpos: np.ndarray,

@@ -12,6 +12,9 @@ and `KinematicDisplay.record` for the poses.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from numba import njit
 from numpy.lib.stride_tricks import as_strided
@@ -178,12 +181,12 @@ def record_row(
     _put2(f4, at[_CLOTH_POS, 0], cloth_nodes)
 
 
-def example_stacks(n: int) -> tuple[np.ndarray, ...]:
+def example_stacks(n: int) -> list[np.ndarray]:
     """`record_row`'s stacks (kernels/__init__.py `RECORD_KINDS`), `n` ticks of a hundred
     columns each, and its `at`: every field at column 0, two parts wide."""
     at = np.zeros((len(ROW_FIELDS), 2), dtype=np.int64)
     at[_PART_POS, 1] = 6
-    return (*(np.zeros((n, 100), dtype=kind) for kind in RECORD_KINDS), at)
+    return [*(np.zeros((n, 100), dtype=kind) for kind in RECORD_KINDS), at]
 
 
 def warm_up(only: str | None = None) -> None:
@@ -195,7 +198,8 @@ def warm_up(only: str | None = None) -> None:
     if only != "record_row":
         momentum(cvel, xipos, com, mass, bodies, 1)
     if only != "momentum":
-        record_row(
+        row: Callable[..., Any] = record_row  # (the stacks' list is not typed by place)
+        row(
             *example_stacks(2), 0, 0.0, True, np.zeros(3), np.zeros(4), np.zeros((1, 3)),
             np.zeros((1, 3)), np.zeros((1, 1)), np.zeros((0, 3)), np.zeros(3), np.eye(3),
             np.zeros((1, 3)), np.zeros(1, np.bool_), np.zeros((1, 3)), np.zeros(1, np.int64),

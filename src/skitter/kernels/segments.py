@@ -29,7 +29,7 @@ from numba import njit
 
 from skitter.kernels import FOOTFALLS_DONE, LEG_FLAGS, LEG_INTS, LEG_SCALARS, LEG_VECTORS
 from skitter.kernels.ccd import pose_legs
-from skitter.kernels.footfalls import land_and_lift
+from skitter.kernels.footfalls import SurfaceTables, land_and_lift
 from skitter.kernels.footholds import Narrow
 from skitter.kernels.landing import aim_late
 from skitter.kernels.posture import _frame, _unit3
@@ -569,16 +569,7 @@ def segment_walk(
     lift: np.ndarray,
     searched: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     landing_slack: float,
-    surface_tables: tuple[
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-    ],
+    surface_tables: SurfaceTables,
     geom_xpos: np.ndarray,
     geom_xmat: np.ndarray,
     constraints: bool,
