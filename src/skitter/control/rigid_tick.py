@@ -31,7 +31,7 @@ from skitter.kinematics import LegChains
 from skitter.posture import FootLayout, Posture, PostureFilter
 from skitter.slabs import slab_views
 
-__all__ = ["CompiledTick", "RigidTick", "TickOut", "out_shapes", "take_out"]
+__all__ = ["CompiledTick", "RigidTick", "TickOut", "cannot_walk", "out_shapes", "take_out"]
 
 _LANDS_OR_LIFTS = -1.0  # kernels/tick.py walk_tick's stops: a leg lands or lifts
 
@@ -155,7 +155,7 @@ class RigidTick(CompiledTick):
         # settle nothing over edges; else the gait's steps and `run`.
         geometry = self.searches.foothold_tables
         self.walks = False
-        self.walk_kernel: Callable[..., Any] = _cannot_walk
+        self.walk_kernel: Callable[..., Any] = cannot_walk
         narrow: tuple[np.ndarray, ...] = ()
         if geometry is not None and not swings.landing.over_edges:
             self.walks, self.walk_kernel = True, kernel("tick", "walk_tick")
@@ -236,9 +236,10 @@ class RigidTick(CompiledTick):
         return self.run(body, legs, new_cycles, state, tick, late=False)
 
 
-def _cannot_walk(*_: Any) -> float:
-    """`RigidTick.walk_kernel` where it cannot walk (the controller does not call it)."""
-    raise RuntimeError("this rigid tick's searches are not compiled: use `run`")
+def cannot_walk(*_: Any) -> float:
+    """A compiled tick's `walk_kernel` where it cannot walk (the controller does not call
+    it)."""
+    raise RuntimeError("this tick's searches or footfalls are not compiled: use `run`")
 
 
 def take_out(

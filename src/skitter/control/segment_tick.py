@@ -11,6 +11,9 @@ integrals. What the kernel writes is put back where the step-by-step path leaves
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 
 from skitter.backend.interface import Backend, DynamicState
@@ -19,7 +22,7 @@ from skitter.control.clearance import Clearance
 from skitter.control.drive import BodyFollow, JointDrive
 from skitter.control.legs import LegState
 from skitter.control.params import IK_SWEEPS, StepParams
-from skitter.control.rigid_tick import CompiledTick, take_out
+from skitter.control.rigid_tick import CompiledTick, cannot_walk, take_out
 from skitter.control.segment_legs import SegmentLegs
 from skitter.control.stepping import Stepper
 from skitter.control.swing import Swings
@@ -82,15 +85,17 @@ class SegmentTick(CompiledTick):
         self.stepper = stepper
         # A walking tick in one call (`walk`) where the foothold searches are compiled and
         # settle nothing over edges, as on a rigid trunk (rigid_tick.py `RigidTick.walk`).
+        # (Compiled footfalls: `Stepper.footfalls`, built where nothing is settled over edges.)
         geometry, falls = self.searches.foothold_tables, stepper.footfalls
-        self.walks = geometry is not None and falls is not None
+        self.walks = False
+        self.walk_kernel: Callable[..., Any] = cannot_walk
         self.said = np.zeros(6, dtype=np.int64)  # what segment_walk says where it stops
+        self.own_direction = own_direction  # the legs' ellipses in their segments' frames
         if geometry is not None and falls is not None:
-            self.walk_kernel = kernel("segments", "segment_walk")
+            self.walks, self.walk_kernel = True, kernel("segments", "segment_walk")
             # Its arguments that are the same arrays on every tick, gathered once (each
             # attribute read costs a few tenths of a µs after the engine's steps).
             landing = swings.landing
-            self.walk_heads = (own_direction,)
             self.walk_tables = (
                 self.span, *self.swing_constants, self.ray_tables, geometry[1], self.xpos,
                 self.xmat, *self.root_rule, smoothing.state, smoothing.factor,
@@ -155,7 +160,7 @@ class SegmentTick(CompiledTick):
         turn_out = self._turn = self._turn ^ 1  # `next_out`'s
         kept = self.walk_kernel(
             target.position, target.rotation, target.up, target.forward, *legs.stacks,
-            *self.walk_heads, cycles, new_cycles, tick, turn, *self.walk_tables,
+            self.own_direction, cycles, new_cycles, tick, turn, *self.walk_tables,
             posture.position, posture.rotation, *self.floors, trunk.pos, trunk.rot, trunk.q,
             trunk.track, *self.walk_rules, body.q, body.q_before, *self.walk_gains,
             state.joint_q, joints.integral, self.joints.i_ratio, joints.limit,
